@@ -1,0 +1,50 @@
+//! Command-line interface: one module per subcommand. Each parses its
+//! options, validates them into library types and calls the library.
+
+use clap::{Parser, Subcommand};
+
+use crate::error::Result;
+
+pub mod bench;
+pub mod cwt;
+pub mod devices;
+pub mod modes;
+pub mod run;
+pub mod simulate;
+
+/// driveby: drive-by bridge monitoring — vehicle–bridge interaction, Morlet CWT
+/// damage maps and Monte-Carlo studies.
+#[derive(Debug, Parser)]
+#[command(name = "driveby", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Natural frequencies of a bridge model (Hz).
+    Modes(modes::Args),
+    /// Simulate one vehicle crossing and write its responses as CSV.
+    Simulate(simulate::Args),
+    /// Morlet continuous wavelet transform of CSV columns to .npy.
+    Cwt(cwt::Args),
+    /// Throughput benchmarks.
+    Bench(bench::Args),
+    /// List the GPU adapters wgpu can see.
+    Devices(devices::Args),
+    /// Run a study file (sweeps, Monte-Carlo, maps, heatmaps).
+    Run(run::Args),
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Modes(a) => modes::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::Cwt(a) => cwt::run(a),
+        Command::Bench(a) => bench::run(a),
+        Command::Devices(a) => devices::run(a),
+        Command::Run(a) => run::run(a),
+    }
+}

@@ -1,0 +1,3 @@
+//! Morlet continuous wavelet transform (MODEL.md §8): kernels, planner, CPU and GPU backends.
+
+pub mod kernel;

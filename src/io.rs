@@ -1,0 +1,92 @@
+//! File output shared by every command: atomic writes (temporary file in the
+//! target's folder, then rename) so an interrupted run never leaves a partial
+//! file behind, and `.npy` arrays readable by `numpy.load`.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// Writes a file atomically: `fill` writes into a temporary file beside
+/// `path`, which is renamed over `path` only when `fill` succeeds.
+pub fn write_atomic(
+    path: &Path,
+    fill: impl FnOnce(&mut BufWriter<&mut File>) -> std::io::Result<()>,
+) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".driveby-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(|e| Error::io(dir, e))?;
+    {
+        let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file_mut());
+        fill(&mut w).map_err(|e| Error::io(path, e))?;
+        w.flush().map_err(|e| Error::io(path, e))?;
+    }
+    tmp.as_file().sync_data().map_err(|e| Error::io(path, e))?;
+    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    Ok(())
+}
+
+/// Element types that can be stored in an `.npy` file.
+pub trait NpyElement: npyz::Serialize + npyz::AutoSerialize + Copy {}
+impl NpyElement for f32 {}
+impl NpyElement for f64 {}
+
+/// Writes a C-ordered array of the given shape as `.npy`, atomically.
+pub fn write_npy<T: NpyElement>(path: &Path, shape: &[usize], data: &[T]) -> Result<()> {
+    let n: usize = shape.iter().product();
+    if n != data.len() {
+        return Err(Error::Input(format!(
+            "internal: npy shape {shape:?} holds {n} values but {} were given",
+            data.len()
+        )));
+    }
+    let shape64: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
+    write_atomic(path, |w| {
+        use npyz::WriterBuilder;
+        let mut npy = npyz::WriteOptions::<T>::new()
+            .default_dtype()
+            .shape(&shape64)
+            .writer(w)
+            .begin_nd()?;
+        npy.extend(data.iter().copied())?;
+        npy.finish()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn npy_roundtrip_shape_and_values() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.npy");
+        let data: Vec<f32> = (0..24).map(|i| i as f32 * 0.5).collect();
+        write_npy(&p, &[2, 3, 4], &data).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+        assert_eq!(npy.shape(), &[2, 3, 4]);
+        let back: Vec<f32> = npy.into_vec().unwrap();
+        assert_eq!(back, data);
+    }
+
+    #[test]
+    fn failed_write_leaves_no_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("b.csv");
+        let r = write_atomic(&p, |w| {
+            writeln!(w, "partial")?;
+            Err(std::io::Error::other("boom"))
+        });
+        assert!(r.is_err());
+        assert!(!p.exists());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+}

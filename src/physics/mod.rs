@@ -1,0 +1,1 @@
+//! Physics: FE beam, vehicles, road profiles, coupled Wilson-θ solver, crossings.

@@ -1,0 +1,1 @@
+//! Studies: study files, runner, indicators, outputs and pictures.
