@@ -1,1 +1,12 @@
-//! Physics: FE beam, vehicles, road profiles, coupled Wilson-θ solver, crossings.
+//! Physics: FE beam, vehicles, road profiles, the coupled Wilson-θ solver and
+//! crossings (MODEL.md §1–7). Knows nothing of wavelets.
+
+// Index loops mirror the matrix notation of MODEL.md and keep the hot loops fused.
+#![allow(clippy::needless_range_loop)]
+
+pub mod beam;
+pub mod bridge;
+pub mod crossing;
+pub mod road;
+pub mod vehicle;
+pub mod wilson;

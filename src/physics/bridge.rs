@@ -1,0 +1,155 @@
+//! The bridge as the solver sees it: the exact modal basis of the FE beam
+//! (all modes, no truncation), modal damping from Rayleigh coefficients of the
+//! *healthy* beam, and fast evaluation of mode shapes under a moving axle.
+//! Depends only on the [`BeamSpec`], so it is built once and shared (`Arc`)
+//! across every crossing of a study.
+
+use nalgebra::DMatrix;
+
+use super::beam::{self, AssembledBeam, BeamSpec};
+
+/// Modal form of a bridge. With M-orthonormal modes Φ, `Φᵀ M Φ = I`,
+/// `Φᵀ K Φ = Ω²` and `Φᵀ (αM + βK) Φ = αI + βΩ²`, so the beam is diagonal.
+#[derive(Debug, Clone)]
+pub struct BridgeModel {
+    /// The specification it was built from.
+    pub spec: BeamSpec,
+    /// Circular natural frequencies ω_j (rad/s), ascending.
+    pub omega: Vec<f64>,
+    /// Modal damping coefficients 2ξ_jω_j = α + βω_j² (1/s).
+    pub modal_damping: Vec<f64>,
+    /// Rayleigh α (1/s) and β (s), from the healthy beam's first two modes.
+    pub rayleigh: (f64, f64),
+    /// Mode shapes by full DOF, row-major `[full_dof][mode]`; support rows are zero.
+    phi_rows: Vec<f64>,
+    /// Number of modes (= free DOFs).
+    n_modes: usize,
+    /// The assembled (damaged) matrices, kept for the dense reference solver.
+    pub assembled: AssembledBeam,
+}
+
+impl BridgeModel {
+    /// Builds the modal model. Rayleigh α, β come from the healthy beam so
+    /// that Type 1 damage changes stiffness alone: `C = αM + βK_damaged`.
+    pub fn new(spec: &BeamSpec) -> Self {
+        let healthy = beam::assemble(spec, false);
+        let (w_healthy, _) = beam::modes(&healthy);
+        let rayleigh = beam::rayleigh(spec.damping, w_healthy[0], w_healthy[1]);
+        let assembled = if spec.damage.is_some() {
+            beam::assemble(spec, true)
+        } else {
+            healthy
+        };
+        let (omega, phi) = beam::modes(&assembled);
+        let n_modes = omega.len();
+        let modal_damping = omega
+            .iter()
+            .map(|w| rayleigh.0 + rayleigh.1 * w * w)
+            .collect();
+        let nfull = assembled.free_index.len();
+        let mut phi_rows = vec![0.0; nfull * n_modes];
+        for (d, fi) in assembled.free_index.iter().enumerate() {
+            if let Some(f) = fi {
+                for j in 0..n_modes {
+                    phi_rows[d * n_modes + j] = phi[(*f, j)];
+                }
+            }
+        }
+        BridgeModel {
+            spec: spec.clone(),
+            omega,
+            modal_damping,
+            rayleigh,
+            phi_rows,
+            n_modes,
+            assembled,
+        }
+    }
+
+    /// Number of modes (free DOFs).
+    pub fn n_modes(&self) -> usize {
+        self.n_modes
+    }
+
+    /// Span (m).
+    pub fn span(&self) -> f64 {
+        self.spec.span
+    }
+
+    /// Element index and shape-function values for a point at `x` (m) on the span.
+    #[inline]
+    pub fn locate(&self, x: f64) -> (usize, [f64; 4]) {
+        let l = self.spec.element_length();
+        let ne = self.spec.elements;
+        let e = ((x / l) as usize).min(ne - 1);
+        let xi = (x - e as f64 * l) / l;
+        (e, beam::shape_functions(xi, l))
+    }
+
+    /// Writes the modal shape vector u = Φᵀ N(x) into `out` and returns true,
+    /// or zeroes `out` and returns false when `x` is off the bridge.
+    #[inline]
+    pub fn modal_shape(&self, x: f64, out: &mut [f64]) -> bool {
+        let n = self.n_modes;
+        let out = &mut out[..n];
+        if !(0.0..=self.spec.span).contains(&x) {
+            out.fill(0.0);
+            return false;
+        }
+        let (e, nv) = self.locate(x);
+        let base = 2 * e * n;
+        let rows = &self.phi_rows[base..base + 4 * n];
+        let (r0, rest) = rows.split_at(n);
+        let (r1, rest) = rest.split_at(n);
+        let (r2, r3) = rest.split_at(n);
+        for j in 0..n {
+            out[j] = nv[0] * r0[j] + nv[1] * r1[j] + nv[2] * r2[j] + nv[3] * r3[j];
+        }
+        true
+    }
+
+    /// `N(x)ᵀ Φ y` for a modal vector `y`: the physical deflection (or
+    /// acceleration) at `x` (m) of modal coordinates `y`; 0 off the bridge.
+    #[inline]
+    pub fn modal_dot(&self, x: f64, y: &[f64]) -> f64 {
+        if !(0.0..=self.spec.span).contains(&x) {
+            return 0.0;
+        }
+        let n = self.n_modes;
+        let (e, nv) = self.locate(x);
+        let mut s = 0.0;
+        for (k, nk) in nv.iter().enumerate() {
+            let row = &self.phi_rows[(2 * e + k) * n..(2 * e + k + 1) * n];
+            s += nk * row.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        }
+        s
+    }
+
+    /// Full-DOF location vector N(x) on the free DOFs (dense), for the reference solver.
+    pub fn location_vector(&self, x: f64) -> Vec<f64> {
+        let nfree = self.n_modes;
+        let mut v = vec![0.0; nfree];
+        if (0.0..=self.spec.span).contains(&x) {
+            let (e, nv) = self.locate(x);
+            for (k, &nk) in nv.iter().enumerate() {
+                if let Some(f) = self.assembled.free_index[2 * e + k] {
+                    v[f] = nk;
+                }
+            }
+        }
+        v
+    }
+
+    /// Rayleigh damping matrix C = αM + βK on the free DOFs (N s/m).
+    pub fn damping_matrix(&self) -> DMatrix<f64> {
+        &self.assembled.m * self.rayleigh.0 + &self.assembled.k * self.rayleigh.1
+    }
+
+    /// Natural frequencies (Hz), ascending.
+    pub fn frequencies_hz(&self) -> Vec<f64> {
+        self.omega
+            .iter()
+            .map(|w| w / (2.0 * std::f64::consts::PI))
+            .collect()
+    }
+}

@@ -1,0 +1,339 @@
+//! One crossing: a vehicle drives at constant speed from an approach over the
+//! bridge until its rear axle leaves, and its responses are sampled at `fs`
+//! with t = 0 when the front axle enters the bridge (MODEL.md §3–5).
+
+use super::bridge::BridgeModel;
+use super::road::{RoadProfile, RoadSpec};
+use super::vehicle::{static_state_on_road, Vehicle, MAX_AXLES};
+use super::wilson::{AxleInput, CoupledSolver, DenseSolver, ModalSolver, StepInput, THETA};
+use crate::error::{non_negative, positive, Error, Result};
+
+/// Default output rate (Hz), as in the paper.
+pub const DEFAULT_FS: f64 = 100.0;
+/// Default integration step (s).
+pub const DEFAULT_DT: f64 = 1e-3;
+/// Default approach on rough roads, as travel time (s): about three decay
+/// times of the paper half-car's start-up transient (1.8 s each).
+pub const DEFAULT_APPROACH_TIME: f64 = 6.0;
+/// Shortest default approach on rough roads (m).
+pub const MIN_DEFAULT_APPROACH: f64 = 10.0;
+
+/// How a crossing is driven and sampled.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrossingSpec {
+    /// Vehicle speed c (m/s).
+    pub speed: f64,
+    /// Largest integration step (s); the step used divides 1/fs exactly.
+    pub dt: f64,
+    /// Output sampling rate (Hz).
+    pub fs: f64,
+    /// Approach length before the bridge (m); `None`: 0 on a smooth road,
+    /// max(10 m, 6 s × speed) on a rough one.
+    pub approach: Option<f64>,
+    /// The road.
+    pub road: RoadSpec,
+}
+
+impl Default for CrossingSpec {
+    fn default() -> Self {
+        CrossingSpec {
+            speed: 2.0,
+            dt: DEFAULT_DT,
+            fs: DEFAULT_FS,
+            approach: None,
+            road: RoadSpec::default(),
+        }
+    }
+}
+
+impl CrossingSpec {
+    /// Checks every parameter; `prefix` names fields (`--` on the CLI).
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        positive(&format!("{prefix}speed"), self.speed, "m/s")?;
+        positive(&format!("{prefix}fs"), self.fs, "Hz")?;
+        positive(&format!("{prefix}dt"), self.dt, "s")?;
+        if self.dt > 1.0 / self.fs {
+            return Err(Error::invalid(
+                format!("{prefix}dt"),
+                self.dt,
+                format!("must be <= 1/fs = {} s", 1.0 / self.fs),
+            ));
+        }
+        if self.dt < 1e-6 {
+            return Err(Error::invalid(
+                format!("{prefix}dt"),
+                self.dt,
+                "must be >= 1e-6 s",
+            ));
+        }
+        if let Some(a) = self.approach {
+            non_negative(&format!("{prefix}approach"), a, "m")?;
+            if a > 10_000.0 {
+                return Err(Error::invalid(
+                    format!("{prefix}approach"),
+                    a,
+                    "must be <= 10000 m",
+                ));
+            }
+        }
+        self.road.validate(prefix)
+    }
+
+    /// The approach length actually used (m).
+    pub fn approach_length(&self) -> f64 {
+        self.approach.unwrap_or(if self.road.class.is_some() {
+            (DEFAULT_APPROACH_TIME * self.speed).max(MIN_DEFAULT_APPROACH)
+        } else {
+            0.0
+        })
+    }
+
+    /// Integration sub-steps per output sample and the step used (s).
+    pub fn substeps(&self) -> (usize, f64) {
+        let period = 1.0 / self.fs;
+        let m = ((period / self.dt) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+        (m, period / m as f64)
+    }
+}
+
+/// A wheel that lost contact: the total wheel load P_i − F_i became negative.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiftOff {
+    /// Axle index (0 = front).
+    pub axle: usize,
+    /// First time the load was negative (s, t = 0 at bridge entry).
+    pub time: f64,
+    /// Smallest wheel load over the crossing (N, negative).
+    pub min_load: f64,
+}
+
+/// The responses of one crossing, sampled at `fs` from t = 0 (front axle
+/// enters) until the rear axle leaves. SI units, upwards positive.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crossing {
+    /// Output rate (Hz).
+    pub fs: f64,
+    /// Integration step used (s).
+    pub dt: f64,
+    /// Time (s).
+    pub t: Vec<f64>,
+    /// Front-axle position (m).
+    pub x_front: Vec<f64>,
+    /// Bridge midspan deflection (m).
+    pub mid_disp: Vec<f64>,
+    /// Bridge midspan acceleration (m/s²).
+    pub mid_acc: Vec<f64>,
+    /// Per axle: vertical acceleration of the vehicle above it, paper Eq. 2 (m/s²).
+    pub axle_acc: Vec<Vec<f64>>,
+    /// Per axle: interaction force on the bridge (or ground), F_i − P_i (N, upwards).
+    pub contact_force: Vec<Vec<f64>>,
+    /// Per axle: smallest total wheel load P_i − F_i over the whole run, approach included (N).
+    pub min_wheel_load: Vec<f64>,
+    /// Wheels that lifted off, if any.
+    pub liftoff: Vec<LiftOff>,
+}
+
+/// Which solver integrates the crossing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolverKind {
+    /// The structured modal solver (default).
+    Modal,
+    /// The dense refactorise-every-step reference.
+    Dense,
+}
+
+/// Simulates one crossing with the fast solver.
+pub fn simulate(bridge: &BridgeModel, vehicle: &Vehicle, spec: &CrossingSpec) -> Result<Crossing> {
+    simulate_with(bridge, vehicle, spec, SolverKind::Modal)
+}
+
+/// Simulates one crossing with the chosen solver.
+pub fn simulate_with(
+    bridge: &BridgeModel,
+    vehicle: &Vehicle,
+    spec: &CrossingSpec,
+    kind: SolverKind,
+) -> Result<Crossing> {
+    spec.validate("--")?;
+    if vehicle.axles.is_empty() || vehicle.axles.len() > MAX_AXLES {
+        return Err(Error::invalid(
+            "vehicle axles",
+            vehicle.axles.len(),
+            "must be 1 or 2",
+        ));
+    }
+    let c = spec.speed;
+    let (m, dt) = spec.substeps();
+    let period = 1.0 / spec.fs;
+    let n_pre = (spec.approach_length() / c / period).ceil() as usize;
+    let t_end = (bridge.span() + vehicle.wheelbase()) / c;
+    let n_out = (t_end * spec.fs + 1e-9).floor() as usize + 1;
+    let t0 = -(n_pre as f64) * period;
+    let wb = vehicle.wheelbase();
+    let road = RoadProfile::generate(
+        &spec.road,
+        c * t0 - wb - 1.0,
+        bridge.span() + c * period + 1.0,
+    );
+    let na = vehicle.axles.len();
+    let axle_at = |t: f64| -> [AxleInput; MAX_AXLES] {
+        let mut out = [AxleInput::default(); MAX_AXLES];
+        for (i, a) in vehicle.axles.iter().enumerate() {
+            let x = c * t - a.offset;
+            let (r, slope) = road.eval(x);
+            out[i] = AxleInput {
+                x,
+                r,
+                rdot: c * slope,
+            };
+        }
+        out
+    };
+    let start = axle_at(t0);
+    let road0: Vec<f64> = start[..na].iter().map(|a| a.r).collect();
+    let v0 = static_state_on_road(vehicle, &road0);
+    let total_steps = (n_pre + n_out - 1) * m;
+    match kind {
+        SolverKind::Modal => {
+            let solver = ModalSolver::new(bridge, vehicle, dt, v0, &start);
+            Ok(drive(
+                solver,
+                bridge,
+                vehicle,
+                spec,
+                dt,
+                t0,
+                m,
+                n_pre,
+                n_out,
+                total_steps,
+                &axle_at,
+            ))
+        }
+        SolverKind::Dense => {
+            let solver = DenseSolver::new(bridge, vehicle, dt, v0, &start);
+            Ok(drive(
+                solver,
+                bridge,
+                vehicle,
+                spec,
+                dt,
+                t0,
+                m,
+                n_pre,
+                n_out,
+                total_steps,
+                &axle_at,
+            ))
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn drive<S: CoupledSolver>(
+    mut solver: S,
+    bridge: &BridgeModel,
+    vehicle: &Vehicle,
+    spec: &CrossingSpec,
+    dt: f64,
+    t0: f64,
+    m: usize,
+    n_pre: usize,
+    n_out: usize,
+    total_steps: usize,
+    axle_at: &dyn Fn(f64) -> [AxleInput; MAX_AXLES],
+) -> Crossing {
+    let na = vehicle.axles.len();
+    let mid = bridge.span() / 2.0;
+    let mut out = Crossing {
+        fs: spec.fs,
+        dt,
+        t: Vec::with_capacity(n_out),
+        x_front: Vec::with_capacity(n_out),
+        mid_disp: Vec::with_capacity(n_out),
+        mid_acc: Vec::with_capacity(n_out),
+        axle_acc: vec![Vec::with_capacity(n_out); na],
+        contact_force: vec![Vec::with_capacity(n_out); na],
+        min_wheel_load: vec![f64::INFINITY; na],
+        liftoff: Vec::new(),
+    };
+    let mut first_lift: [Option<f64>; MAX_AXLES] = [None; MAX_AXLES];
+    let record = |out: &mut Crossing, solver: &S, t: f64| {
+        let o = solver.observe();
+        let (d, a) = solver.bridge_response(mid);
+        out.t.push(t);
+        out.x_front.push(spec.speed * t);
+        out.mid_disp.push(d);
+        out.mid_acc.push(a);
+        for (i, ax) in vehicle.axles.iter().enumerate() {
+            let acc: f64 = (0..vehicle.n_dof).map(|k| ax.e[k] * o.vdd[k]).sum();
+            out.axle_acc[i].push(acc);
+            out.contact_force[i].push(o.suspension_force[i] - ax.static_load);
+        }
+    };
+    if n_pre == 0 {
+        record(&mut out, &solver, 0.0);
+    }
+    for step in 1..=total_steps {
+        let t = t0 + step as f64 * dt;
+        let input = StepInput {
+            next: axle_at(t),
+            tau: axle_at(t - dt + THETA * dt),
+        };
+        solver.step(&input);
+        let o = solver.observe();
+        for (i, ax) in vehicle.axles.iter().enumerate() {
+            let load = ax.static_load - o.suspension_force[i];
+            if load < out.min_wheel_load[i] {
+                out.min_wheel_load[i] = load;
+            }
+            if load < 0.0 && first_lift[i].is_none() {
+                first_lift[i] = Some(t);
+            }
+        }
+        if step.is_multiple_of(m) {
+            let k = step / m;
+            if k >= n_pre {
+                let tk = (k - n_pre) as f64 / spec.fs;
+                record(&mut out, &solver, tk);
+            }
+        }
+    }
+    for (i, fl) in first_lift.iter().enumerate().take(na) {
+        if let Some(time) = fl {
+            out.liftoff.push(LiftOff {
+                axle: i,
+                time: *time,
+                min_load: out.min_wheel_load[i],
+            });
+        }
+    }
+    out
+}
+
+/// A vehicle parked with its front axle at `x_front` (m): the loads are
+/// applied at t = 0 to the bridge at rest and the coupled system is
+/// integrated for `duration` (s) with step `dt` (s). Returns the final
+/// midspan deflection (m) and vehicle observation; used for the static
+/// deflection oracle.
+pub fn parked(
+    bridge: &BridgeModel,
+    vehicle: &Vehicle,
+    x_front: f64,
+    duration: f64,
+    dt: f64,
+) -> Result<f64> {
+    positive("duration", duration, "s")?;
+    positive("dt", dt, "s")?;
+    let mut at = [AxleInput::default(); MAX_AXLES];
+    for (i, a) in vehicle.axles.iter().enumerate() {
+        at[i].x = x_front - a.offset;
+    }
+    let mut solver = ModalSolver::new(bridge, vehicle, dt, [0.0; super::vehicle::MAX_DOF], &at);
+    let steps = (duration / dt).ceil() as usize;
+    let input = StepInput { next: at, tau: at };
+    for _ in 0..steps {
+        solver.step(&input);
+    }
+    Ok(solver.bridge_response(bridge.span() / 2.0).0)
+}
