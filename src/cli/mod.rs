@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 use crate::error::Result;
 
 pub mod bench;
+pub mod bridge_args;
 pub mod cwt;
 pub mod devices;
 pub mod modes;

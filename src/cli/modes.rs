@@ -1,14 +1,50 @@
-//! `driveby modes` (being written).
+//! `driveby modes`: natural frequencies of a bridge model.
 
+use super::bridge_args::BridgeArgs;
 use crate::error::{Error, Result};
+use crate::physics::beam;
 
 /// Options of `driveby modes`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+#[command(allow_negative_numbers = true)]
+pub struct Args {
+    #[command(flatten)]
+    bridge: BridgeArgs,
+    /// How many frequencies to print.
+    #[arg(long, default_value_t = 6)]
+    count: usize,
+    /// Print a JSON object (`frequencies_hz`: ascending array, Hz).
+    #[arg(long)]
+    json: bool,
+}
 
 /// Runs `driveby modes`.
-pub fn run(_args: Args) -> Result<()> {
-    Err(Error::Unsupported(
-        "driveby modes is not available in this build yet".into(),
-    ))
+pub fn run(args: Args) -> Result<()> {
+    let spec = args.bridge.to_spec()?;
+    if args.count == 0 {
+        return Err(Error::invalid("--count", 0, "must be >= 1"));
+    }
+    let f = beam::natural_frequencies(&spec);
+    let f = &f[..args.count.min(f.len())];
+    let analytic: Vec<f64> = (1..=f.len()).map(|n| spec.analytic_frequency(n)).collect();
+    if args.json {
+        let v = serde_json::json!({
+            "bridge": args.bridge.bridge,
+            "span_m": spec.span,
+            "ej_nm2": spec.ej,
+            "mu_kg_per_m": spec.mu,
+            "elements": spec.elements,
+            "damage": spec.damage.map(|d| serde_json::json!({"position_m": d.position, "severity": d.severity,
+                "element": spec.element_at(d.position)})),
+            "frequencies_hz": f,
+            "analytic_uniform_hz": analytic,
+        });
+        println!("{v}");
+    } else {
+        println!("mode  frequency_hz  analytic_uniform_hz");
+        for (i, (fe, fa)) in f.iter().zip(&analytic).enumerate() {
+            println!("{:>4}  {:>12.6}  {:>19.6}", i + 1, fe, fa);
+        }
+    }
+    Ok(())
 }

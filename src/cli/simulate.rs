@@ -1,14 +1,157 @@
-//! `driveby simulate` (being written).
+//! `driveby simulate`: one crossing, its responses written as CSV.
 
+use std::io::Write;
+use std::path::PathBuf;
+
+use super::bridge_args::BridgeArgs;
 use crate::error::{Error, Result};
+use crate::physics::bridge::BridgeModel;
+use crate::physics::crossing::{self, Crossing, CrossingSpec};
+use crate::physics::road::{RoadClass, RoadSpec};
+use crate::physics::vehicle::{VehicleKind, VehicleSpec};
 
 /// Options of `driveby simulate`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+#[command(allow_negative_numbers = true)]
+pub struct Args {
+    #[command(flatten)]
+    bridge: BridgeArgs,
+    /// Vehicle: moving-force, sprung-mass, halfcar, lab-v1, lab-v2, lab-v3.
+    #[arg(long, default_value = "halfcar")]
+    vehicle: String,
+    /// Moving force P (N), moving-force only.
+    #[arg(long)]
+    force: Option<f64>,
+    /// Mass (kg): sprung mass, or a lab vehicle's total mass.
+    #[arg(long)]
+    mass: Option<f64>,
+    /// Pitch inertia (kg m²).
+    #[arg(long)]
+    inertia: Option<f64>,
+    /// Suspension stiffness of every axle (N/m); 1.42e8 gives the paper's 20 Hz half-car.
+    #[arg(long)]
+    stiffness: Option<f64>,
+    /// Suspension damping of every axle (N s/m).
+    #[arg(long = "suspension-damping")]
+    suspension_damping: Option<f64>,
+    /// Half-car axle distance to the centre of gravity, both axles (m).
+    #[arg(long = "axle-distance")]
+    axle_distance: Option<f64>,
+    /// Vehicle speed (m/s).
+    #[arg(long, default_value_t = 2.0)]
+    speed: f64,
+    /// Road: smooth, or ISO 8608 class A..H.
+    #[arg(long, default_value = "smooth")]
+    road: String,
+    /// Seed of the road profile.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Approach before the bridge (m); default 0 on smooth roads, max(10 m, 6 s × speed) on rough ones.
+    #[arg(long)]
+    approach: Option<f64>,
+    /// Largest integration step (s); the step used divides 1/fs.
+    #[arg(long, default_value_t = crossing::DEFAULT_DT)]
+    dt: f64,
+    /// Output sampling rate (Hz).
+    #[arg(long, default_value_t = crossing::DEFAULT_FS)]
+    fs: f64,
+    /// Output CSV file (default: standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// Parses `smooth` or an ISO class.
+pub fn parse_road(s: &str, field: &str) -> Result<Option<RoadClass>> {
+    if s.eq_ignore_ascii_case("smooth") {
+        Ok(None)
+    } else {
+        RoadClass::parse(s, field).map(Some)
+    }
+}
 
 /// Runs `driveby simulate`.
-pub fn run(_args: Args) -> Result<()> {
-    Err(Error::Unsupported(
-        "driveby simulate is not available in this build yet".into(),
-    ))
+pub fn run(args: Args) -> Result<()> {
+    let spec = args.bridge.to_spec()?;
+    let vehicle = VehicleSpec {
+        kind: Some(VehicleKind::parse(&args.vehicle, "--vehicle")?),
+        force: args.force,
+        mass: args.mass,
+        inertia: args.inertia,
+        stiffness: args.stiffness,
+        damping: args.suspension_damping,
+        axle_distance: args.axle_distance,
+    }
+    .build("--")?;
+    let cs = CrossingSpec {
+        speed: args.speed,
+        dt: args.dt,
+        fs: args.fs,
+        approach: args.approach,
+        road: RoadSpec {
+            class: parse_road(&args.road, "--road")?,
+            seed: args.seed,
+            ..Default::default()
+        },
+    };
+    cs.validate("--")?;
+    let bridge = BridgeModel::new(&spec);
+    let out = crossing::simulate(&bridge, &vehicle, &cs)?;
+    for l in &out.liftoff {
+        eprintln!(
+            "driveby: warning: wheel lift-off on axle {} at t = {:.4} s (minimum wheel load {:.1} N): \
+             the linear contact model no longer holds",
+            l.axle + 1,
+            l.time,
+            l.min_load
+        );
+    }
+    match &args.out {
+        Some(path) => crate::io::write_atomic(path, |w| write_csv(w, &out))?,
+        None => {
+            let stdout = std::io::stdout();
+            let mut lock = stdout.lock();
+            if let Err(e) = write_csv(&mut lock, &out) {
+                if e.kind() != std::io::ErrorKind::BrokenPipe {
+                    return Err(Error::io("<stdout>", e));
+                }
+            }
+        }
+    }
+    eprintln!(
+        "driveby: {} samples at {} Hz, step {:.3e} s, {} axle(s), f1 = {:.3} Hz",
+        out.t.len(),
+        out.fs,
+        out.dt,
+        out.axle_acc.len(),
+        bridge.frequencies_hz()[0]
+    );
+    Ok(())
+}
+
+/// Writes a crossing as CSV: `t,x_front,mid_disp,mid_acc,axle1_acc[,axle2_acc],axle1_force[,axle2_force]`.
+pub fn write_csv(w: &mut dyn Write, c: &Crossing) -> std::io::Result<()> {
+    let na = c.axle_acc.len();
+    let mut header = String::from("t,x_front,mid_disp,mid_acc");
+    for i in 1..=na {
+        header += &format!(",axle{i}_acc");
+    }
+    for i in 1..=na {
+        header += &format!(",axle{i}_force");
+    }
+    writeln!(w, "{header}")?;
+    for k in 0..c.t.len() {
+        write!(
+            w,
+            "{},{},{:e},{:e}",
+            c.t[k], c.x_front[k], c.mid_disp[k], c.mid_acc[k]
+        )?;
+        for a in &c.axle_acc {
+            write!(w, ",{:e}", a[k])?;
+        }
+        for f in &c.contact_force {
+            write!(w, ",{:e}", f[k])?;
+        }
+        writeln!(w)?;
+    }
+    Ok(())
 }

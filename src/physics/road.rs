@@ -209,7 +209,7 @@ impl RoadProfile {
         }
         let s = ((x - self.x0) / self.dx).max(0.0);
         let m = (s as usize).min(self.r.len() - 2);
-        let t = s - m as f64;
+        let t = (s - m as f64).min(1.0);
         let (t2, t3) = (t * t, t * t * t);
         let (r0, r1) = (self.r[m], self.r[m + 1]);
         let (d0, d1) = (self.dr[m] * self.dx, self.dr[m + 1] * self.dx);
