@@ -1,1 +1,63 @@
-fn main() {}
+//! VBI crossing throughput (issue 2): the reference crossing — 15 m preset,
+//! paper half-car, 2 m/s, class A road, 30 elements, 1 ms step, 100 Hz output —
+//! on one thread, across both cores with rayon, and with the dense
+//! refactorise-every-step baseline for the ratio.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use rayon::prelude::*;
+
+use driveby::physics::beam::{BeamSpec, Preset};
+use driveby::physics::bridge::BridgeModel;
+use driveby::physics::crossing::{simulate, simulate_with, CrossingSpec, SolverKind};
+use driveby::physics::road::{RoadClass, RoadSpec};
+use driveby::physics::vehicle::VehicleSpec;
+
+fn reference(seed: u64) -> CrossingSpec {
+    CrossingSpec {
+        speed: 2.0,
+        dt: 1e-3,
+        fs: 100.0,
+        approach: None,
+        road: RoadSpec {
+            class: Some(RoadClass::A),
+            seed,
+            ..Default::default()
+        },
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let mut spec = BeamSpec::preset(Preset::Span15).unwrap();
+    spec.elements = 30;
+    let bridge = BridgeModel::new(&spec);
+    let veh = VehicleSpec::default().build("").unwrap();
+
+    let mut g = c.benchmark_group("vbi");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("crossing_modal_1thread", |b| {
+        let mut seed = 0;
+        b.iter(|| {
+            seed += 1;
+            simulate(&bridge, &veh, &reference(seed)).unwrap()
+        })
+    });
+    let batch = 64u64;
+    g.throughput(Throughput::Elements(batch));
+    g.bench_function("crossings_modal_rayon_x64", |b| {
+        b.iter(|| {
+            (0..batch)
+                .into_par_iter()
+                .map(|s| simulate(&bridge, &veh, &reference(s)).unwrap().axle_acc[0].len())
+                .sum::<usize>()
+        })
+    });
+    g.throughput(Throughput::Elements(1));
+    g.sample_size(10);
+    g.bench_function("crossing_dense_baseline_1thread", |b| {
+        b.iter(|| simulate_with(&bridge, &veh, &reference(1), SolverKind::Dense).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -20,10 +20,13 @@ pub struct BridgeModel {
     pub modal_damping: Vec<f64>,
     /// Rayleigh α (1/s) and β (s), from the healthy beam's first two modes.
     pub rayleigh: (f64, f64),
-    /// Mode shapes by full DOF, row-major `[full_dof][mode]`; support rows are zero.
+    /// Mode shapes by full DOF, row-major `[full_dof][stride]`; support rows
+    /// and the padding beyond `n_modes` are zero.
     phi_rows: Vec<f64>,
     /// Number of modes (= free DOFs).
     n_modes: usize,
+    /// Row stride: `n_modes` rounded up to a multiple of 4 for SIMD.
+    stride: usize,
     /// The assembled (damaged) matrices, kept for the dense reference solver.
     pub assembled: AssembledBeam,
 }
@@ -47,11 +50,12 @@ impl BridgeModel {
             .map(|w| rayleigh.0 + rayleigh.1 * w * w)
             .collect();
         let nfull = assembled.free_index.len();
-        let mut phi_rows = vec![0.0; nfull * n_modes];
+        let stride = n_modes.div_ceil(4) * 4;
+        let mut phi_rows = vec![0.0; nfull * stride];
         for (d, fi) in assembled.free_index.iter().enumerate() {
             if let Some(f) = fi {
                 for j in 0..n_modes {
-                    phi_rows[d * n_modes + j] = phi[(*f, j)];
+                    phi_rows[d * stride + j] = phi[(*f, j)];
                 }
             }
         }
@@ -62,6 +66,7 @@ impl BridgeModel {
             rayleigh,
             phi_rows,
             n_modes,
+            stride,
             assembled,
         }
     }
@@ -69,6 +74,23 @@ impl BridgeModel {
     /// Number of modes (free DOFs).
     pub fn n_modes(&self) -> usize {
         self.n_modes
+    }
+
+    /// Length of padded modal vectors (multiple of 4, ≥ [`Self::n_modes`]); entries past `n_modes` are zero.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Shape-function values at `x` and the four Φ rows (each [`Self::stride`]
+    /// long, concatenated) of the element under it; `None` off the bridge.
+    #[inline(always)]
+    pub fn shape_rows(&self, x: f64) -> Option<([f64; 4], &[f64])> {
+        if !(0.0..=self.spec.span).contains(&x) {
+            return None;
+        }
+        let (e, nv) = self.locate(x);
+        let s = self.stride;
+        Some((nv, &self.phi_rows[2 * e * s..(2 * e + 4) * s]))
     }
 
     /// Span (m).
@@ -86,43 +108,48 @@ impl BridgeModel {
         (e, beam::shape_functions(xi, l))
     }
 
-    /// Writes the modal shape vector u = Φᵀ N(x) into `out` and returns true,
-    /// or zeroes `out` and returns false when `x` is off the bridge.
-    #[inline]
+    /// Writes the modal shape vector u = Φᵀ N(x) into `out[..stride]` and
+    /// returns true, or zeroes it and returns false when `x` is off the bridge.
+    #[inline(always)]
     pub fn modal_shape(&self, x: f64, out: &mut [f64]) -> bool {
-        let n = self.n_modes;
-        let out = &mut out[..n];
-        if !(0.0..=self.spec.span).contains(&x) {
-            out.fill(0.0);
-            return false;
+        let s = self.stride;
+        let out = &mut out[..s];
+        match self.shape_rows(x) {
+            None => {
+                out.fill(0.0);
+                false
+            }
+            Some((nv, rows)) => {
+                let (r0, rest) = rows.split_at(s);
+                let (r1, rest) = rest.split_at(s);
+                let (r2, r3) = rest.split_at(s);
+                for j in 0..s {
+                    out[j] = nv[0] * r0[j] + nv[1] * r1[j] + nv[2] * r2[j] + nv[3] * r3[j];
+                }
+                true
+            }
         }
-        let (e, nv) = self.locate(x);
-        let base = 2 * e * n;
-        let rows = &self.phi_rows[base..base + 4 * n];
-        let (r0, rest) = rows.split_at(n);
-        let (r1, rest) = rest.split_at(n);
-        let (r2, r3) = rest.split_at(n);
-        for j in 0..n {
-            out[j] = nv[0] * r0[j] + nv[1] * r1[j] + nv[2] * r2[j] + nv[3] * r3[j];
-        }
-        true
     }
 
-    /// `N(x)ᵀ Φ y` for a modal vector `y`: the physical deflection (or
-    /// acceleration) at `x` (m) of modal coordinates `y`; 0 off the bridge.
+    /// `N(x)ᵀ Φ y` for a modal vector `y` (length ≥ n_modes): the physical
+    /// deflection (or acceleration) at `x` (m) of modal coordinates `y`; 0 off the bridge.
     #[inline]
     pub fn modal_dot(&self, x: f64, y: &[f64]) -> f64 {
-        if !(0.0..=self.spec.span).contains(&x) {
-            return 0.0;
-        }
         let n = self.n_modes;
-        let (e, nv) = self.locate(x);
-        let mut s = 0.0;
-        for (k, nk) in nv.iter().enumerate() {
-            let row = &self.phi_rows[(2 * e + k) * n..(2 * e + k + 1) * n];
-            s += nk * row.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        let s = self.stride;
+        match self.shape_rows(x) {
+            None => 0.0,
+            Some((nv, rows)) => (0..4)
+                .map(|k| {
+                    nv[k]
+                        * rows[k * s..k * s + n]
+                            .iter()
+                            .zip(y)
+                            .map(|(a, b)| a * b)
+                            .sum::<f64>()
+                })
+                .sum(),
         }
-        s
     }
 
     /// Full-DOF location vector N(x) on the free DOFs (dense), for the reference solver.

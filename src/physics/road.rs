@@ -166,8 +166,11 @@ impl RoadProfile {
         let k_min = (spec.n_min / dn).round().max(1.0) as usize;
         let k_max = ((spec.n_max / dn).round() as usize).min(npts / 2 - 1);
         let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
-        let mut planner = RealFftPlanner::<f64>::new();
-        let c2r = planner.plan_fft_inverse(npts);
+        thread_local! {
+            // Plans are cached per size, so a study's crossings plan once per thread.
+            static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> = std::cell::RefCell::new(RealFftPlanner::new());
+        }
+        let c2r = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(npts));
         let mut spec_r = c2r.make_input_vec();
         let mut spec_d = c2r.make_input_vec();
         let g0 = class.gd_n0();

@@ -118,27 +118,19 @@ pub trait CoupledSolver {
 }
 
 /// Solves the small dense system `a x = b` (n ≤ 6) in place by Gaussian
-/// elimination with partial pivoting.
-#[inline]
+/// elimination without pivoting: the coupled Wilson matrix in (v, ρ) has the
+/// vehicle's `K + a0 M + a1 C` and `I + G S` (G, S ≥ 0) on its diagonal
+/// blocks, with positive Schur complements, so no pivot vanishes.
+#[inline(always)]
 fn solve_small<const N: usize>(a: &mut [[f64; N]; N], b: &mut [f64; N], n: usize) {
     for col in 0..n {
-        let mut p = col;
+        let inv = 1.0 / a[col][col];
         for r in col + 1..n {
-            if a[r][col].abs() > a[p][col].abs() {
-                p = r;
+            let f = a[r][col] * inv;
+            for c in col + 1..n {
+                a[r][c] -= f * a[col][c];
             }
-        }
-        a.swap(col, p);
-        b.swap(col, p);
-        let d = a[col][col];
-        for r in col + 1..n {
-            let f = a[r][col] / d;
-            if f != 0.0 {
-                for c in col..n {
-                    a[r][c] -= f * a[col][c];
-                }
-                b[r] -= f * b[col];
-            }
+            b[r] -= f * b[col];
         }
     }
     for r in (0..n).rev() {
@@ -222,29 +214,48 @@ pub fn initial_acceleration(
     out
 }
 
+/// SIMD width the hot loops are written for (f64 lanes); mode vectors are padded to it.
+const LANES: usize = 4;
+
 /// The fast modal solver (see the module documentation).
 pub struct ModalSolver<'a> {
     bridge: &'a BridgeModel,
     veh: &'a Vehicle,
     co: Coefs,
-    n: usize,
-    /// 1 / (ω_j² + a0 + a1 (α + βω_j²)).
+    /// Mode count padded to a multiple of [`LANES`]; padding modes stay zero.
+    np: usize,
+    /// 1 / (ω_j² + a0 + a1 (α + βω_j²)); 0 on padding.
     d_inv: Vec<f64>,
+    /// Modal damping α + βω_j²; 0 on padding.
+    cq: Vec<f64>,
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
-    /// Modal shapes at t (per axle, n each), then at t + Δt, then at t + τ.
+    /// Modal shapes (np each, [`MAX_AXLES`] slots) at t, t + Δt and t + τ; absent axles stay zero.
     u_cur: Vec<f64>,
     u_next: Vec<f64>,
     u_tau: Vec<f64>,
-    on_cur: [bool; MAX_AXLES],
+    /// Whether each slot of `u_cur`/`u_next`/`u_tau` is known to be all zeros (skips refilling).
+    zero_cur: [bool; MAX_AXLES],
+    zero_next: [bool; MAX_AXLES],
+    zero_tau: [bool; MAX_AXLES],
     base: Vec<f64>,
     vs: VehicleState,
     /// Total downward force on the bridge at t per axle, P_i + k_i r_i + c_i ṙ_i (N).
     bridge_force: [f64; MAX_AXLES],
     /// True once an axle has been on the bridge (before that the bridge is at rest).
     bridge_active: bool,
+    /// Bridge deflection and velocity under each axle at the current time (m, m/s).
+    w_axle: [(f64, f64); MAX_AXLES],
     obs: Observation,
+    /// Use the AVX2 build of the step (chosen once, at construction).
+    #[cfg(target_arch = "x86_64")]
+    avx2: bool,
+}
+
+#[inline(always)]
+fn hsum(a: [f64; LANES]) -> f64 {
+    (a[0] + a[1]) + (a[2] + a[3])
 }
 
 impl<'a> ModalSolver<'a> {
@@ -259,12 +270,14 @@ impl<'a> ModalSolver<'a> {
     ) -> Self {
         let co = Coefs::new(dt);
         let n = bridge.n_modes();
-        let d_inv = bridge
-            .omega
-            .iter()
-            .zip(&bridge.modal_damping)
-            .map(|(w, c)| 1.0 / (w * w + co.a0 + co.a1 * c))
-            .collect();
+        let np = bridge.stride();
+        let mut d_inv = vec![0.0; np];
+        let mut cq = vec![0.0; np];
+        for j in 0..n {
+            let w = bridge.omega[j];
+            cq[j] = bridge.modal_damping[j];
+            d_inv[j] = 1.0 / (w * w + co.a0 + co.a1 * cq[j]);
+        }
         let na = veh.axles.len();
         let vdd0 = initial_acceleration(veh, &v0, &start[..na]);
         let vs = VehicleState::new(veh, &co, v0, [0.0; MAX_DOF], vdd0);
@@ -272,76 +285,79 @@ impl<'a> ModalSolver<'a> {
             bridge,
             veh,
             co,
-            n,
+            np,
             d_inv,
-            q: vec![0.0; n],
-            qd: vec![0.0; n],
-            qdd: vec![0.0; n],
-            u_cur: vec![0.0; MAX_AXLES * n],
-            u_next: vec![0.0; MAX_AXLES * n],
-            u_tau: vec![0.0; MAX_AXLES * n],
-            on_cur: [false; MAX_AXLES],
-            base: vec![0.0; n],
+            cq,
+            q: vec![0.0; np],
+            qd: vec![0.0; np],
+            qdd: vec![0.0; np],
+            u_cur: vec![0.0; MAX_AXLES * np],
+            u_next: vec![0.0; MAX_AXLES * np],
+            u_tau: vec![0.0; MAX_AXLES * np],
+            zero_cur: [false; MAX_AXLES],
+            zero_next: [false; MAX_AXLES],
+            zero_tau: [false; MAX_AXLES],
+            base: vec![0.0; np],
             vs,
             bridge_force: [0.0; MAX_AXLES],
             bridge_active: false,
+            w_axle: [(0.0, 0.0); MAX_AXLES],
             obs: Observation::default(),
+            #[cfg(target_arch = "x86_64")]
+            avx2: std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"),
         };
         for (i, a) in veh.axles.iter().enumerate() {
             let inp = start[i];
-            s.on_cur[i] = bridge.modal_shape(inp.x, &mut s.u_cur[i * n..(i + 1) * n]);
+            s.bridge_active |= bridge.modal_shape(inp.x, &mut s.u_cur[i * np..(i + 1) * np]);
             s.vs.road_force[i] = a.k * inp.r + a.c * inp.rdot;
             s.bridge_force[i] = a.static_load + s.vs.road_force[i];
-            s.bridge_active |= s.on_cur[i];
         }
         s.refresh_observation(start);
         s
     }
 
     fn refresh_observation(&mut self, axles: &[AxleInput; MAX_AXLES]) {
-        let n = self.n;
         self.obs.v = self.vs.v;
         self.obs.vd = self.vs.vd;
         self.obs.vdd = self.vs.vdd;
         for (i, a) in self.veh.axles.iter().enumerate() {
-            let (mut wq, mut wqd) = (0.0, 0.0);
-            if self.on_cur[i] {
-                let u = &self.u_cur[i * n..(i + 1) * n];
-                for j in 0..n {
-                    wq += u[j] * self.q[j];
-                    wqd += u[j] * self.qd[j];
-                }
-            }
+            let (wq, wqd) = self.w_axle[i];
             let ev: f64 = (0..self.vs.nv).map(|k| a.e[k] * self.vs.v[k]).sum();
             let evd: f64 = (0..self.vs.nv).map(|k| a.e[k] * self.vs.vd[k]).sum();
             self.obs.suspension_force[i] =
                 a.k * (ev - wq - axles[i].r) + a.c * (evd - wqd - axles[i].rdot);
         }
     }
-}
 
-impl CoupledSolver for ModalSolver<'_> {
-    fn step(&mut self, input: &StepInput) {
+    /// One Wilson-θ step; `inline(always)` so each CPU-feature build below gets its own copy.
+    #[inline(always)]
+    fn step_impl<const USE_AVX: bool>(&mut self, input: &StepInput) {
         let co = self.co;
-        let n = self.n;
+        let np = self.np;
         let (nv, na) = (self.vs.nv, self.vs.na);
         let theta = co.theta;
         // Axle shapes and loads at t+Δt and t+τ.
-        let mut on_tau = [false; MAX_AXLES];
-        let mut on_next = [false; MAX_AXLES];
+        let mut any_on = false;
         let mut road_next = [0.0; MAX_AXLES];
         let mut bforce_next = [0.0; MAX_AXLES];
         for (i, a) in self.veh.axles.iter().enumerate() {
-            on_next[i] = self
-                .bridge
-                .modal_shape(input.next[i].x, &mut self.u_next[i * n..(i + 1) * n]);
-            on_tau[i] = self
-                .bridge
-                .modal_shape(input.tau[i].x, &mut self.u_tau[i * n..(i + 1) * n]);
+            let slot = i * np..(i + 1) * np;
+            any_on |= shape::<USE_AVX>(
+                self.bridge,
+                input.next[i].x,
+                &mut self.u_next[slot.clone()],
+                &mut self.zero_next[i],
+            );
+            any_on |= shape::<USE_AVX>(
+                self.bridge,
+                input.tau[i].x,
+                &mut self.u_tau[slot],
+                &mut self.zero_tau[i],
+            );
             road_next[i] = a.k * input.next[i].r + a.c * input.next[i].rdot;
             bforce_next[i] = a.static_load + road_next[i];
         }
-        let active = self.bridge_active || on_tau.iter().chain(&on_next).any(|&b| b);
+        let active = self.bridge_active || any_on;
         self.bridge_active = active;
 
         // w = a1 u + 2u̇ + a3 ü and g = a0 u + a2 u̇ + 2ü for the vehicle.
@@ -354,67 +370,38 @@ impl CoupledSolver for ModalSolver<'_> {
         }
 
         // One fused pass over the modes: base_q, and the dot products
-        // u_i·w_q, u_i·D⁻¹ base, G_ij = u_i·D⁻¹u_j.
+        // u_i·w_q, u_i·D⁻¹ base, G_ij = u_i·D⁻¹u_j (absent axles are zero vectors).
         let mut uw = [0.0; MAX_AXLES];
         let mut ub = [0.0; MAX_AXLES];
         let mut g = [[0.0; MAX_AXLES]; MAX_AXLES];
         if active {
-            let fc: [f64; MAX_AXLES] =
-                std::array::from_fn(|i| -(1.0 - theta) * self.bridge_force[i]);
-            let fnx: [f64; MAX_AXLES] = std::array::from_fn(|i| -theta * bforce_next[i]);
-            let (q, qd, qdd) = (&self.q, &self.qd, &self.qdd);
-            let cq = &self.bridge.modal_damping;
-            let dinv = &self.d_inv;
-            let base = &mut self.base;
-            let uc = &self.u_cur;
-            let un = &self.u_next;
-            let ut = &self.u_tau;
-            if na == 2 {
-                let (uc0, uc1) = uc.split_at(n);
-                let (un0, un1) = un.split_at(n);
-                let (ut0, ut1) = ut.split_at(n);
-                for j in 0..n {
-                    let w = co.a1 * q[j] + 2.0 * qd[j] + co.a3 * qdd[j];
-                    let gq = co.a0 * q[j] + co.a2 * qd[j] + 2.0 * qdd[j];
-                    let b = gq
-                        + cq[j] * w
-                        + fc[0] * uc0[j]
-                        + fc[1] * uc1[j]
-                        + fnx[0] * un0[j]
-                        + fnx[1] * un1[j];
-                    base[j] = b;
-                    let (t0, t1) = (ut0[j], ut1[j]);
-                    uw[0] += t0 * w;
-                    uw[1] += t1 * w;
-                    let db = dinv[j] * b;
-                    ub[0] += t0 * db;
-                    ub[1] += t1 * db;
-                    let d0 = dinv[j] * t0;
-                    g[0][0] += t0 * d0;
-                    g[0][1] += t1 * d0;
-                    g[1][1] += t1 * dinv[j] * t1;
-                }
-                g[1][0] = g[0][1];
+            let fc0 = -(1.0 - theta) * self.bridge_force[0];
+            let fc1 = -(1.0 - theta) * self.bridge_force[1];
+            let fn0 = -theta * bforce_next[0];
+            let fn1 = -theta * bforce_next[1];
+            let (uc0, uc1) = self.u_cur.split_at(np);
+            let (un0, un1) = self.u_next.split_at(np);
+            let (ut0, ut1) = self.u_tau.split_at(np);
+            let r = RhsPass {
+                q: &self.q[..np],
+                qd: &self.qd[..np],
+                qdd: &self.qdd[..np],
+                cq: &self.cq[..np],
+                dinv: &self.d_inv[..np],
+                uc: [&uc0[..np], &uc1[..np]],
+                un: [&un0[..np], &un1[..np]],
+                ut: [&ut0[..np], &ut1[..np]],
+                fc: [fc0, fc1],
+                fnx: [fn0, fn1],
+            };
+            let sums = if USE_AVX {
+                rhs_pass_avx(&co, &r, &mut self.base[..np])
             } else {
-                for j in 0..n {
-                    let w = co.a1 * q[j] + 2.0 * qd[j] + co.a3 * qdd[j];
-                    let gq = co.a0 * q[j] + co.a2 * qd[j] + 2.0 * qdd[j];
-                    let mut b = gq + cq[j] * w;
-                    for i in 0..na {
-                        b += fc[i] * uc[i * n + j] + fnx[i] * un[i * n + j];
-                    }
-                    base[j] = b;
-                    let db = dinv[j] * b;
-                    for i in 0..na {
-                        let ti = ut[i * n + j];
-                        uw[i] += ti * w;
-                        ub[i] += ti * db;
-                        for k in 0..na {
-                            g[i][k] += ti * dinv[j] * ut[k * n + j];
-                        }
-                    }
-                }
-            }
+                rhs_pass(&co, &r, &mut self.base[..np])
+            };
+            uw = [sums[0], sums[1]];
+            ub = [sums[2], sums[3]];
+            g = [[sums[4], sums[5]], [sums[5], sums[6]]];
         }
 
         // δ_i = e_i w_v − u_i·w_q ; R̂_v ; the small system in (v_τ, ρ).
@@ -467,7 +454,8 @@ impl CoupledSolver for ModalSolver<'_> {
         }
         vs.road_force[..na].copy_from_slice(&road_next[..na]);
 
-        // Bridge update: q_τ = D⁻¹(base + Σ (s_i ρ_i − c_i δ_i) u_i), then Wilson.
+        // Bridge update: q_τ = D⁻¹(base + Σ (s_i ρ_i − c_i δ_i) u_i), then
+        // Wilson, fused with the deflection and velocity under each axle at t+Δt.
         if active {
             let coef: [f64; MAX_AXLES] = std::array::from_fn(|i| {
                 if i < na {
@@ -476,28 +464,306 @@ impl CoupledSolver for ModalSolver<'_> {
                     0.0
                 }
             });
-            let (q, qd, qdd) = (&mut self.q, &mut self.qd, &mut self.qdd);
-            let ut = &self.u_tau;
-            let base = &self.base;
-            let dinv = &self.d_inv;
-            for j in 0..n {
-                let mut b = base[j];
-                for (i, c) in coef.iter().enumerate().take(na) {
-                    b += c * ut[i * n + j];
-                }
-                let qt = dinv[j] * b;
-                let acc = co.a4 * (qt - q[j]) + co.a5 * qd[j] + co.a6 * qdd[j];
-                let vel = qd[j] + co.a7 * (acc + qdd[j]);
-                let dis = q[j] + co.dt * qd[j] + co.a8 * (acc + 2.0 * qdd[j]);
-                qdd[j] = acc;
-                qd[j] = vel;
-                q[j] = dis;
-            }
+            let (ut0, ut1) = self.u_tau.split_at(np);
+            let (un0, un1) = self.u_next.split_at(np);
+            let u = UpdatePass {
+                ut: [&ut0[..np], &ut1[..np]],
+                un: [&un0[..np], &un1[..np]],
+                base: &self.base[..np],
+                dinv: &self.d_inv[..np],
+                coef,
+            };
+            let (q, qd, qdd) = (&mut self.q[..np], &mut self.qd[..np], &mut self.qdd[..np]);
+            let w = if USE_AVX {
+                update_pass_avx(&co, &u, q, qd, qdd)
+            } else {
+                update_pass(&co, &u, q, qd, qdd)
+            };
+            self.w_axle = [(w[0], w[2]), (w[1], w[3])];
         }
         std::mem::swap(&mut self.u_cur, &mut self.u_next);
-        self.on_cur = on_next;
+        std::mem::swap(&mut self.zero_cur, &mut self.zero_next);
         self.bridge_force = bforce_next;
         self.refresh_observation(&input.next);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn step_avx2(&mut self, input: &StepInput) {
+        self.step_impl::<true>(input)
+    }
+}
+
+/// Modal shape of an axle at `x` into `out` (see [`BridgeModel::modal_shape`]);
+/// `zero` tracks whether `out` already holds zeros, so an axle off the bridge costs nothing.
+///
+/// The hot kernels below come in a scalar and an AVX2+FMA form that perform
+/// the same IEEE operations in the same order, fused multiply-adds included
+/// (`f64::mul_add` in the scalar form), so both give bit-identical results.
+#[inline(always)]
+fn shape<const USE_AVX: bool>(
+    bridge: &BridgeModel,
+    x: f64,
+    out: &mut [f64],
+    zero: &mut bool,
+) -> bool {
+    match bridge.shape_rows(x) {
+        None => {
+            if !*zero {
+                out.fill(0.0);
+                *zero = true;
+            }
+            false
+        }
+        Some((nv, rows)) => {
+            *zero = false;
+            let np = out.len();
+            assert!(rows.len() == 4 * np && np.is_multiple_of(LANES));
+            #[cfg(target_arch = "x86_64")]
+            if USE_AVX {
+                use std::arch::x86_64::*;
+                // SAFETY: AVX2 and FMA detected at run time (USE_AVX only from
+                // `step_avx2`); loads/stores stay within `rows` (4·np) and `out` (np).
+                unsafe {
+                    let k = _mm256_set1_pd;
+                    let (n0, n1, n2, n3) = (k(nv[0]), k(nv[1]), k(nv[2]), k(nv[3]));
+                    let p = rows.as_ptr();
+                    for c in (0..np / LANES).map(|k| k * LANES) {
+                        let mut v = _mm256_mul_pd(n0, _mm256_loadu_pd(p.add(c)));
+                        v = _mm256_fmadd_pd(n1, _mm256_loadu_pd(p.add(np + c)), v);
+                        v = _mm256_fmadd_pd(n2, _mm256_loadu_pd(p.add(2 * np + c)), v);
+                        v = _mm256_fmadd_pd(n3, _mm256_loadu_pd(p.add(3 * np + c)), v);
+                        _mm256_storeu_pd(out.as_mut_ptr().add(c), v);
+                    }
+                }
+                return true;
+            }
+            let (r0, rest) = rows.split_at(np);
+            let (r1, rest) = rest.split_at(np);
+            let (r2, r3) = rest.split_at(np);
+            for j in 0..np {
+                out[j] = nv[3].mul_add(
+                    r3[j],
+                    nv[2].mul_add(r2[j], nv[1].mul_add(r1[j], nv[0] * r0[j])),
+                );
+            }
+            true
+        }
+    }
+}
+
+/// Inputs of the first fused pass over the modes (all slices `np` long).
+struct RhsPass<'s> {
+    q: &'s [f64],
+    qd: &'s [f64],
+    qdd: &'s [f64],
+    cq: &'s [f64],
+    dinv: &'s [f64],
+    uc: [&'s [f64]; 2],
+    un: [&'s [f64]; 2],
+    ut: [&'s [f64]; 2],
+    fc: [f64; 2],
+    fnx: [f64; 2],
+}
+
+/// Writes `base` and returns `[u0·w, u1·w, u0·D⁻¹b, u1·D⁻¹b, G00, G01, G11]`.
+#[inline(always)]
+fn rhs_pass(co: &Coefs, r: &RhsPass, base: &mut [f64]) -> [f64; 7] {
+    let np = base.len();
+    let mut acc = [[0.0f64; LANES]; 7];
+    for c in (0..np / LANES).map(|k| k * LANES) {
+        for l in 0..LANES {
+            let j = c + l;
+            let (q, qd, qdd) = (r.q[j], r.qd[j], r.qdd[j]);
+            let w = co.a3.mul_add(qdd, 2.0f64.mul_add(qd, co.a1 * q));
+            let gq = 2.0f64.mul_add(qdd, co.a2.mul_add(qd, co.a0 * q));
+            let mut b = r.cq[j].mul_add(w, gq);
+            b = r.fc[0].mul_add(r.uc[0][j], b);
+            b = r.fc[1].mul_add(r.uc[1][j], b);
+            b = r.fnx[0].mul_add(r.un[0][j], b);
+            b = r.fnx[1].mul_add(r.un[1][j], b);
+            base[j] = b;
+            let (t0, t1, dj) = (r.ut[0][j], r.ut[1][j], r.dinv[j]);
+            acc[0][l] = t0.mul_add(w, acc[0][l]);
+            acc[1][l] = t1.mul_add(w, acc[1][l]);
+            let db = dj * b;
+            acc[2][l] = t0.mul_add(db, acc[2][l]);
+            acc[3][l] = t1.mul_add(db, acc[3][l]);
+            let d0 = dj * t0;
+            acc[4][l] = t0.mul_add(d0, acc[4][l]);
+            acc[5][l] = t1.mul_add(d0, acc[5][l]);
+            acc[6][l] = t1.mul_add(dj * t1, acc[6][l]);
+        }
+    }
+    acc.map(hsum)
+}
+
+/// Inputs of the update pass.
+struct UpdatePass<'s> {
+    ut: [&'s [f64]; 2],
+    un: [&'s [f64]; 2],
+    base: &'s [f64],
+    dinv: &'s [f64],
+    coef: [f64; MAX_AXLES],
+}
+
+/// Solves for q_τ, applies the Wilson update and returns
+/// `[u0'·q, u1'·q, u0'·q̇, u1'·q̇]` with the shapes `u'` at t + Δt.
+#[inline(always)]
+fn update_pass(
+    co: &Coefs,
+    u: &UpdatePass,
+    q: &mut [f64],
+    qd: &mut [f64],
+    qdd: &mut [f64],
+) -> [f64; 4] {
+    let np = q.len();
+    let mut acc = [[0.0f64; LANES]; 4];
+    for c in (0..np / LANES).map(|k| k * LANES) {
+        for l in 0..LANES {
+            let j = c + l;
+            let qt =
+                u.dinv[j] * u.coef[1].mul_add(u.ut[1][j], u.coef[0].mul_add(u.ut[0][j], u.base[j]));
+            let (q0, qd0, qdd0) = (q[j], qd[j], qdd[j]);
+            let a = co.a6.mul_add(qdd0, co.a5.mul_add(qd0, co.a4 * (qt - q0)));
+            let v = co.a7.mul_add(a + qdd0, qd0);
+            let d = co
+                .a8
+                .mul_add(2.0f64.mul_add(qdd0, a), co.dt.mul_add(qd0, q0));
+            qdd[j] = a;
+            qd[j] = v;
+            q[j] = d;
+            acc[0][l] = u.un[0][j].mul_add(d, acc[0][l]);
+            acc[1][l] = u.un[1][j].mul_add(d, acc[1][l]);
+            acc[2][l] = u.un[0][j].mul_add(v, acc[2][l]);
+            acc[3][l] = u.un[1][j].mul_add(v, acc[3][l]);
+        }
+    }
+    acc.map(hsum)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn rhs_pass_avx(co: &Coefs, r: &RhsPass, base: &mut [f64]) -> [f64; 7] {
+    use std::arch::x86_64::*;
+    let np = base.len();
+    assert!(
+        [r.q, r.qd, r.qdd, r.cq, r.dinv, r.uc[0], r.uc[1], r.un[0], r.un[1], r.ut[0], r.ut[1]]
+            .iter()
+            .all(|s| s.len() == np)
+    );
+    assert!(np.is_multiple_of(LANES));
+    // SAFETY: only called from `step_avx2` (AVX2 and FMA detected at run time);
+    // every load and store is within slices of length `np`, a multiple of 4.
+    unsafe {
+        let ld = |s: &[f64], c: usize| _mm256_loadu_pd(s.as_ptr().add(c));
+        let k = _mm256_set1_pd;
+        let (a0, a1, a2, a3, two) = (k(co.a0), k(co.a1), k(co.a2), k(co.a3), k(2.0));
+        let (fc0, fc1, fn0, fn1) = (k(r.fc[0]), k(r.fc[1]), k(r.fnx[0]), k(r.fnx[1]));
+        let mut acc = [_mm256_setzero_pd(); 7];
+        let mul = |a, b| _mm256_mul_pd(a, b);
+        let fma = |a, b, c| _mm256_fmadd_pd(a, b, c);
+        for c in (0..np / LANES).map(|k| k * LANES) {
+            let (q, qd, qdd) = (ld(r.q, c), ld(r.qd, c), ld(r.qdd, c));
+            let w = fma(a3, qdd, fma(two, qd, mul(a1, q)));
+            let gq = fma(two, qdd, fma(a2, qd, mul(a0, q)));
+            let mut b = fma(ld(r.cq, c), w, gq);
+            b = fma(fc0, ld(r.uc[0], c), b);
+            b = fma(fc1, ld(r.uc[1], c), b);
+            b = fma(fn0, ld(r.un[0], c), b);
+            b = fma(fn1, ld(r.un[1], c), b);
+            _mm256_storeu_pd(base.as_mut_ptr().add(c), b);
+            let (t0, t1, dj) = (ld(r.ut[0], c), ld(r.ut[1], c), ld(r.dinv, c));
+            acc[0] = fma(t0, w, acc[0]);
+            acc[1] = fma(t1, w, acc[1]);
+            let db = mul(dj, b);
+            acc[2] = fma(t0, db, acc[2]);
+            acc[3] = fma(t1, db, acc[3]);
+            let d0 = mul(dj, t0);
+            acc[4] = fma(t0, d0, acc[4]);
+            acc[5] = fma(t1, d0, acc[5]);
+            acc[6] = fma(t1, mul(dj, t1), acc[6]);
+        }
+        acc.map(|v| {
+            let mut a = [0.0; LANES];
+            _mm256_storeu_pd(a.as_mut_ptr(), v);
+            hsum(a)
+        })
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn update_pass_avx(
+    co: &Coefs,
+    u: &UpdatePass,
+    q: &mut [f64],
+    qd: &mut [f64],
+    qdd: &mut [f64],
+) -> [f64; 4] {
+    use std::arch::x86_64::*;
+    let np = q.len();
+    assert!(
+        [u.ut[0], u.ut[1], u.un[0], u.un[1], u.base, u.dinv, qd, qdd]
+            .iter()
+            .all(|s| s.len() == np)
+    );
+    assert!(np.is_multiple_of(LANES));
+    // SAFETY: as in `rhs_pass_avx`.
+    unsafe {
+        let ld = |s: &[f64], c: usize| _mm256_loadu_pd(s.as_ptr().add(c));
+        let k = _mm256_set1_pd;
+        let (a4, a5, a6, a7, a8, dt, two) = (
+            k(co.a4),
+            k(co.a5),
+            k(co.a6),
+            k(co.a7),
+            k(co.a8),
+            k(co.dt),
+            k(2.0),
+        );
+        let (c0, c1) = (k(u.coef[0]), k(u.coef[1]));
+        let mul = |a, b| _mm256_mul_pd(a, b);
+        let fma = |a, b, c| _mm256_fmadd_pd(a, b, c);
+        let mut acc = [_mm256_setzero_pd(); 4];
+        for c in (0..np / LANES).map(|k| k * LANES) {
+            let qt = mul(
+                ld(u.dinv, c),
+                fma(c1, ld(u.ut[1], c), fma(c0, ld(u.ut[0], c), ld(u.base, c))),
+            );
+            let (q0, qd0, qdd0) = (ld(q, c), ld(qd, c), ld(qdd, c));
+            let a = fma(a6, qdd0, fma(a5, qd0, mul(a4, _mm256_sub_pd(qt, q0))));
+            let v = fma(a7, _mm256_add_pd(a, qdd0), qd0);
+            let d = fma(a8, fma(two, qdd0, a), fma(dt, qd0, q0));
+            _mm256_storeu_pd(qdd.as_mut_ptr().add(c), a);
+            _mm256_storeu_pd(qd.as_mut_ptr().add(c), v);
+            _mm256_storeu_pd(q.as_mut_ptr().add(c), d);
+            let (n0, n1) = (ld(u.un[0], c), ld(u.un[1], c));
+            acc[0] = fma(n0, d, acc[0]);
+            acc[1] = fma(n1, d, acc[1]);
+            acc[2] = fma(n0, v, acc[2]);
+            acc[3] = fma(n1, v, acc[3]);
+        }
+        acc.map(|v| {
+            let mut a = [0.0; LANES];
+            _mm256_storeu_pd(a.as_mut_ptr(), v);
+            hsum(a)
+        })
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+use {rhs_pass as rhs_pass_avx, update_pass as update_pass_avx};
+
+impl CoupledSolver for ModalSolver<'_> {
+    fn step(&mut self, input: &StepInput) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: AVX2 and FMA were detected at run time when the solver was built.
+            unsafe { self.step_avx2(input) };
+            return;
+        }
+        self.step_impl::<false>(input)
     }
 
     fn observe(&self) -> Observation {
