@@ -1,3 +1,172 @@
 //! Morlet continuous wavelet transform (MODEL.md §8): kernels, planner, CPU and GPU backends.
+//!
+//! # Layout
+//! - [`kernel`]: the exact PyWavelets `morl` filters and the slow reference
+//!   [`kernel::naive_cwt_row`].
+//! - [`plan`]: [`CwtPlanner`] / [`CwtPlan`] — everything that depends only on
+//!   (signal length, scales): the §8 kernels, the derived convolution taps, the
+//!   per-scale method (direct or FFT) chosen by a cost model, FFT sizes, block
+//!   geometry and (lazily, per precision) FFT plans and kernel spectra.
+//! - [`cpu`]: [`CpuBackend`], the rayon-parallel CPU implementation of
+//!   [`CwtBackend`].
+//!
+//! # Contract shared by every backend
+//! - Input `signals` is row-major `[batch × N]` with `N = plan.len()` samples
+//!   per signal; output is row-major `[batch × scales × N]`, caller-owned.
+//! - Row `(s, i)` of the output equals `pywt.cwt(x_s, plan.scales(), 'morl')[i]`
+//!   (MODEL.md §8) where `x_s` is signal `s`, divided by its population
+//!   standard deviation (numpy `std`, ddof = 0) when `normalize` is true.
+//! - With `normalize`, a constant signal is an [`Error::Input`]; NaN or
+//!   infinity anywhere is an [`Error::Input`] naming the signal and sample.
+//!
+//! # Example
+//! ```
+//! use driveby::cwt::{select_backend, BackendKind, CwtPlanner};
+//! let planner = CwtPlanner::new();
+//! let plan = planner.plan(256, &[1.0, 4.0, 16.0]).unwrap();
+//! let x: Vec<f32> = (0..2 * 256).map(|i| (i as f32 * 0.1).sin()).collect();
+//! let mut out = vec![0.0f32; 2 * 3 * 256];
+//! let mut backend = select_backend(BackendKind::Auto).unwrap();
+//! backend.transform_f32(&plan, &x, true, &mut out).unwrap();
+//! ```
 
+pub mod cpu;
 pub mod kernel;
+pub mod plan;
+
+pub use cpu::CpuBackend;
+pub use plan::{CwtPlan, CwtPlanner, FftGroup, Method};
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::error::{Error, Result};
+
+/// A CWT implementation (CPU, GPU). All backends compute the same §8
+/// transform from the same [`CwtPlan`]; see the module docs for the layout.
+pub trait CwtBackend: Send {
+    /// Short human-readable name, e.g. `"cpu (2 threads)"`.
+    fn name(&self) -> String;
+
+    /// Transforms `signals` (`[batch × plan.len()]`, any units) into `out`
+    /// (`[batch × plan.num_scales() × plan.len()]`, same units as the input,
+    /// or dimensionless when `normalize`). Errors on mismatched lengths,
+    /// non-finite samples, or a constant signal with `normalize`.
+    fn transform_f32(
+        &mut self,
+        plan: &CwtPlan,
+        signals: &[f32],
+        normalize: bool,
+        out: &mut [f32],
+    ) -> Result<()>;
+
+    /// As [`CwtBackend::transform_f32`], in double precision.
+    fn transform_f64(
+        &mut self,
+        plan: &CwtPlan,
+        signals: &[f64],
+        normalize: bool,
+        out: &mut [f64],
+    ) -> Result<()>;
+}
+
+/// Which backend to run: parsed from `--backend cpu|gpu|auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum BackendKind {
+    /// The rayon CPU backend.
+    Cpu,
+    /// The wgpu GPU backend.
+    Gpu,
+    /// The best available backend (currently the CPU).
+    #[default]
+    Auto,
+}
+
+impl fmt::Display for BackendKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            BackendKind::Cpu => "cpu",
+            BackendKind::Gpu => "gpu",
+            BackendKind::Auto => "auto",
+        })
+    }
+}
+
+impl FromStr for BackendKind {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "cpu" => Ok(BackendKind::Cpu),
+            "gpu" => Ok(BackendKind::Gpu),
+            "auto" => Ok(BackendKind::Auto),
+            _ => Err(Error::invalid("--backend", s, "must be cpu, gpu or auto")),
+        }
+    }
+}
+
+/// The one place that turns a [`BackendKind`] into a backend.
+///
+/// `Auto` is the CPU until the GPU backend is wired in here; `Gpu` is an
+/// [`Error::Unsupported`] until then.
+pub fn select_backend(kind: BackendKind) -> Result<Box<dyn CwtBackend>> {
+    match kind {
+        BackendKind::Cpu | BackendKind::Auto => Ok(Box::new(CpuBackend::new())),
+        BackendKind::Gpu => Err(Error::Unsupported(
+            "GPU backend not built yet: use --backend cpu (or auto)".into(),
+        )),
+    }
+}
+
+/// `count` log-spaced frequencies from `fmin` to `fmax` inclusive (Hz), in
+/// that order (numpy `geomspace(fmin, fmax, count)`).
+pub fn log_frequencies(fmin: f64, fmax: f64, count: usize) -> Result<Vec<f64>> {
+    crate::error::positive("fmin", fmin, "Hz")?;
+    crate::error::positive("fmax", fmax, "Hz")?;
+    if count == 0 {
+        return Err(Error::invalid("count", 0, "must be at least 1"));
+    }
+    if count == 1 {
+        return Ok(vec![fmin]);
+    }
+    let (l0, l1) = (fmin.ln(), fmax.ln());
+    let mut f: Vec<f64> = (0..count)
+        .map(|i| (l0 + (l1 - l0) * i as f64 / (count - 1) as f64).exp())
+        .collect();
+    // Exact end points, as numpy's geomspace guarantees.
+    f[0] = fmin;
+    f[count - 1] = fmax;
+    Ok(f)
+}
+
+/// Scales (samples) of pseudo-frequencies `freqs` (Hz) at sampling rate
+/// `fs` (Hz): `a = 0.8125·fs/f` ([`kernel::frequency_to_scale`]).
+pub fn scales_for_frequencies(freqs: &[f64], fs: f64) -> Vec<f64> {
+    freqs
+        .iter()
+        .map(|&f| kernel::frequency_to_scale(f, fs))
+        .collect()
+}
+
+/// The scales of the benchmark cases of issue 3: `count` log-spaced
+/// frequencies 0.5–20 Hz at fs = 100 Hz (scales 4.06 … 162.5 samples).
+pub fn bench_scales(count: usize) -> Result<Vec<f64>> {
+    Ok(scales_for_frequencies(
+        &log_frequencies(0.5, 20.0, count)?,
+        100.0,
+    ))
+}
+
+/// Convenience: the f64 transform of one batch with a fresh plan and the CPU
+/// backend; returns `[batch × scales × N]`.
+pub fn cwt_f64(signals: &[f64], len: usize, scales: &[f64], normalize: bool) -> Result<Vec<f64>> {
+    let plan = CwtPlan::new(len, scales)?;
+    if signals.len() % len != 0 {
+        return Err(Error::Input(format!(
+            "{} samples is not a whole number of signals of length {len}",
+            signals.len()
+        )));
+    }
+    let mut out = vec![0.0; signals.len() / len * scales.len() * len];
+    CpuBackend::new().transform_f64(&plan, signals, normalize, &mut out)?;
+    Ok(out)
+}

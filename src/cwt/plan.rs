@@ -1,0 +1,584 @@
+//! The CWT planner: everything that depends only on (signal length, scales).
+//!
+//! # The transform as one correlation per scale
+//! MODEL.md §8 computes `conv = x ∗ h` (full), `coef = −√a·diff(conv)` and
+//! keeps the centred `N` samples. Folding the difference and the sign into the
+//! filter gives, for a filter `h` of `L` taps,
+//!
+//! ```text
+//! e[k] = −√a · (h[k] − h[k−1]),  k = 0 … L   (h[−1] = h[L] = 0)
+//! s    = ⌊L/2⌋
+//! out[b] = Σ_k e[k] · x[b + s − k],  b = 0 … N−1   (x = 0 outside [0, N))
+//! ```
+//!
+//! which is what every backend evaluates ([`CwtPlan::taps`],
+//! [`CwtPlan::offset`]). Differencing the filter instead of the convolution is
+//! also the accurate order in single precision: the taps are as small as the
+//! result, where `conv` is not.
+//!
+//! # Methods
+//! Each scale is evaluated either directly (`N·(L+1)` multiply–adds) or by
+//! FFT. FFT scales are gathered into [`FftGroup`]s that share one FFT size
+//! `M` and block geometry, so one forward real FFT per signal per block serves
+//! every scale of the group; each scale then costs a complex multiply and an
+//! inverse real FFT per block. A group is either
+//! - *single-block*: the whole zero-padded signal in one FFT of size
+//!   `M ≥ N + min(N − 1, ⌈L/2⌉)` (the kernel rotated so that output `b` lands
+//!   at index `b`; taps that can never meet a sample are dropped), or
+//! - *overlap-save*: blocks of `P = M − A − max s` outputs, each from the
+//!   input segment `x[b0 − A .. b0 − A + M)`, `A = max ⌈L/2⌉`.
+//!
+//! The grouping is chosen by a dynamic programme over the scales sorted by
+//! filter length, minimising a calibrated cost model ([`cost`]).
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use realfft::num_complex::Complex;
+use realfft::num_traits::{Float, FromPrimitive};
+use realfft::{ComplexToReal, FftNum, RealFftPlanner, RealToComplex};
+
+use super::kernel;
+use crate::error::{Error, Result};
+
+/// How one scale is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Direct correlation with the taps: `N·(L+1)` multiply–adds.
+    Direct,
+    /// FFT convolution within [`FftGroup`] number `group` of the plan.
+    Fft {
+        /// Index into [`CwtPlan::groups`].
+        group: usize,
+        /// FFT size `M` (real samples).
+        size: usize,
+        /// Number of blocks per signal (1 = single-block).
+        blocks: usize,
+    },
+}
+
+/// Scales that share one FFT size and block geometry (see the module docs).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FftGroup {
+    /// FFT size `M` (real samples, even).
+    pub size: usize,
+    /// Input lead `A`: block `j` transforms `x[j·P − A .. j·P − A + M)`
+    /// (zero outside the signal). 0 for a single-block group.
+    pub lead: usize,
+    /// Outputs per block `P` (= `N` for a single-block group).
+    pub block_outputs: usize,
+    /// Blocks per signal, `⌈N / P⌉`.
+    pub blocks: usize,
+    /// True when the whole signal is one block with the rotated kernel.
+    pub single_block: bool,
+    /// The plan's scale indices in this group.
+    pub members: Vec<usize>,
+}
+
+/// Per-scale data.
+#[derive(Debug, Clone)]
+struct ScaleEntry {
+    /// The §8 filter `h` (exactly [`kernel::filter`]).
+    filter: Vec<f64>,
+    /// `e[k] = −√a (h[k] − h[k−1])`, `L + 1` taps.
+    taps: Vec<f64>,
+    /// `s = ⌊L/2⌋`.
+    offset: usize,
+    method: Method,
+}
+
+/// FFT plans and kernel spectra of one group in one precision.
+pub(crate) struct GroupTables<T: FftNum> {
+    pub forward: Arc<dyn RealToComplex<T>>,
+    pub inverse: Arc<dyn ComplexToReal<T>>,
+    /// `members.len() × (M/2 + 1)` spectra, in member order, scaled by `1/M`.
+    pub spectra: Vec<Complex<T>>,
+    /// Scratch (complex values) both FFTs need.
+    pub scratch_len: usize,
+}
+
+/// Everything a CPU transform needs in one precision.
+pub(crate) struct Tables<T: FftNum> {
+    pub groups: Vec<GroupTables<T>>,
+    /// Per scale: the taps reversed (`w[j] = e[L − j]`) for direct scales,
+    /// empty for FFT scales.
+    pub direct_taps: Vec<Vec<T>>,
+}
+
+/// Floating-point types the transform runs in (f32, f64).
+pub(crate) trait Real: FftNum + Float + FromPrimitive + Default {
+    /// The plan's lazily built tables in this precision.
+    fn tables(plan: &CwtPlan) -> &OnceLock<Tables<Self>>;
+}
+impl Real for f32 {
+    fn tables(plan: &CwtPlan) -> &OnceLock<Tables<f32>> {
+        &plan.tables_f32
+    }
+}
+impl Real for f64 {
+    fn tables(plan: &CwtPlan) -> &OnceLock<Tables<f64>> {
+        &plan.tables_f64
+    }
+}
+
+/// A precomputed transform for one signal length and one list of scales.
+/// Immutable after construction (FFT tables are built lazily, thread-safely,
+/// on first use per precision); share it as `Arc<CwtPlan>`.
+pub struct CwtPlan {
+    len: usize,
+    scales: Vec<f64>,
+    entries: Vec<ScaleEntry>,
+    groups: Vec<FftGroup>,
+    direct: Vec<usize>,
+    tables_f32: OnceLock<Tables<f32>>,
+    tables_f64: OnceLock<Tables<f64>>,
+}
+
+impl std::fmt::Debug for CwtPlan {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CwtPlan")
+            .field("len", &self.len)
+            .field("scales", &self.scales.len())
+            .field("direct", &self.direct.len())
+            .field("groups", &self.groups)
+            .finish()
+    }
+}
+
+impl CwtPlan {
+    /// Plans the transform of signals of `len` samples at `scales` (samples,
+    /// in output row order). Errors on an empty signal, no scales, or a scale
+    /// that is not finite and positive or that PyWavelets rejects as too
+    /// small (< 1/16 sample; see [`kernel::filter`]).
+    pub fn new(len: usize, scales: &[f64]) -> Result<CwtPlan> {
+        if len == 0 {
+            return Err(Error::Input(
+                "empty signal: the transform needs at least 1 sample".into(),
+            ));
+        }
+        if scales.is_empty() {
+            return Err(Error::Input("no scales given".into()));
+        }
+        let mut entries = Vec::with_capacity(scales.len());
+        for &a in scales {
+            let filter = kernel::filter(a)?;
+            let l = filter.len();
+            let sa = a.sqrt();
+            let taps: Vec<f64> = (0..=l)
+                .map(|k| {
+                    let hk = if k < l { filter[k] } else { 0.0 };
+                    let hk1 = if k > 0 { filter[k - 1] } else { 0.0 };
+                    -sa * (hk - hk1)
+                })
+                .collect();
+            entries.push(ScaleEntry {
+                filter,
+                taps,
+                offset: l / 2,
+                method: Method::Direct,
+            });
+        }
+        let lens: Vec<usize> = entries.iter().map(|e| e.filter.len()).collect();
+        let (groups, direct) = cost::choose(len, &lens);
+        for &i in &direct {
+            entries[i].method = Method::Direct;
+        }
+        for (gi, g) in groups.iter().enumerate() {
+            for &i in &g.members {
+                entries[i].method = Method::Fft {
+                    group: gi,
+                    size: g.size,
+                    blocks: g.blocks,
+                };
+            }
+        }
+        Ok(CwtPlan {
+            len,
+            scales: scales.to_vec(),
+            entries,
+            groups,
+            direct,
+            tables_f32: OnceLock::new(),
+            tables_f64: OnceLock::new(),
+        })
+    }
+
+    /// Samples per signal `N`.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Never true: a plan has at least one sample (kept for clippy's sake).
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The scales (samples), in output row order.
+    pub fn scales(&self) -> &[f64] {
+        &self.scales
+    }
+
+    /// Number of scales (rows per signal).
+    pub fn num_scales(&self) -> usize {
+        self.scales.len()
+    }
+
+    /// Coefficients per signal: `num_scales() × len()`.
+    pub fn coefficients_per_signal(&self) -> usize {
+        self.scales.len() * self.len
+    }
+
+    /// The §8 filter `h` of scale `i`, exactly [`kernel::filter`]`(scales()[i])`
+    /// (`L` taps, dimensionless).
+    pub fn kernel(&self, i: usize) -> &[f64] {
+        &self.entries[i].filter
+    }
+
+    /// The correlation taps of scale `i`: `e[k] = −√a (h[k] − h[k−1])`,
+    /// `k = 0 … L` (see the module docs); `out[b] = Σ_k e[k] x[b + s − k]`.
+    pub fn taps(&self, i: usize) -> &[f64] {
+        &self.entries[i].taps
+    }
+
+    /// The offset `s = ⌊L/2⌋` (samples) of scale `i` in the formula of [`CwtPlan::taps`].
+    pub fn offset(&self, i: usize) -> usize {
+        self.entries[i].offset
+    }
+
+    /// How scale `i` is evaluated on the CPU.
+    pub fn method(&self, i: usize) -> Method {
+        self.entries[i].method
+    }
+
+    /// The FFT groups (see the module docs).
+    pub fn groups(&self) -> &[FftGroup] {
+        &self.groups
+    }
+
+    /// The scale indices evaluated directly.
+    pub fn direct_scales(&self) -> &[usize] {
+        &self.direct
+    }
+
+    /// The FFT plans, kernel spectra and direct taps in precision `T`,
+    /// built on first use.
+    pub(crate) fn tables<T: Real>(&self) -> &Tables<T> {
+        T::tables(self).get_or_init(|| self.build_tables::<T>())
+    }
+
+    fn build_tables<T: Real>(&self) -> Tables<T> {
+        let mut planner64 = RealFftPlanner::<f64>::new();
+        let mut planner = RealFftPlanner::<T>::new();
+        let n = self.len as isize;
+        let groups = self
+            .groups
+            .iter()
+            .map(|g| {
+                let m = g.size;
+                let h = m / 2 + 1;
+                let fwd64 = planner64.plan_fft_forward(m);
+                let mut buf = vec![0.0f64; m];
+                let mut spec = vec![Complex::new(0.0f64, 0.0); h];
+                let mut spectra = Vec::with_capacity(g.members.len() * h);
+                let inv_m = 1.0 / m as f64;
+                for &i in &g.members {
+                    let e = &self.entries[i];
+                    buf.iter_mut().for_each(|v| *v = 0.0);
+                    let s = e.offset as isize;
+                    let a = g.lead as isize;
+                    for (k, &ek) in e.taps.iter().enumerate() {
+                        let d = k as isize - s;
+                        if g.single_block && (d <= -n || d >= n) {
+                            continue; // never meets a sample
+                        }
+                        let pos = (d - a).rem_euclid(m as isize) as usize;
+                        buf[pos] = ek * inv_m;
+                    }
+                    fwd64
+                        .process(&mut buf, &mut spec)
+                        .expect("FFT buffer sizes are consistent");
+                    spectra.extend(spec.iter().map(|c| {
+                        Complex::new(T::from_f64(c.re).unwrap(), T::from_f64(c.im).unwrap())
+                    }));
+                }
+                let forward = planner.plan_fft_forward(m);
+                let inverse = planner.plan_fft_inverse(m);
+                let scratch_len = forward.get_scratch_len().max(inverse.get_scratch_len());
+                GroupTables {
+                    forward,
+                    inverse,
+                    spectra,
+                    scratch_len,
+                }
+            })
+            .collect();
+        let direct_taps = self
+            .entries
+            .iter()
+            .map(|e| match e.method {
+                Method::Direct => e
+                    .taps
+                    .iter()
+                    .rev()
+                    .map(|&v| T::from_f64(v).unwrap())
+                    .collect(),
+                Method::Fft { .. } => Vec::new(),
+            })
+            .collect();
+        Tables {
+            groups,
+            direct_taps,
+        }
+    }
+}
+
+/// Caches [`CwtPlan`]s by (signal length, exact scale bit patterns); asking
+/// twice for the same transform returns the same `Arc`.
+#[derive(Default)]
+pub struct CwtPlanner {
+    cache: Mutex<HashMap<(usize, Vec<u64>), Arc<CwtPlan>>>,
+}
+
+impl CwtPlanner {
+    /// An empty planner.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The plan for signals of `len` samples at `scales` (samples), built on
+    /// first request (see [`CwtPlan::new`] for the errors).
+    pub fn plan(&self, len: usize, scales: &[f64]) -> Result<Arc<CwtPlan>> {
+        let key = (len, scales.iter().map(|a| a.to_bits()).collect::<Vec<_>>());
+        if let Some(p) = self.cache.lock().expect("planner lock").get(&key) {
+            return Ok(p.clone());
+        }
+        let plan = Arc::new(CwtPlan::new(len, scales)?);
+        Ok(self
+            .cache
+            .lock()
+            .expect("planner lock")
+            .entry(key)
+            .or_insert(plan)
+            .clone())
+    }
+
+    /// Number of cached plans.
+    pub fn cached(&self) -> usize {
+        self.cache.lock().expect("planner lock").len()
+    }
+}
+
+/// The cost model (in nanoseconds of one core of the reference machine, f32)
+/// and the grouping it drives.
+pub mod cost {
+    use super::FftGroup;
+
+    /// Direct correlation: time per multiply–add.
+    pub const DIRECT_PER_MAC: f64 = 0.045;
+    /// Direct correlation: time per output (padding, stores).
+    pub const DIRECT_PER_OUTPUT: f64 = 0.3;
+    /// Real FFT: time per `M·log2 M`.
+    pub const FFT_PER_NLOGN: f64 = 0.11;
+    /// Per real sample of a block: complex multiply, copy in or out.
+    pub const FFT_PER_SAMPLE: f64 = 0.25;
+    /// Fixed cost of one FFT call.
+    pub const FFT_PER_CALL: f64 = 60.0;
+
+    /// Relative speed penalty of an FFT size by its prime factors (rustfft is
+    /// fastest on 2^a·3^b).
+    fn penalty(m: usize) -> f64 {
+        let mut r = m;
+        let mut p = 1.0;
+        for (f, cost) in [(2, 0.0), (3, 0.08), (5, 0.2), (7, 0.3)] {
+            while r % f == 0 {
+                r /= f;
+                p += cost;
+            }
+        }
+        debug_assert_eq!(r, 1);
+        p
+    }
+
+    /// Time (ns) of one real FFT of size `m`, forward or inverse.
+    pub fn fft(m: usize) -> f64 {
+        let mf = m as f64;
+        FFT_PER_CALL + FFT_PER_NLOGN * mf * mf.log2() * penalty(m)
+    }
+
+    /// Time (ns) of the direct evaluation of one scale with `l` filter taps.
+    pub fn direct(n: usize, l: usize) -> f64 {
+        n as f64 * (DIRECT_PER_OUTPUT + DIRECT_PER_MAC * (l + 1) as f64)
+    }
+
+    /// Even FFT sizes `2^a·3^b·5^c·7^d` from 8 up to `max`, sorted.
+    pub fn fast_sizes(max: usize) -> Vec<usize> {
+        let mut v = Vec::new();
+        let mut p2 = 8usize;
+        while p2 <= max {
+            let mut p3 = p2;
+            while p3 <= max {
+                let mut p5 = p3;
+                while p5 <= max {
+                    let mut p7 = p5;
+                    while p7 <= max {
+                        v.push(p7);
+                        p7 *= 7;
+                    }
+                    p5 *= 5;
+                }
+                p3 *= 3;
+            }
+            p2 *= 2;
+        }
+        v.sort_unstable();
+        v
+    }
+
+    /// Smallest single-block FFT size for `n` samples and a filter of `l` taps.
+    pub fn single_bound(n: usize, l: usize) -> usize {
+        n + (n - 1).min(l.div_ceil(2))
+    }
+
+    /// Best way (cost, group geometry) to run filter lengths `lens` (sorted,
+    /// longest last) as one FFT group on `n` samples.
+    fn best_group(
+        n: usize,
+        lens: &[usize],
+        sizes: &[usize],
+        block_sizes: &[usize],
+    ) -> (f64, usize, usize, usize, bool) {
+        let count = lens.len() as f64;
+        let lmax = *lens.last().expect("non-empty group");
+        let bound = single_bound(n, lmax);
+        let pos = sizes.partition_point(|&m| m < bound);
+        let m1 = sizes[pos];
+        let per_block = |m: usize| fft(m) + FFT_PER_SAMPLE * m as f64;
+        // Single block: one forward and `count` inverse transforms.
+        let mut best = (per_block(m1) * (1.0 + count), m1, 0, n, true);
+        // Overlap-save: A = ⌈L/2⌉, P = M − A − ⌊L/2⌋ = M − L (longest filter);
+        // block sizes 2^k and 3·2^k only, at least twice the filter.
+        for &m in block_sizes.iter().take_while(|&&m| m < bound) {
+            if m < 2 * (lmax + 1) {
+                continue;
+            }
+            let p = m - lmax;
+            let blocks = n.div_ceil(p);
+            if blocks < 2 {
+                continue;
+            }
+            let c = blocks as f64 * per_block(m) * (1.0 + count);
+            if c < best.0 {
+                best = (c, m, lmax.div_ceil(2), p, false);
+            }
+        }
+        best
+    }
+
+    /// Chooses the method of every scale: returns the FFT groups and the
+    /// scale indices evaluated directly. `lens[i]` is the filter length of scale `i`.
+    pub fn choose(n: usize, lens: &[usize]) -> (Vec<FftGroup>, Vec<usize>) {
+        let mut order: Vec<usize> = (0..lens.len()).collect();
+        order.sort_by_key(|&i| (lens[i], i));
+        let sorted: Vec<usize> = order.iter().map(|&i| lens[i]).collect();
+        let lmax = *sorted.last().expect("at least one scale");
+        let sizes = fast_sizes(2 * single_bound(n, lmax) + 16);
+        let block_sizes: Vec<usize> = sizes
+            .iter()
+            .copied()
+            .filter(|&m| m.is_power_of_two() || (m % 3 == 0 && (m / 3).is_power_of_two()))
+            .collect();
+        let s = sorted.len();
+        // best[j] = cheapest way to run sorted[..j]; choice[j] = (start, kind).
+        let mut best = vec![f64::INFINITY; s + 1];
+        let mut choice = vec![(0usize, None); s + 1];
+        best[0] = 0.0;
+        for j in 1..=s {
+            let mut direct_sum = 0.0;
+            for i in (0..j).rev() {
+                direct_sum += direct(n, sorted[i]);
+                let base = best[i];
+                if base + direct_sum < best[j] {
+                    best[j] = base + direct_sum;
+                    choice[j] = (i, None);
+                }
+                let g = best_group(n, &sorted[i..j], &sizes, &block_sizes);
+                if base + g.0 < best[j] {
+                    best[j] = base + g.0;
+                    choice[j] = (i, Some((g.1, g.2, g.3, g.4)));
+                }
+            }
+        }
+        let mut groups = Vec::new();
+        let mut direct_scales = Vec::new();
+        let mut j = s;
+        while j > 0 {
+            let (i, kind) = choice[j];
+            let members: Vec<usize> = order[i..j].to_vec();
+            match kind {
+                None => direct_scales.extend(members),
+                Some((size, lead, p, single)) => groups.push(FftGroup {
+                    size,
+                    lead,
+                    block_outputs: p,
+                    blocks: n.div_ceil(p),
+                    single_block: single,
+                    members,
+                }),
+            }
+            j = i;
+        }
+        groups.reverse();
+        direct_scales.sort_unstable();
+        (groups, direct_scales)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn planner_caches_by_bits() {
+        let p = CwtPlanner::new();
+        let a = p.plan(100, &[1.0, 2.0]).unwrap();
+        let b = p.plan(100, &[1.0, 2.0]).unwrap();
+        assert!(Arc::ptr_eq(&a, &b));
+        let _c = p.plan(101, &[1.0, 2.0]).unwrap();
+        assert_eq!(p.cached(), 2);
+    }
+
+    #[test]
+    fn every_scale_has_exactly_one_method() {
+        let scales = crate::cwt::bench_scales(64).unwrap();
+        for n in [1, 7, 100, 1024, 8192] {
+            let plan = CwtPlan::new(n, &scales).unwrap();
+            let mut seen = vec![0; scales.len()];
+            for &i in plan.direct_scales() {
+                seen[i] += 1;
+            }
+            for g in plan.groups() {
+                assert!(g.size % 2 == 0);
+                for &i in &g.members {
+                    seen[i] += 1;
+                }
+            }
+            assert!(seen.iter().all(|&c| c == 1), "n = {n}");
+        }
+    }
+
+    #[test]
+    fn kernel_is_exactly_the_filter() {
+        let plan = CwtPlan::new(50, &[1.0, 3.7]).unwrap();
+        assert_eq!(plan.kernel(1), kernel::filter(3.7).unwrap().as_slice());
+        assert_eq!(plan.taps(1).len(), plan.kernel(1).len() + 1);
+        assert_eq!(plan.offset(0), 17 / 2);
+    }
+
+    #[test]
+    fn bad_plans_error() {
+        assert!(CwtPlan::new(0, &[1.0]).is_err());
+        assert!(CwtPlan::new(10, &[]).is_err());
+        assert!(CwtPlan::new(10, &[0.05]).is_err());
+        assert!(CwtPlan::new(10, &[-1.0]).is_err());
+    }
+}
