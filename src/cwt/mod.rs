@@ -1,3 +1,4 @@
 //! Morlet continuous wavelet transform (MODEL.md §8): kernels, planner, CPU and GPU backends.
 
 pub mod kernel;
+pub mod maps;

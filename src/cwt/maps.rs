@@ -1,0 +1,378 @@
+//! Damage maps on the CPU: the difference of Morlet CWT coefficients between
+//! a reference (healthy) transform and other (damaged, or differently damped)
+//! transforms, and the reductions a study keeps from each map (paper
+//! section 2.3 / MODEL.md §8: the figures show ΔW by time and frequency).
+//!
+//! A *map* is one transform of one signal, laid out row-major as
+//! `[scale][sample]`: `n_scales` rows of `n` samples, `n_scales · n` values.
+//! A batch of maps is `[map][scale][sample]`. Coefficients are the
+//! dimensionless CWT values (signals are normalised by their standard
+//! deviation first), so ΔW is dimensionless too.
+//!
+//! This module is the reference for the GPU maps (`shaders/maps.wgsl`);
+//! both follow the same rules, so that on identical input they agree
+//! exactly:
+//!
+//! * ΔW = W_other − W_reference, in f32, element by element.
+//! * A peak is the largest |ΔW|; ties go to the smallest flat index
+//!   `scale_index · n + sample` (the first in row-major order).
+//! * A band is a half-open range of *scale indices* (rows), not of scale
+//!   values; [`scale_band`] turns a frequency band (Hz) into one.
+//! * Reference pairing: with one reference map, every other map is compared
+//!   with it; with as many references as others, map `m` is compared with
+//!   reference `m` (pairwise). See [`reference_index`].
+
+use std::ops::Range;
+
+use crate::cwt::kernel::scale_to_frequency;
+use crate::error::{Error, Result};
+
+/// The largest |ΔW| of one map (or of one band of it) and where it lies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapPeak {
+    /// max |ΔW| (dimensionless, ≥ 0).
+    pub value: f32,
+    /// Row of the peak: index into the plan's scales.
+    pub scale_index: usize,
+    /// Column of the peak: sample index (time = sample / fs).
+    pub sample: usize,
+}
+
+impl MapPeak {
+    /// The peak of an empty search: value 0 at (0, 0). Any element of a map
+    /// beats it only if |ΔW| > 0, and index (0, 0) is the tie-break winner,
+    /// so folding elements into it gives the documented rule.
+    pub const ZERO: MapPeak = MapPeak {
+        value: 0.0,
+        scale_index: 0,
+        sample: 0,
+    };
+}
+
+/// What a study keeps from one difference map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapReductions {
+    /// Peak over the whole map.
+    pub peak: MapPeak,
+    /// Peak within the band of scale indices asked for.
+    pub band_peak: MapPeak,
+}
+
+/// Shape of a batch of maps: `n_scales` rows of `n` samples each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MapShape {
+    /// Number of scales (rows).
+    pub n_scales: usize,
+    /// Samples per row (signal length).
+    pub n: usize,
+}
+
+impl MapShape {
+    /// Values in one map: `n_scales · n`.
+    pub fn len(&self) -> usize {
+        self.n_scales * self.n
+    }
+
+    /// True when a map holds no value.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Checks that `band` is a non-empty range of rows of this shape.
+    pub fn check_band(&self, band: &Range<usize>) -> Result<()> {
+        if band.start >= band.end || band.end > self.n_scales {
+            return Err(Error::invalid(
+                "band",
+                format!("{}..{}", band.start, band.end),
+                format!(
+                    "must be a non-empty range of scale indices within 0..{}",
+                    self.n_scales
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Which reference map the other map `m` is compared with, given
+/// `n_references` reference maps and `n_others` other maps: one reference
+/// serves all; as many references as others pair up index by index. Any
+/// other count is an error.
+pub fn reference_index(m: usize, n_references: usize, n_others: usize) -> Result<usize> {
+    check_pairing(n_references, n_others)?;
+    Ok(if n_references == 1 { 0 } else { m })
+}
+
+/// Checks the reference-pairing rule of [`reference_index`].
+pub fn check_pairing(n_references: usize, n_others: usize) -> Result<()> {
+    if n_references == 1 || n_references == n_others {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "reference count",
+            n_references,
+            format!("must be 1 or equal to the number of other signals ({n_others})"),
+        ))
+    }
+}
+
+/// ΔW = `other − reference`, element by element, into `out`. All three
+/// slices must have the same length (one map, or batches of the same shape).
+pub fn diff_map(reference: &[f32], other: &[f32], out: &mut [f32]) -> Result<()> {
+    if reference.len() != other.len() || out.len() != other.len() {
+        return Err(Error::invalid(
+            "map length",
+            format!("{} / {} / {}", reference.len(), other.len(), out.len()),
+            "reference, other and output must have the same length",
+        ));
+    }
+    for ((o, &r), &w) in out.iter_mut().zip(reference).zip(other) {
+        *o = w - r;
+    }
+    Ok(())
+}
+
+/// The largest |value| of a map (typically a ΔW map) within rows `band`,
+/// with its position; ties go to the first in row-major order.
+/// `map.len()` must be `n_scales · n`.
+pub fn peak_abs(map: &[f32], n_scales: usize, n: usize, band: Range<usize>) -> Result<MapPeak> {
+    let shape = MapShape { n_scales, n };
+    check_map_len(map.len(), shape)?;
+    shape.check_band(&band)?;
+    let mut best = MapPeak {
+        value: 0.0,
+        scale_index: band.start,
+        sample: 0,
+    };
+    for s in band {
+        let row = &map[s * n..(s + 1) * n];
+        for (t, &v) in row.iter().enumerate() {
+            let a = v.abs();
+            if a > best.value {
+                best = MapPeak {
+                    value: a,
+                    scale_index: s,
+                    sample: t,
+                };
+            }
+        }
+    }
+    Ok(best)
+}
+
+/// Difference maps and their reductions for a batch, in one pass over the
+/// data: for every other map `m`, ΔW = `others[m] − references[reference_index(m)]`,
+/// its peak over all rows and its peak within `band`. The maps themselves are
+/// written to `maps_out` (same length as `others`) when given.
+///
+/// `references` holds 1 or `others.len() / shape.len()` maps.
+pub fn diff_reduce(
+    references: &[f32],
+    others: &[f32],
+    shape: MapShape,
+    band: Range<usize>,
+    mut maps_out: Option<&mut [f32]>,
+) -> Result<Vec<MapReductions>> {
+    let len = shape.len();
+    if len == 0 {
+        return Err(Error::invalid(
+            "map shape",
+            format!("{} x {}", shape.n_scales, shape.n),
+            "needs at least one scale and one sample",
+        ));
+    }
+    shape.check_band(&band)?;
+    if references.len() % len != 0 || others.len() % len != 0 {
+        return Err(Error::invalid(
+            "batch length",
+            format!("{} / {}", references.len(), others.len()),
+            format!("must be whole maps of {len} values"),
+        ));
+    }
+    let n_refs = references.len() / len;
+    let n_others = others.len() / len;
+    check_pairing(n_refs, n_others)?;
+    if let Some(out) = maps_out.as_deref() {
+        if out.len() != others.len() {
+            return Err(Error::invalid(
+                "maps output length",
+                out.len(),
+                format!("must equal the others' length {}", others.len()),
+            ));
+        }
+    }
+    let mut result = Vec::with_capacity(n_others);
+    for m in 0..n_others {
+        let r = if n_refs == 1 { 0 } else { m };
+        let reference = &references[r * len..(r + 1) * len];
+        let other = &others[m * len..(m + 1) * len];
+        let mut peak = MapPeak::ZERO;
+        let mut band_peak = MapPeak {
+            scale_index: band.start,
+            ..MapPeak::ZERO
+        };
+        let mut out_row = maps_out
+            .as_deref_mut()
+            .map(|o| &mut o[m * len..(m + 1) * len]);
+        for s in 0..shape.n_scales {
+            let in_band = band.contains(&s);
+            for t in 0..shape.n {
+                let i = s * shape.n + t;
+                let d = other[i] - reference[i];
+                if let Some(o) = out_row.as_deref_mut() {
+                    o[i] = d;
+                }
+                let a = d.abs();
+                if a > peak.value {
+                    peak = MapPeak {
+                        value: a,
+                        scale_index: s,
+                        sample: t,
+                    };
+                }
+                if in_band && a > band_peak.value {
+                    band_peak = MapPeak {
+                        value: a,
+                        scale_index: s,
+                        sample: t,
+                    };
+                }
+            }
+        }
+        result.push(MapReductions { peak, band_peak });
+    }
+    Ok(result)
+}
+
+/// The half-open range of scale indices whose pseudo-frequency
+/// `0.8125·fs/a` (Hz) lies in `[f_lo, f_hi]` (Hz). `scales` are in samples
+/// and must be sorted (ascending or descending) so that the band is one
+/// contiguous block of rows. Errors when no scale falls in the band.
+pub fn scale_band(scales: &[f64], fs: f64, f_lo: f64, f_hi: f64) -> Result<Range<usize>> {
+    if !(f_lo.is_finite() && f_hi.is_finite() && f_lo > 0.0 && f_lo <= f_hi) {
+        return Err(Error::invalid(
+            "frequency band",
+            format!("{f_lo}..{f_hi}"),
+            "must be finite with 0 < low <= high (Hz)",
+        ));
+    }
+    let ascending = scales.windows(2).all(|w| w[0] <= w[1]);
+    let descending = scales.windows(2).all(|w| w[0] >= w[1]);
+    if !(ascending || descending) {
+        return Err(Error::invalid(
+            "scales",
+            "unsorted",
+            "must be sorted to select a frequency band",
+        ));
+    }
+    let inside: Vec<usize> = scales
+        .iter()
+        .enumerate()
+        .filter(|(_, &a)| {
+            let f = scale_to_frequency(a, fs);
+            f >= f_lo && f <= f_hi
+        })
+        .map(|(i, _)| i)
+        .collect();
+    match (inside.first(), inside.last()) {
+        (Some(&lo), Some(&hi)) => Ok(lo..hi + 1),
+        _ => Err(Error::invalid(
+            "frequency band",
+            format!("{f_lo}..{f_hi} Hz"),
+            "contains none of the transform's pseudo-frequencies",
+        )),
+    }
+}
+
+fn check_map_len(len: usize, shape: MapShape) -> Result<()> {
+    if len != shape.len() || len == 0 {
+        return Err(Error::invalid(
+            "map length",
+            len,
+            format!(
+                "must be n_scales x n = {} x {} = {} (and > 0)",
+                shape.n_scales,
+                shape.n,
+                shape.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn diff_and_peak_find_the_largest_change() {
+        let reference = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let other = [0.0, 1.5, 2.0, -1.0, 4.0, 5.25];
+        let mut d = [0.0; 6];
+        diff_map(&reference, &other, &mut d).unwrap();
+        assert_eq!(d, [0.0, 0.5, 0.0, -4.0, 0.0, 0.25]);
+        // 2 scales x 3 samples: the peak |−4| is at row 1, sample 0.
+        let p = peak_abs(&d, 2, 3, 0..2).unwrap();
+        assert_eq!(
+            p,
+            MapPeak {
+                value: 4.0,
+                scale_index: 1,
+                sample: 0
+            }
+        );
+        let p0 = peak_abs(&d, 2, 3, 0..1).unwrap();
+        assert_eq!((p0.value, p0.scale_index, p0.sample), (0.5, 0, 1));
+    }
+
+    #[test]
+    fn ties_go_to_the_first_in_row_major_order() {
+        let d = [0.0, -2.0, 2.0, 2.0];
+        let p = peak_abs(&d, 2, 2, 0..2).unwrap();
+        assert_eq!((p.scale_index, p.sample), (0, 1));
+        let zero = peak_abs(&[0.0; 4], 2, 2, 1..2).unwrap();
+        assert_eq!((zero.value, zero.scale_index, zero.sample), (0.0, 1, 0));
+    }
+
+    #[test]
+    fn diff_reduce_matches_diff_then_peak() {
+        let shape = MapShape { n_scales: 3, n: 4 };
+        let refs: Vec<f32> = (0..12).map(|i| (i as f32 * 0.7).sin()).collect();
+        let others: Vec<f32> = (0..36).map(|i| (i as f32 * 1.3).cos()).collect();
+        let mut maps = vec![0.0; 36];
+        let red = diff_reduce(&refs, &others, shape, 1..3, Some(&mut maps)).unwrap();
+        assert_eq!(red.len(), 3);
+        for m in 0..3 {
+            let mut d = vec![0.0; 12];
+            diff_map(&refs, &others[m * 12..(m + 1) * 12], &mut d).unwrap();
+            assert_eq!(&maps[m * 12..(m + 1) * 12], &d[..]);
+            assert_eq!(red[m].peak, peak_abs(&d, 3, 4, 0..3).unwrap());
+            assert_eq!(red[m].band_peak, peak_abs(&d, 3, 4, 1..3).unwrap());
+        }
+        // Pairwise references.
+        let refs3: Vec<f32> = others.iter().map(|v| v * 0.5).collect();
+        let red3 = diff_reduce(&refs3, &others, shape, 0..1, None).unwrap();
+        assert_eq!(red3.len(), 3);
+        assert!(diff_reduce(&refs3[..24], &others, shape, 0..1, None).is_err());
+    }
+
+    #[test]
+    fn bad_bands_and_lengths_are_rejected() {
+        let d = [0.0; 6];
+        assert!(peak_abs(&d, 2, 3, 0..3).is_err());
+        assert!(peak_abs(&d, 2, 3, 1..1).is_err());
+        assert!(peak_abs(&d, 3, 3, 0..1).is_err());
+        assert!(diff_map(&d, &d[..5], &mut [0.0; 6]).is_err());
+    }
+
+    #[test]
+    fn frequency_band_selects_contiguous_rows() {
+        // fs = 100 Hz: scale a has pseudo-frequency 81.25 / a Hz.
+        let scales = [4.0625, 8.125, 16.25, 32.5, 81.25];
+        // 20, 10, 5, 2.5, 1 Hz.
+        assert_eq!(scale_band(&scales, 100.0, 2.0, 10.0).unwrap(), 1..4);
+        assert_eq!(scale_band(&scales, 100.0, 0.5, 1.5).unwrap(), 4..5);
+        assert!(scale_band(&scales, 100.0, 30.0, 40.0).is_err());
+        assert!(scale_band(&[1.0, 3.0, 2.0], 100.0, 1.0, 90.0).is_err());
+    }
+}
