@@ -182,7 +182,7 @@ pub fn diff_reduce(
         ));
     }
     shape.check_band(&band)?;
-    if references.len() % len != 0 || others.len() % len != 0 {
+    if !references.len().is_multiple_of(len) || !others.len().is_multiple_of(len) {
         return Err(Error::invalid(
             "batch length",
             format!("{} / {}", references.len(), others.len()),
