@@ -1,4 +1,5 @@
 //! Morlet continuous wavelet transform (MODEL.md §8): kernels, planner, CPU and GPU backends.
 
+pub mod gpu;
 pub mod kernel;
 pub mod maps;

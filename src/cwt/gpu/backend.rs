@@ -1,0 +1,963 @@
+//! [`GpuBackend`]: the batched transform and the device-side maps, with
+//! chunking, staging readback, timings and the CPU fallback.
+
+use std::collections::HashMap;
+use std::ops::Range;
+use std::sync::{mpsc, Arc};
+use std::time::Instant;
+
+use wgpu::util::DeviceExt;
+
+use crate::cwt::gpu::context::{AdapterSummary, GpuContext};
+use crate::cwt::gpu::kernels::DiffKernels;
+use crate::cwt::gpu::types::{
+    CwtParams, GpuPeak, MapsParams, CWT_TILE, MAPS_WORKGROUP, MAX_WORKGROUPS_PER_DIM,
+};
+use crate::cwt::maps::{self, MapPeak, MapReductions, MapShape};
+use crate::error::{Error, Result};
+
+/// Seconds spent in each phase of the GPU work since the last reset
+/// (wall-clock on the host, each phase waited for on its own).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct GpuTimings {
+    /// Writing signals (and kernels) into device buffers, s.
+    pub upload_s: f64,
+    /// Transform and map dispatches, s.
+    pub compute_s: f64,
+    /// Copies to staging buffers, mapping and copying out, s.
+    pub readback_s: f64,
+    /// Chunks processed on the device.
+    pub chunks: usize,
+}
+
+/// One piece of a batch that fits the binding limit: signals
+/// `signals` × scales `scales`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct Chunk {
+    signals: Range<usize>,
+    scales: Range<usize>,
+}
+
+/// Kernels of one set of scales, resident on the device.
+struct UploadedKernels {
+    key: Vec<u64>,
+    kernels: Arc<DiffKernels>,
+    infos: wgpu::Buffer,
+    taps: wgpu::Buffer,
+}
+
+/// The GPU CWT backend. Create it once and reuse it: the device, the
+/// pipelines, the last set of kernels and the work buffers are kept.
+pub struct GpuBackend {
+    ctx: Arc<GpuContext>,
+    kernels: Option<UploadedKernels>,
+    buffers: HashMap<&'static str, wgpu::Buffer>,
+    chunk_limit: Option<u64>,
+    timings: GpuTimings,
+    fallback: Option<String>,
+    inject_loss_after: Option<usize>,
+}
+
+impl std::fmt::Debug for GpuBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpuBackend")
+            .field("adapter", &self.ctx.adapter)
+            .field("chunk_limit", &self.chunk_limit)
+            .field("fallback", &self.fallback)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Normalises (optionally) one signal by its standard deviation, in f64.
+/// The population standard deviation (divide by N), as numpy's `std`.
+pub(crate) fn prepare_signal(index: usize, x: &[f32], normalize: bool) -> Result<Vec<f64>> {
+    if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+        return Err(Error::Input(format!(
+            "signal {index}: sample {k} is {} (not finite)",
+            x[k]
+        )));
+    }
+    let v: Vec<f64> = x.iter().map(|&s| s as f64).collect();
+    if !normalize {
+        return Ok(v);
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|s| (s - mean) * (s - mean)).sum::<f64>() / n;
+    let std = var.sqrt();
+    if std <= 0.0 || !std.is_finite() {
+        return Err(Error::Input(format!(
+            "signal {index} is constant: cannot normalise by its standard deviation (use --no-normalize)"
+        )));
+    }
+    Ok(v.into_iter().map(|s| s / std).collect())
+}
+
+fn check_batch(name: &str, len: usize, n: usize) -> Result<usize> {
+    if n == 0 {
+        return Err(Error::Input("empty signal".into()));
+    }
+    if len == 0 || !len.is_multiple_of(n) {
+        return Err(Error::invalid(
+            name,
+            len,
+            format!("must be a non-zero multiple of the signal length {n}"),
+        ));
+    }
+    Ok(len / n)
+}
+
+impl GpuBackend {
+    /// Opens the preferred adapter. Errors when there is none.
+    pub fn new() -> Result<Self> {
+        Ok(Self::with_context(Arc::new(GpuContext::new()?)))
+    }
+
+    /// Opens the preferred adapter; `Ok(None)` when there is none.
+    pub fn try_new() -> Result<Option<Self>> {
+        Ok(GpuContext::try_new()?.map(|c| Self::with_context(Arc::new(c))))
+    }
+
+    /// A backend on a context the caller made (e.g. shared between backends).
+    pub fn with_context(ctx: Arc<GpuContext>) -> Self {
+        GpuBackend {
+            ctx,
+            kernels: None,
+            buffers: HashMap::new(),
+            chunk_limit: None,
+            timings: GpuTimings::default(),
+            fallback: None,
+            inject_loss_after: None,
+        }
+    }
+
+    /// The adapter this backend runs on.
+    pub fn adapter(&self) -> &AdapterSummary {
+        &self.ctx.adapter
+    }
+
+    /// Caps every signal/coefficient buffer at `bytes` (below the adapter's
+    /// limit), so that tests force chunking with small data. `None` restores
+    /// the adapter's limit. The kernel table is not chunked and must fit the
+    /// adapter's limit on its own.
+    pub fn set_chunk_limit(&mut self, bytes: Option<u64>) {
+        self.chunk_limit = bytes;
+    }
+
+    /// The buffer size chunks are cut to (bytes).
+    pub fn chunk_bytes(&self) -> u64 {
+        let adapter = self.ctx.max_binding_bytes();
+        self.chunk_limit.map_or(adapter, |l| l.min(adapter)).max(4)
+    }
+
+    /// Time spent per phase since the last [`reset_timings`](Self::reset_timings).
+    pub fn timings(&self) -> GpuTimings {
+        self.timings
+    }
+
+    /// Zeroes the timings.
+    pub fn reset_timings(&mut self) {
+        self.timings = GpuTimings::default();
+    }
+
+    /// `Some(reason)` once the backend has fallen back to the CPU.
+    pub fn fallback_reason(&self) -> Option<&str> {
+        self.fallback.as_deref()
+    }
+
+    /// Test hook: destroys the device (a real "device lost") when the
+    /// `chunks`-th device chunk is about to run, counting from 0 over the
+    /// backend's life.
+    #[doc(hidden)]
+    pub fn inject_device_loss_after(&mut self, chunks: usize) {
+        self.inject_loss_after = Some(chunks);
+    }
+
+    /// Whether the next chunk runs on the device (fires the injected loss).
+    fn use_device(&mut self) -> bool {
+        if self.fallback.is_some() {
+            return false;
+        }
+        if self.inject_loss_after == Some(self.timings.chunks) {
+            self.inject_loss_after = None;
+            self.ctx.destroy_device();
+        }
+        true
+    }
+
+    fn fall_back(&mut self, e: Error) {
+        eprintln!(
+            "warning: GPU {} failed ({e}); continuing on the CPU, the failed chunk is recomputed there",
+            self.ctx.adapter.name
+        );
+        self.fallback = Some(e.to_string());
+    }
+
+    /// The kernels of `scales`, built from [`crate::cwt::kernel::filter`] and
+    /// cached (the last set asked for stays resident on the device).
+    pub fn kernels_for_scales(&mut self, scales: &[f64]) -> Result<Arc<DiffKernels>> {
+        let key: Vec<u64> = scales.iter().map(|a| a.to_bits()).collect();
+        if let Some(k) = &self.kernels {
+            if k.key == key {
+                return Ok(k.kernels.clone());
+            }
+        }
+        let kernels = Arc::new(DiffKernels::from_scales(scales)?);
+        self.upload_kernels(kernels.clone())?;
+        Ok(kernels)
+    }
+
+    /// Makes `kernels` the resident set (uploads them unless they already are).
+    pub fn upload_kernels(&mut self, kernels: Arc<DiffKernels>) -> Result<()> {
+        let key: Vec<u64> = kernels.scales.iter().map(|a| a.to_bits()).collect();
+        if let Some(k) = &self.kernels {
+            if k.key == key && Arc::ptr_eq(&k.kernels, &kernels) {
+                return Ok(());
+            }
+        }
+        let bytes = (kernels.packed.len() * 4) as u64;
+        if bytes > self.ctx.max_binding_bytes() {
+            return Err(Error::Unsupported(format!(
+                "the kernel table ({bytes} bytes) exceeds the adapter's buffer limit ({} bytes); use fewer or smaller scales, or --backend cpu",
+                self.ctx.max_binding_bytes()
+            )));
+        }
+        let t = Instant::now();
+        let device = &self.ctx.device;
+        let infos = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("driveby scale table"),
+            contents: bytemuck::cast_slice(&kernels.infos),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let taps = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("driveby kernels"),
+            contents: bytemuck::cast_slice(&kernels.packed),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        self.ctx.wait()?;
+        self.timings.upload_s += t.elapsed().as_secs_f64();
+        self.kernels = Some(UploadedKernels {
+            key,
+            kernels,
+            infos,
+            taps,
+        });
+        Ok(())
+    }
+
+    /// A work buffer of at least `size` bytes, kept between calls.
+    fn buffer(&mut self, name: &'static str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        let size = size.max(4).next_multiple_of(4);
+        if let Some(b) = self.buffers.get(name) {
+            if b.size() >= size {
+                return b.clone();
+            }
+        }
+        let b = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(name),
+            size,
+            usage,
+            mapped_at_creation: false,
+        });
+        self.buffers.insert(name, b.clone());
+        b
+    }
+
+    fn max_workgroups(&self) -> usize {
+        self.ctx
+            .device
+            .limits()
+            .max_compute_workgroups_per_dimension
+            .min(MAX_WORKGROUPS_PER_DIM) as usize
+    }
+
+    /// Cuts a batch of `batch` signals × `n_scales` × `n` samples into
+    /// chunks whose coefficient buffer fits [`chunk_bytes`](Self::chunk_bytes):
+    /// whole signals when one signal's transform fits, else one signal's
+    /// scales in pieces.
+    fn plan_chunks(&self, batch: usize, n_scales: usize, n: usize) -> Result<Vec<Chunk>> {
+        let cap = self.chunk_bytes() as usize;
+        let max_wg = self.max_workgroups();
+        let row = n * 4;
+        if row > cap || n.div_ceil(CWT_TILE as usize) > max_wg {
+            return Err(Error::Unsupported(format!(
+                "a signal of {n} samples is too long for this GPU's buffers ({cap} bytes per chunk); use --backend cpu"
+            )));
+        }
+        let map = n_scales * row;
+        let mut chunks = Vec::new();
+        if map <= cap {
+            let per = (cap / map).min(max_wg).max(1);
+            let mut s = 0;
+            while s < batch {
+                let e = (s + per).min(batch);
+                chunks.push(Chunk {
+                    signals: s..e,
+                    scales: 0..n_scales,
+                });
+                s = e;
+            }
+        } else {
+            let per = (cap / row).min(max_wg).max(1);
+            for s in 0..batch {
+                let mut c = 0;
+                while c < n_scales {
+                    let e = (c + per).min(n_scales);
+                    chunks.push(Chunk {
+                        signals: s..s + 1,
+                        scales: c..e,
+                    });
+                    c = e;
+                }
+            }
+        }
+        Ok(chunks)
+    }
+
+    /// The §8 transform of a batch: `signals` is `[batch][n]`, `out` is
+    /// `[batch][scale][n]` for the scales of `kernels`, f32. With `normalize`
+    /// each signal is first divided by its standard deviation (on the host,
+    /// in f64, like the CPU path). Chunks run on the device; after a device
+    /// failure they run on the CPU mirror instead (see the module docs).
+    pub fn transform_f32(
+        &mut self,
+        kernels: &Arc<DiffKernels>,
+        n: usize,
+        signals: &[f32],
+        normalize: bool,
+        out: &mut [f32],
+    ) -> Result<()> {
+        let batch = check_batch("signals length", signals.len(), n)?;
+        let s = kernels.len();
+        if out.len() != batch * s * n {
+            return Err(Error::invalid(
+                "output length",
+                out.len(),
+                format!("must be signals x scales x samples = {batch} x {s} x {n}"),
+            ));
+        }
+        let x: Vec<Vec<f64>> = (0..batch)
+            .map(|i| prepare_signal(i, &signals[i * n..(i + 1) * n], normalize))
+            .collect::<Result<_>>()?;
+        let chunks = self.plan_chunks(batch, s, n)?;
+        if self.fallback.is_none() {
+            if let Err(e) = self.upload_kernels(kernels.clone()) {
+                match e {
+                    Error::Backend(_) => self.fall_back(e),
+                    other => return Err(other),
+                }
+            }
+        }
+        for c in chunks {
+            if self.use_device() {
+                match self.device_transform_chunk(&x, n, &c, out) {
+                    Ok(()) => continue,
+                    Err(e) => self.fall_back(e),
+                }
+            }
+            cpu_transform_chunk(kernels, &x, n, &c, out);
+        }
+        Ok(())
+    }
+
+    fn upload_signals(&mut self, buf: &wgpu::Buffer, x: &[Vec<f64>]) -> Result<()> {
+        let t = Instant::now();
+        let flat: Vec<f32> = x.iter().flat_map(|r| r.iter().map(|&v| v as f32)).collect();
+        self.ctx
+            .queue
+            .write_buffer(buf, 0, bytemuck::cast_slice(&flat));
+        self.ctx.queue.submit([]);
+        self.ctx.wait()?;
+        self.timings.upload_s += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    fn upload_f32(&mut self, buf: &wgpu::Buffer, data: &[f32]) -> Result<()> {
+        let t = Instant::now();
+        self.ctx
+            .queue
+            .write_buffer(buf, 0, bytemuck::cast_slice(data));
+        self.ctx.queue.submit([]);
+        self.ctx.wait()?;
+        self.timings.upload_s += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Records one transform dispatch: `n_signals` signals of `signals` →
+    /// `coefs` rows for scales `scales`.
+    fn encode_cwt(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        signals: &wgpu::Buffer,
+        coefs: &wgpu::Buffer,
+        n: usize,
+        n_signals: usize,
+        scales: Range<usize>,
+    ) -> Result<()> {
+        let k = self
+            .kernels
+            .as_ref()
+            .ok_or_else(|| Error::Backend("kernels not uploaded".into()))?;
+        let params = CwtParams {
+            n: n as u32,
+            n_signals: n_signals as u32,
+            scale_begin: scales.start as u32,
+            n_scales: scales.len() as u32,
+        };
+        let device = &self.ctx.device;
+        let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("driveby cwt params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("driveby cwt"),
+            layout: &self.ctx.cwt_layout,
+            entries: &[
+                entry(0, &ubuf),
+                entry(1, &k.infos),
+                entry(2, &k.taps),
+                entry(3, signals),
+                entry(4, coefs),
+            ],
+        });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("driveby cwt"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.ctx.cwt_pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.dispatch_workgroups(
+            n.div_ceil(CWT_TILE as usize) as u32,
+            scales.len() as u32,
+            n_signals as u32,
+        );
+        Ok(())
+    }
+
+    /// Submits `encoder` and waits, counting the time as compute.
+    fn submit_compute(&mut self, encoder: wgpu::CommandEncoder) -> Result<()> {
+        let t = Instant::now();
+        self.ctx.queue.submit([encoder.finish()]);
+        self.ctx.wait()?;
+        self.timings.compute_s += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Copies `bytes` of `src` through the staging buffer `staging_name` and
+    /// hands them to `f` as f32 (or any Pod) values; counted as readback.
+    fn read_back<T: bytemuck::Pod>(
+        &mut self,
+        src: &wgpu::Buffer,
+        staging_name: &'static str,
+        bytes: u64,
+        f: impl FnOnce(&[T]),
+    ) -> Result<()> {
+        let t = Instant::now();
+        let staging = self.buffer(
+            staging_name,
+            bytes,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+        let mut encoder = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("driveby readback"),
+            });
+        encoder.copy_buffer_to_buffer(src, 0, &staging, 0, bytes);
+        self.ctx.queue.submit([encoder.finish()]);
+        let (tx, rx) = mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, 0..bytes, move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx.wait()?;
+        let mapped = rx
+            .recv()
+            .map_err(|_| Error::Backend("GPU readback never completed".into()))?;
+        mapped.map_err(|e| Error::Backend(format!("GPU readback failed: {e}")))?;
+        {
+            let view = staging
+                .get_mapped_range(0..bytes)
+                .map_err(|e| Error::Backend(format!("GPU readback failed: {e}")))?;
+            f(bytemuck::cast_slice(&view));
+        }
+        staging.unmap();
+        self.ctx.check()?;
+        self.timings.readback_s += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    fn device_transform_chunk(
+        &mut self,
+        x: &[Vec<f64>],
+        n: usize,
+        c: &Chunk,
+        out: &mut [f32],
+    ) -> Result<()> {
+        let ns = c.signals.len();
+        let cs = c.scales.len();
+        let total_scales = self.kernels.as_ref().map_or(0, |k| k.kernels.len());
+        let in_bytes = (ns * n * 4) as u64;
+        let out_bytes = (ns * cs * n * 4) as u64;
+        let sig_buf = self.buffer(
+            "driveby signals",
+            in_bytes,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        );
+        let coef_buf = self.buffer(
+            "driveby coefficients",
+            out_bytes,
+            wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
+        );
+        self.upload_signals(&sig_buf, &x[c.signals.clone()])?;
+        let mut encoder = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("driveby cwt"),
+            });
+        self.encode_cwt(&mut encoder, &sig_buf, &coef_buf, n, ns, c.scales.clone())?;
+        self.submit_compute(encoder)?;
+        let sig0 = c.signals.start;
+        let scales = c.scales.clone();
+        self.read_back::<f32>(&coef_buf, "driveby staging", out_bytes, |data| {
+            for i in 0..ns {
+                let dst = ((sig0 + i) * total_scales + scales.start) * n;
+                out[dst..dst + cs * n].copy_from_slice(&data[i * cs * n..(i + 1) * cs * n]);
+            }
+        })?;
+        self.timings.chunks += 1;
+        Ok(())
+    }
+
+    /// Difference maps and reductions of transforms the caller already has:
+    /// `references` (1 map, or one per other map) and `others`, both
+    /// `[map][scale][sample]` of `shape`. Same rules and results as
+    /// [`maps::diff_reduce`] (identical input gives identical output); only
+    /// the reductions (and `maps_out` when given) come back.
+    pub fn diff_reduce_transforms(
+        &mut self,
+        references: &[f32],
+        others: &[f32],
+        shape: MapShape,
+        band: Range<usize>,
+        mut maps_out: Option<&mut [f32]>,
+    ) -> Result<Vec<MapReductions>> {
+        let len = shape.len();
+        let n_refs = check_batch("references length", references.len(), len)?;
+        let n_others = check_batch("others length", others.len(), len)?;
+        maps::check_pairing(n_refs, n_others)?;
+        shape.check_band(&band)?;
+        check_maps_out(maps_out.as_deref(), others.len())?;
+        let per = self.maps_per_chunk(shape)?;
+        let pairwise = n_refs > 1;
+        let mut result = Vec::with_capacity(n_others);
+        let mut ref_resident = false;
+        let mut m0 = 0;
+        while m0 < n_others {
+            let m1 = (m0 + per).min(n_others);
+            let refs = if pairwise {
+                &references[m0 * len..m1 * len]
+            } else {
+                references
+            };
+            let oth = &others[m0 * len..m1 * len];
+            let chunk_maps = maps_out.as_deref_mut().map(|o| &mut o[m0 * len..m1 * len]);
+            if self.use_device() {
+                let ctx_chunk = DeviceMapsInput::Transforms {
+                    refs,
+                    others: oth,
+                    upload_refs: pairwise || !ref_resident,
+                };
+                let mut staged = chunk_maps.as_ref().map(|o| vec![0.0; o.len()]);
+                match self.device_maps_chunk(
+                    ctx_chunk,
+                    m1 - m0,
+                    pairwise,
+                    shape,
+                    &band,
+                    staged.as_deref_mut(),
+                ) {
+                    Ok(r) => {
+                        if let (Some(dst), Some(src)) = (chunk_maps, staged) {
+                            dst.copy_from_slice(&src);
+                        }
+                        ref_resident = true;
+                        result.extend(r);
+                        m0 = m1;
+                        continue;
+                    }
+                    Err(e) => self.fall_back(e),
+                }
+            }
+            result.extend(maps::diff_reduce(
+                refs,
+                oth,
+                shape,
+                band.clone(),
+                chunk_maps,
+            )?);
+            m0 = m1;
+        }
+        Ok(result)
+    }
+
+    /// Transforms reference and other signals on the device and reduces
+    /// their difference maps there, reading back only the reductions (and
+    /// the maps, when `maps_out` is given: `[other][scale][sample]`).
+    /// `references` holds 1 signal or one per other signal, each of `n`
+    /// samples; normalisation as in [`transform_f32`](Self::transform_f32).
+    #[allow(clippy::too_many_arguments)]
+    pub fn diff_reduce_signals(
+        &mut self,
+        kernels: &Arc<DiffKernels>,
+        n: usize,
+        references: &[f32],
+        others: &[f32],
+        normalize: bool,
+        band: Range<usize>,
+        mut maps_out: Option<&mut [f32]>,
+    ) -> Result<Vec<MapReductions>> {
+        let n_refs = check_batch("references length", references.len(), n)?;
+        let n_others = check_batch("others length", others.len(), n)?;
+        maps::check_pairing(n_refs, n_others)?;
+        let shape = MapShape {
+            n_scales: kernels.len(),
+            n,
+        };
+        let len = shape.len();
+        shape.check_band(&band)?;
+        check_maps_out(maps_out.as_deref(), n_others * len)?;
+        let xr: Vec<Vec<f64>> = (0..n_refs)
+            .map(|i| prepare_signal(i, &references[i * n..(i + 1) * n], normalize))
+            .collect::<Result<_>>()?;
+        let xo: Vec<Vec<f64>> = (0..n_others)
+            .map(|i| prepare_signal(i, &others[i * n..(i + 1) * n], normalize))
+            .collect::<Result<_>>()?;
+        let per = self.maps_per_chunk(shape)?;
+        let pairwise = n_refs > 1;
+        if self.fallback.is_none() {
+            if let Err(e) = self.upload_kernels(kernels.clone()) {
+                match e {
+                    Error::Backend(_) => self.fall_back(e),
+                    other => return Err(other),
+                }
+            }
+        }
+        let mut result = Vec::with_capacity(n_others);
+        let mut ref_resident = false;
+        let mut cpu_ref: Option<Vec<f32>> = None;
+        let mut m0 = 0;
+        while m0 < n_others {
+            let m1 = (m0 + per).min(n_others);
+            let refs = if pairwise { &xr[m0..m1] } else { &xr[..] };
+            let oth = &xo[m0..m1];
+            let chunk_maps = maps_out.as_deref_mut().map(|o| &mut o[m0 * len..m1 * len]);
+            if self.use_device() {
+                let input = DeviceMapsInput::Signals {
+                    refs,
+                    others: oth,
+                    n,
+                    upload_refs: pairwise || !ref_resident,
+                };
+                let mut staged = chunk_maps.as_ref().map(|o| vec![0.0; o.len()]);
+                match self.device_maps_chunk(
+                    input,
+                    m1 - m0,
+                    pairwise,
+                    shape,
+                    &band,
+                    staged.as_deref_mut(),
+                ) {
+                    Ok(r) => {
+                        if let (Some(dst), Some(src)) = (chunk_maps, staged) {
+                            dst.copy_from_slice(&src);
+                        }
+                        ref_resident = true;
+                        result.extend(r);
+                        m0 = m1;
+                        continue;
+                    }
+                    Err(e) => self.fall_back(e),
+                }
+            }
+            // CPU: transform the chunk (and the reference) with the mirror, then reduce.
+            let all = Chunk {
+                signals: 0..oth.len(),
+                scales: 0..shape.n_scales,
+            };
+            let mut wo = vec![0.0; oth.len() * len];
+            cpu_transform_chunk(kernels, oth, n, &all, &mut wo);
+            let wr = if pairwise {
+                let mut wr = vec![0.0; refs.len() * len];
+                cpu_transform_chunk(
+                    kernels,
+                    refs,
+                    n,
+                    &Chunk {
+                        signals: 0..refs.len(),
+                        scales: 0..shape.n_scales,
+                    },
+                    &mut wr,
+                );
+                wr
+            } else {
+                cpu_ref
+                    .get_or_insert_with(|| {
+                        let mut wr = vec![0.0; len];
+                        cpu_transform_chunk(
+                            kernels,
+                            refs,
+                            n,
+                            &Chunk {
+                                signals: 0..1,
+                                scales: 0..shape.n_scales,
+                            },
+                            &mut wr,
+                        );
+                        wr
+                    })
+                    .clone()
+            };
+            result.extend(maps::diff_reduce(
+                &wr,
+                &wo,
+                shape,
+                band.clone(),
+                chunk_maps,
+            )?);
+            m0 = m1;
+        }
+        Ok(result)
+    }
+
+    /// Maps per chunk: the others' (and, pairwise, the references')
+    /// coefficients of a chunk must each fit the chunk limit.
+    fn maps_per_chunk(&self, shape: MapShape) -> Result<usize> {
+        let cap = self.chunk_bytes() as usize;
+        let map = shape.len() * 4;
+        if map > cap {
+            return Err(Error::Unsupported(format!(
+                "one map of {} x {} coefficients ({map} bytes) exceeds this GPU's buffer limit ({cap} bytes); use --backend cpu",
+                shape.n_scales, shape.n
+            )));
+        }
+        // Peaks are 16 bytes per map; the chunk's maps bound that too.
+        Ok((cap / map).min(cap / 16).min(self.max_workgroups()).max(1))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn device_maps_chunk(
+        &mut self,
+        input: DeviceMapsInput<'_>,
+        n_maps: usize,
+        pairwise: bool,
+        shape: MapShape,
+        band: &Range<usize>,
+        maps_out: Option<&mut [f32]>,
+    ) -> Result<Vec<MapReductions>> {
+        let len = shape.len();
+        let map_bytes = (len * 4) as u64;
+        let n_ref_maps = if pairwise { n_maps } else { 1 };
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC;
+        let ref_coefs = self.buffer(
+            "driveby reference coefficients",
+            n_ref_maps as u64 * map_bytes,
+            storage,
+        );
+        let oth_coefs = self.buffer("driveby coefficients", n_maps as u64 * map_bytes, storage);
+        let maps_buf = self.buffer(
+            "driveby maps",
+            if maps_out.is_some() {
+                n_maps as u64 * map_bytes
+            } else {
+                4
+            },
+            storage,
+        );
+        let peak_bytes = (n_maps * 2 * std::mem::size_of::<GpuPeak>()) as u64;
+        let peaks_buf = self.buffer("driveby peaks", peak_bytes, storage);
+
+        let mut encoder = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("driveby maps"),
+            });
+        match input {
+            DeviceMapsInput::Transforms {
+                refs,
+                others,
+                upload_refs,
+            } => {
+                if upload_refs {
+                    self.upload_f32(&ref_coefs, refs)?;
+                }
+                self.upload_f32(&oth_coefs, others)?;
+            }
+            DeviceMapsInput::Signals {
+                refs,
+                others,
+                n,
+                upload_refs,
+            } => {
+                let sig_bytes = (n_maps * n * 4) as u64;
+                let oth_sig = self.buffer(
+                    "driveby signals",
+                    sig_bytes,
+                    wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                );
+                self.upload_signals(&oth_sig, others)?;
+                self.encode_cwt(
+                    &mut encoder,
+                    &oth_sig,
+                    &oth_coefs,
+                    n,
+                    others.len(),
+                    0..shape.n_scales,
+                )?;
+                if upload_refs {
+                    let ref_sig = self.buffer(
+                        "driveby reference signals",
+                        (refs.len() * n * 4) as u64,
+                        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                    );
+                    self.upload_signals(&ref_sig, refs)?;
+                    self.encode_cwt(
+                        &mut encoder,
+                        &ref_sig,
+                        &ref_coefs,
+                        n,
+                        refs.len(),
+                        0..shape.n_scales,
+                    )?;
+                }
+            }
+        }
+        let params = MapsParams {
+            map_len: len as u32,
+            n: shape.n as u32,
+            n_maps: n_maps as u32,
+            pairwise: pairwise as u32,
+            band_begin: band.start as u32,
+            band_end: band.end as u32,
+            write_maps: maps_out.is_some() as u32,
+            _pad: 0,
+        };
+        {
+            let device = &self.ctx.device;
+            let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("driveby maps params"),
+                contents: bytemuck::bytes_of(&params),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("driveby maps"),
+                layout: &self.ctx.maps_layout,
+                entries: &[
+                    entry(0, &ubuf),
+                    entry(1, &ref_coefs),
+                    entry(2, &oth_coefs),
+                    entry(3, &maps_buf),
+                    entry(4, &peaks_buf),
+                ],
+            });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("driveby maps"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.ctx.maps_pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(n_maps as u32, 1, 1);
+        }
+        debug_assert_eq!(MAPS_WORKGROUP, 256);
+        self.submit_compute(encoder)?;
+
+        let mut peaks: Vec<GpuPeak> = Vec::new();
+        self.read_back::<GpuPeak>(&peaks_buf, "driveby peaks staging", peak_bytes, |p| {
+            peaks.extend_from_slice(&p[..n_maps * 2]);
+        })?;
+        if let Some(out) = maps_out {
+            self.read_back::<f32>(
+                &maps_buf,
+                "driveby staging",
+                n_maps as u64 * map_bytes,
+                |d| {
+                    out.copy_from_slice(&d[..out.len()]);
+                },
+            )?;
+        }
+        self.timings.chunks += 1;
+        let to_peak = |p: &GpuPeak| MapPeak {
+            value: p.value,
+            scale_index: p.index as usize / shape.n,
+            sample: p.index as usize % shape.n,
+        };
+        Ok(peaks
+            .chunks_exact(2)
+            .map(|pair| MapReductions {
+                peak: to_peak(&pair[0]),
+                band_peak: to_peak(&pair[1]),
+            })
+            .collect())
+    }
+}
+
+/// What one maps chunk starts from.
+enum DeviceMapsInput<'a> {
+    /// Coefficients the caller computed.
+    Transforms {
+        refs: &'a [f32],
+        others: &'a [f32],
+        upload_refs: bool,
+    },
+    /// Signals (already normalised) to transform on the device first.
+    Signals {
+        refs: &'a [Vec<f64>],
+        others: &'a [Vec<f64>],
+        n: usize,
+        upload_refs: bool,
+    },
+}
+
+fn check_maps_out(maps_out: Option<&[f32]>, want: usize) -> Result<()> {
+    match maps_out {
+        Some(o) if o.len() != want => Err(Error::invalid(
+            "maps output length",
+            o.len(),
+            format!("must be others x scales x samples = {want}"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}
+
+/// The CPU mirror of one chunk, into the batch-shaped `out`
+/// (`[signal][scale][n]` over all of `kernels`' scales, indexed from the
+/// chunk's signals relative to `x`).
+fn cpu_transform_chunk(
+    kernels: &DiffKernels,
+    x: &[Vec<f64>],
+    n: usize,
+    c: &Chunk,
+    out: &mut [f32],
+) {
+    let s = kernels.len();
+    for i in c.signals.clone() {
+        for j in c.scales.clone() {
+            let dst = (i * s + j) * n;
+            kernels.mirror_row(j, &x[i], &mut out[dst..dst + n]);
+        }
+    }
+}

@@ -1,0 +1,24 @@
+//! The GPU backend of the Morlet CWT (MODEL.md §8) on wgpu: WGSL compute
+//! shaders (`shaders/cwt.wgsl`, `shaders/maps.wgsl`) for the transform of
+//! batches of signals and for difference maps with their reductions.
+//!
+//! * [`GpuContext`]: adapter, device, queue and pipelines, made once.
+//! * [`GpuBackend`]: kernels uploaded once per set of scales, signals
+//!   uploaded per chunk, buffers chunked to the adapter's limits (or a lower
+//!   limit set by tests), readback through staging buffers, and timings of
+//!   upload, compute and readback kept apart.
+//! * A failed submission or readback (device lost, out of memory) turns the
+//!   backend to the CPU for the rest of its life, with a warning on stderr;
+//!   the chunk that failed is recomputed on the CPU, so no result is lost.
+//!
+//! The shader's arithmetic is f32; the CPU mirror
+//! ([`DiffKernels::mirror_row`]) does the same sums in f64.
+
+mod backend;
+pub mod context;
+pub mod kernels;
+pub mod types;
+
+pub use backend::{GpuBackend, GpuTimings};
+pub use context::{list_adapters, AdapterSummary, GpuContext};
+pub use kernels::DiffKernels;

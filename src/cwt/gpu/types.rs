@@ -1,0 +1,79 @@
+//! Host mirrors of the shader parameter structs: `#[repr(C)]` + bytemuck,
+//! field for field, so they can be uploaded as bytes.
+//!
+//! Keep in sync with `shaders/cwt.wgsl` (`CwtParams`, `ScaleInfo`) and
+//! `shaders/maps.wgsl` (`MapsParams`, `Peak`): same fields, same order, all
+//! 4-byte scalars, sizes multiples of 16 bytes for the uniforms.
+
+use bytemuck::{Pod, Zeroable};
+
+/// Invocations per workgroup of `cwt.wgsl` (`WG`).
+pub const CWT_WORKGROUP: u32 = 64;
+/// Outputs (samples) per workgroup of `cwt.wgsl` (`TILE`): the x extent of
+/// its dispatch is ⌈n / CWT_TILE⌉.
+pub const CWT_TILE: u32 = 256;
+/// Invocations per workgroup of `maps.wgsl` (`WG`); one workgroup per map.
+pub const MAPS_WORKGROUP: u32 = 256;
+/// The largest workgroup count per dispatch dimension wgpu guarantees.
+pub const MAX_WORKGROUPS_PER_DIM: u32 = 65_535;
+
+/// Uniform of `cwt.wgsl`. Keep in sync with `shaders/cwt.wgsl` (`CwtParams`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
+pub struct CwtParams {
+    /// Samples per signal and per output row.
+    pub n: u32,
+    /// Signals in this chunk (z extent of the dispatch).
+    pub n_signals: u32,
+    /// Index of the chunk's first scale in the scale table.
+    pub scale_begin: u32,
+    /// Scales in this chunk (y extent of the dispatch).
+    pub n_scales: u32,
+}
+
+/// One scale's entry in the scale table of `cwt.wgsl`. Keep in sync with
+/// `shaders/cwt.wgsl` (`ScaleInfo`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
+pub struct ScaleInfo {
+    /// First tap of the scale's differenced kernel in the kernel buffer.
+    pub offset: u32,
+    /// Taps of the differenced kernel: L + 1 for a filter of L taps.
+    pub taps: u32,
+    /// ⌊(L − 2)/2⌋ + 1: output k reads signal sample k + shift − j.
+    pub shift: u32,
+    /// Padding to 16 bytes.
+    pub _pad: u32,
+}
+
+/// Uniform of `maps.wgsl`. Keep in sync with `shaders/maps.wgsl` (`MapsParams`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
+pub struct MapsParams {
+    /// Values per map: n_scales · n.
+    pub map_len: u32,
+    /// Samples per row.
+    pub n: u32,
+    /// Maps in this chunk (x extent of the dispatch).
+    pub n_maps: u32,
+    /// 1: map m is compared with reference m; 0: with reference 0.
+    pub pairwise: u32,
+    /// First row (scale index) of the band.
+    pub band_begin: u32,
+    /// One past the last row of the band.
+    pub band_end: u32,
+    /// 1: write ΔW to the maps buffer.
+    pub write_maps: u32,
+    /// Padding to 32 bytes.
+    pub _pad: u32,
+}
+
+/// One reduction result of `maps.wgsl`. Keep in sync with `shaders/maps.wgsl` (`Peak`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct GpuPeak {
+    /// max |ΔW| (dimensionless).
+    pub value: f32,
+    /// Flat index scale_index · n + sample.
+    pub index: u32,
+}

@@ -1,0 +1,360 @@
+//! Golden tests GPU ↔ CPU for the Morlet CWT and the difference maps.
+//!
+//! Every test gets its backend from [`gpu_or_skip`]: with no adapter it
+//! fails under `CI=true` and otherwise prints a loud SKIPPED line to stderr.
+//! On a software adapter (lavapipe) the data are small and a low chunk
+//! limit forces the chunked paths.
+
+use std::sync::Arc;
+
+use driveby::cwt::gpu::{DiffKernels, GpuBackend};
+use driveby::cwt::kernel;
+use driveby::cwt::maps::{self, MapReductions, MapShape};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Relative L2 bound per map (the issue's).
+const REL_L2: f64 = 1e-4;
+/// Max-abs bound per map, relative to the map's largest reference value.
+const MAX_ABS: f64 = 1e-4;
+
+/// The adapter rule, in one place: a backend on the preferred adapter, or
+/// `None` after a loud message when there is none — except under `CI=true`,
+/// where a missing adapter fails the test.
+fn gpu_or_skip(test: &str) -> Option<GpuBackend> {
+    match GpuBackend::try_new() {
+        Ok(Some(b)) => {
+            eprintln!("{test}: GPU adapter {}", b.adapter());
+            Some(b)
+        }
+        Ok(None) => {
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("{test}: no GPU adapter found and CI=true (install mesa-vulkan-drivers libvulkan1)");
+            }
+            eprintln!("\n**************************************************");
+            eprintln!("SKIPPED: no GPU adapter ({test})");
+            eprintln!("**************************************************\n");
+            None
+        }
+        Err(e) => panic!("{test}: GPU adapter found but unusable: {e}"),
+    }
+}
+
+fn random_signals(seed: u64, batch: usize, n: usize) -> Vec<f32> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..batch * n)
+        .map(|i| {
+            // Noise plus a slow oscillation, so low and high scales both carry energy.
+            let t = (i % n) as f32;
+            rng.random_range(-1.0f32..1.0) + (0.05 * t).sin()
+        })
+        .collect()
+}
+
+/// The reference: the naive §8 transform in f64 of each (normalised) signal.
+fn reference_transform(signals: &[f32], n: usize, scales: &[f64], normalize: bool) -> Vec<f32> {
+    let mut out = Vec::with_capacity(signals.len() * scales.len());
+    for x in signals.chunks_exact(n) {
+        let mut v: Vec<f64> = x.iter().map(|&s| s as f64).collect();
+        if normalize {
+            let mean = v.iter().sum::<f64>() / n as f64;
+            let std = (v.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+            v.iter_mut().for_each(|s| *s /= std);
+        }
+        for &a in scales {
+            out.extend(
+                kernel::naive_cwt_row(&v, a)
+                    .unwrap()
+                    .iter()
+                    .map(|&c| c as f32),
+            );
+        }
+    }
+    out
+}
+
+/// Relative L2 and max-abs (relative to the reference's max) differences.
+#[must_use]
+#[derive(Debug, Clone, Copy, Default)]
+struct Diff {
+    rel_l2: f64,
+    max_abs_rel: f64,
+}
+
+impl Diff {
+    fn of(got: &[f32], want: &[f32]) -> Diff {
+        assert_eq!(got.len(), want.len());
+        let (mut num, mut den, mut max_d, mut max_w) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for (&g, &w) in got.iter().zip(want) {
+            let d = g as f64 - w as f64;
+            num += d * d;
+            den += (w as f64).powi(2);
+            max_d = max_d.max(d.abs());
+            max_w = max_w.max((w as f64).abs());
+        }
+        Diff {
+            rel_l2: if den > 0.0 {
+                (num / den).sqrt()
+            } else {
+                num.sqrt()
+            },
+            max_abs_rel: if max_w > 0.0 { max_d / max_w } else { max_d },
+        }
+    }
+
+    fn worst(self, o: Diff) -> Diff {
+        Diff {
+            rel_l2: self.rel_l2.max(o.rel_l2),
+            max_abs_rel: self.max_abs_rel.max(o.max_abs_rel),
+        }
+    }
+
+    fn assert_within(self, what: &str) {
+        eprintln!(
+            "{what}: worst rel L2 {:.3e}, worst max-abs/max {:.3e}",
+            self.rel_l2, self.max_abs_rel
+        );
+        assert!(
+            self.rel_l2 <= REL_L2,
+            "{what}: rel L2 {} > {REL_L2}",
+            self.rel_l2
+        );
+        assert!(
+            self.max_abs_rel <= MAX_ABS,
+            "{what}: max abs {} > {MAX_ABS}",
+            self.max_abs_rel
+        );
+    }
+}
+
+/// Per-map comparison of two batches of maps.
+fn compare_maps(got: &[f32], want: &[f32], map_len: usize) -> Diff {
+    got.chunks_exact(map_len)
+        .zip(want.chunks_exact(map_len))
+        .fold(Diff::default(), |acc, (g, w)| acc.worst(Diff::of(g, w)))
+}
+
+/// A device reduction agrees with the CPU one when its value is within the
+/// bound and it lies where the CPU map has (within the bound) the same value:
+/// f32 rounding may move a peak between two near-equal maxima.
+fn check_reductions(
+    got: &[MapReductions],
+    want: &[MapReductions],
+    cpu_maps: &[f32],
+    shape: MapShape,
+) {
+    assert_eq!(got.len(), want.len());
+    let mut worst = 0.0f64;
+    for (m, (g, w)) in got.iter().zip(want).enumerate() {
+        let map = &cpu_maps[m * shape.len()..(m + 1) * shape.len()];
+        for (gp, wp) in [(g.peak, w.peak), (g.band_peak, w.band_peak)] {
+            let rel = (gp.value as f64 - wp.value as f64).abs() / (wp.value as f64).max(1e-30);
+            worst = worst.max(rel);
+            assert!(rel <= REL_L2, "map {m}: peak {gp:?} vs CPU {wp:?}");
+            let at = map[gp.scale_index * shape.n + gp.sample].abs() as f64;
+            assert!(
+                (at - wp.value as f64).abs() <= REL_L2 * wp.value as f64,
+                "map {m}: device peak at {gp:?} where the CPU map has {at}, CPU peak {wp:?}"
+            );
+        }
+    }
+    eprintln!("reductions: worst relative peak difference {worst:.3e}");
+}
+
+/// Scales from 1 to 300 samples, integer and not, so kernels run from 17 to 4801 taps.
+const SCALES: [f64; 10] = [1.0, 1.5, 2.0, 3.7, 8.0, 16.0, 40.5, 100.0, 250.0, 300.0];
+
+#[test]
+fn transform_matches_cpu_with_chunking() {
+    let Some(mut gpu) = gpu_or_skip("transform_matches_cpu_with_chunking") else {
+        return;
+    };
+    let kernels: Arc<DiffKernels> = gpu.kernels_for_scales(&SCALES).unwrap();
+    let s = SCALES.len();
+    // Lengths: shorter than the largest kernel, not multiples of 64 or 256, one exact tile.
+    for (n, batch) in [(37usize, 7usize), (257, 5), (256, 3), (1000, 3)] {
+        let signals = random_signals(n as u64, batch, n);
+        let want = reference_transform(&signals, n, &SCALES, true);
+        // Whole-signal chunks of 2 signals, then scale chunks of 3 rows (a map exceeds the limit).
+        for limit in [(2 * s * n * 4) as u64, (3 * n * 4) as u64, u64::MAX] {
+            gpu.set_chunk_limit(Some(limit));
+            gpu.reset_timings();
+            let mut out = vec![f32::NAN; batch * s * n];
+            gpu.transform_f32(&kernels, n, &signals, true, &mut out)
+                .unwrap();
+            let chunks = gpu.timings().chunks;
+            if limit != u64::MAX {
+                assert!(chunks > 1, "limit {limit} should force chunking (n {n})");
+            }
+            compare_maps(&out, &want, s * n).assert_within(&format!(
+                "transform n={n} batch={batch} limit={limit} chunks={chunks}"
+            ));
+        }
+    }
+    assert!(gpu.fallback_reason().is_none());
+}
+
+#[test]
+fn transform_without_normalisation_matches_cpu() {
+    let Some(mut gpu) = gpu_or_skip("transform_without_normalisation_matches_cpu") else {
+        return;
+    };
+    let scales = [1.0, 5.0, 64.0];
+    let kernels = gpu.kernels_for_scales(&scales).unwrap();
+    let n = 129;
+    let signals: Vec<f32> = random_signals(9, 2, n)
+        .iter()
+        .map(|v| 3.0 * v + 1.0)
+        .collect();
+    let want = reference_transform(&signals, n, &scales, false);
+    let mut out = vec![0.0; 2 * scales.len() * n];
+    gpu.transform_f32(&kernels, n, &signals, false, &mut out)
+        .unwrap();
+    compare_maps(&out, &want, scales.len() * n).assert_within("transform, no normalisation");
+}
+
+#[test]
+fn device_maps_equal_cpu_maps_on_the_same_transforms() {
+    let Some(mut gpu) = gpu_or_skip("device_maps_equal_cpu_maps_on_the_same_transforms") else {
+        return;
+    };
+    let shape = MapShape {
+        n_scales: 7,
+        n: 301,
+    };
+    let len = shape.len();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let others: Vec<f32> = (0..9 * len)
+        .map(|_| rng.random_range(-1.0f32..1.0))
+        .collect();
+    let pair_refs: Vec<f32> = (0..9 * len)
+        .map(|_| rng.random_range(-1.0f32..1.0))
+        .collect();
+    let one_ref = &pair_refs[..len];
+    for (refs, label) in [(one_ref, "one reference"), (&pair_refs[..], "pairwise")] {
+        for band in [0..7, 2..5, 6..7] {
+            let mut want_maps = vec![0.0; others.len()];
+            let want = maps::diff_reduce(refs, &others, shape, band.clone(), Some(&mut want_maps))
+                .unwrap();
+            // 2 maps per chunk.
+            gpu.set_chunk_limit(Some((2 * len * 4) as u64));
+            let mut got_maps = vec![f32::NAN; others.len()];
+            let got = gpu
+                .diff_reduce_transforms(refs, &others, shape, band.clone(), Some(&mut got_maps))
+                .unwrap();
+            assert_eq!(got, want, "{label}, band {band:?}");
+            assert_eq!(got_maps, want_maps, "{label}, band {band:?}: maps differ");
+            let only = gpu
+                .diff_reduce_transforms(refs, &others, shape, band.clone(), None)
+                .unwrap();
+            assert_eq!(only, want, "{label}, band {band:?}: reductions only");
+        }
+    }
+    // A map of zeros: the peak is (0, 0) and the band peak the band's first element.
+    let zeros = vec![0.5f32; len];
+    let got = gpu
+        .diff_reduce_transforms(&zeros, &zeros, shape, 3..5, None)
+        .unwrap();
+    assert_eq!(
+        got,
+        maps::diff_reduce(&zeros, &zeros, shape, 3..5, None).unwrap()
+    );
+    eprintln!("device maps on identical transforms: bit-identical to the CPU");
+}
+
+#[test]
+fn maps_from_signals_match_cpu() {
+    let Some(mut gpu) = gpu_or_skip("maps_from_signals_match_cpu") else {
+        return;
+    };
+    let kernels = gpu.kernels_for_scales(&SCALES).unwrap();
+    let n = 200;
+    let shape = MapShape {
+        n_scales: SCALES.len(),
+        n,
+    };
+    let band = 3..7;
+    let healthy = random_signals(21, 1, n);
+    let damaged: Vec<f32> = random_signals(22, 6, n);
+    let w_ref = reference_transform(&healthy, n, &SCALES, true);
+    let w_oth = reference_transform(&damaged, n, &SCALES, true);
+    for (refs, w_refs, label) in [
+        (healthy.clone(), w_ref.clone(), "one reference"),
+        (
+            random_signals(23, 6, n),
+            reference_transform(&random_signals(23, 6, n), n, &SCALES, true),
+            "pairwise",
+        ),
+    ] {
+        let mut cpu_maps = vec![0.0; w_oth.len()];
+        let want =
+            maps::diff_reduce(&w_refs, &w_oth, shape, band.clone(), Some(&mut cpu_maps)).unwrap();
+        gpu.set_chunk_limit(Some((2 * shape.len() * 4) as u64));
+        gpu.reset_timings();
+        let mut got_maps = vec![0.0; w_oth.len()];
+        let got = gpu
+            .diff_reduce_signals(
+                &kernels,
+                n,
+                &refs,
+                &damaged,
+                true,
+                band.clone(),
+                Some(&mut got_maps),
+            )
+            .unwrap();
+        assert!(gpu.timings().chunks >= 3, "{label}: chunking not forced");
+        compare_maps(&got_maps, &cpu_maps, shape.len())
+            .assert_within(&format!("difference maps ({label})"));
+        check_reductions(&got, &want, &cpu_maps, shape);
+        let only = gpu
+            .diff_reduce_signals(&kernels, n, &refs, &damaged, true, band.clone(), None)
+            .unwrap();
+        assert_eq!(
+            only, got,
+            "{label}: reductions without maps differ from with maps"
+        );
+    }
+}
+
+#[test]
+fn device_loss_falls_back_to_cpu_without_losing_results() {
+    let Some(mut gpu) = gpu_or_skip("device_loss_falls_back_to_cpu_without_losing_results") else {
+        return;
+    };
+    let scales = [1.0, 4.0, 30.0, 250.0];
+    let kernels = gpu.kernels_for_scales(&scales).unwrap();
+    let (n, batch) = (150, 6);
+    let signals = random_signals(5, batch, n);
+    let want = reference_transform(&signals, n, &scales, true);
+    gpu.set_chunk_limit(Some((scales.len() * n * 4) as u64)); // one signal per chunk
+    gpu.inject_device_loss_after(2);
+    let mut out = vec![f32::NAN; batch * scales.len() * n];
+    gpu.transform_f32(&kernels, n, &signals, true, &mut out)
+        .unwrap();
+    assert!(
+        gpu.fallback_reason().is_some(),
+        "the device loss went unnoticed"
+    );
+    assert_eq!(
+        gpu.timings().chunks,
+        2,
+        "chunks before the loss ran on the device"
+    );
+    compare_maps(&out, &want, scales.len() * n).assert_within("transform across a device loss");
+    // The backend stays on the CPU afterwards, maps included.
+    let shape = MapShape {
+        n_scales: scales.len(),
+        n,
+    };
+    let got = gpu
+        .diff_reduce_signals(&kernels, n, &signals[..n], &signals, true, 0..2, None)
+        .unwrap();
+    let w_ref = &want[..shape.len()];
+    let cpu = maps::diff_reduce(w_ref, &want, shape, 0..2, None).unwrap();
+    assert_eq!(got.len(), cpu.len());
+    assert_eq!(got[0].peak.value, 0.0);
+    for (g, c) in got.iter().zip(&cpu) {
+        assert!((g.peak.value - c.peak.value).abs() <= 1e-4 * c.peak.value.max(1e-6));
+    }
+}
