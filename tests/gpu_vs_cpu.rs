@@ -5,6 +5,7 @@
 //! On a software adapter (lavapipe) the data are small and a low chunk
 //! limit forces the chunked paths.
 
+use std::io::Write;
 use std::sync::Arc;
 
 use driveby::cwt::gpu::{DiffKernels, GpuBackend};
@@ -31,9 +32,13 @@ fn gpu_or_skip(test: &str) -> Option<GpuBackend> {
             if std::env::var("CI").is_ok_and(|v| v == "true") {
                 panic!("{test}: no GPU adapter found and CI=true (install mesa-vulkan-drivers libvulkan1)");
             }
-            eprintln!("\n**************************************************");
-            eprintln!("SKIPPED: no GPU adapter ({test})");
-            eprintln!("**************************************************\n");
+            // Through the stderr handle, not eprintln!: libtest captures the
+            // print macros of passing tests, and this line must be seen.
+            let _ = writeln!(
+                std::io::stderr(),
+                "\n{bar}\nSKIPPED: no GPU adapter ({test}); set CI=true to make this a failure\n{bar}",
+                bar = "*".repeat(60)
+            );
             None
         }
         Err(e) => panic!("{test}: GPU adapter found but unusable: {e}"),
