@@ -15,6 +15,7 @@
 //! ([`DiffKernels::mirror_row`]) does the same sums in f64.
 
 mod backend;
+pub mod bench;
 pub mod context;
 pub mod kernels;
 pub mod types;

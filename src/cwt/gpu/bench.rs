@@ -1,0 +1,154 @@
+//! The GPU side of `driveby bench cwt --backend gpu`: random signals of a
+//! given shape, transformed (and optionally reduced to map peaks on the
+//! device), with upload, compute and readback timed apart.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::cwt::gpu::{AdapterSummary, DiffKernels, GpuBackend};
+use crate::cwt::kernel::frequency_to_scale;
+use crate::error::{Error, Result};
+
+/// What the benchmark does with each batch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GpuBenchMode {
+    /// Transform and read every coefficient back.
+    Transform,
+    /// Transform, difference against signal 0 and reduce on the device; read back only the peaks.
+    Maps,
+}
+
+/// One GPU benchmark result (the JSON of `driveby bench cwt --backend gpu --json`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct GpuBenchReport {
+    /// Always "gpu".
+    pub backend: &'static str,
+    /// The adapter that ran it (a software adapter's figures say nothing about a real GPU).
+    pub adapter: AdapterSummary,
+    /// What was timed.
+    pub mode: GpuBenchMode,
+    /// Signals per batch.
+    pub signals: usize,
+    /// Samples per signal.
+    pub samples: usize,
+    /// Scales per transform.
+    pub scales: usize,
+    /// Timed repetitions (the best is reported).
+    pub repeats: usize,
+    /// Coefficients per batch: signals × scales × samples.
+    pub coefficients: u64,
+    /// Wall-clock seconds of the best repetition, everything included.
+    pub seconds: f64,
+    /// `coefficients / seconds`.
+    pub coefficients_per_second: f64,
+    /// Seconds of that repetition spent uploading signals.
+    pub upload_s: f64,
+    /// Seconds spent in the transform (and map) dispatches.
+    pub compute_s: f64,
+    /// Seconds spent reading results back.
+    pub readback_s: f64,
+    /// `coefficients / compute_s`: the device's own rate.
+    pub compute_coefficients_per_second: f64,
+    /// Chunks each batch was cut into.
+    pub chunks: usize,
+}
+
+/// Scales (samples) of `count` log-spaced pseudo-frequencies from `f_hi`
+/// down to `f_lo` (Hz) at `fs` (Hz): the benchmark grid of the issues
+/// (0.5–20 Hz at 100 Hz).
+pub fn log_frequency_scales(f_lo: f64, f_hi: f64, count: usize, fs: f64) -> Vec<f64> {
+    if count == 1 {
+        return vec![frequency_to_scale(f_hi, fs)];
+    }
+    (0..count)
+        .map(|i| {
+            let t = i as f64 / (count - 1) as f64;
+            let f = (f_hi.ln() + t * (f_lo.ln() - f_hi.ln())).exp();
+            frequency_to_scale(f, fs)
+        })
+        .collect()
+}
+
+/// Runs the benchmark: `repeats` batches of `signals` × `samples` random
+/// samples at `scales` scales (0.5–20 Hz at 100 Hz), after one warm-up.
+pub fn run_gpu_bench(
+    backend: &mut GpuBackend,
+    signals: usize,
+    samples: usize,
+    scales: usize,
+    mode: GpuBenchMode,
+    repeats: usize,
+) -> Result<GpuBenchReport> {
+    if signals == 0 || samples == 0 || scales == 0 || repeats == 0 {
+        return Err(Error::invalid(
+            "bench shape",
+            format!("{signals} x {samples} x {scales}, {repeats} repeats"),
+            "signals, samples, scales and repeats must be > 0",
+        ));
+    }
+    let grid = log_frequency_scales(0.5, 20.0, scales, 100.0);
+    let kernels: Arc<DiffKernels> = backend.kernels_for_scales(&grid)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    let x: Vec<f32> = (0..signals * samples)
+        .map(|_| rng.random_range(-1.0f32..1.0))
+        .collect();
+    let coefficients = (signals * samples * scales) as u64;
+    let mut out = match mode {
+        GpuBenchMode::Transform => vec![0.0f32; signals * samples * scales],
+        GpuBenchMode::Maps => Vec::new(),
+    };
+    let mut best: Option<(f64, crate::cwt::gpu::GpuTimings)> = None;
+    for rep in 0..=repeats {
+        backend.reset_timings();
+        let t = Instant::now();
+        match mode {
+            GpuBenchMode::Transform => {
+                backend.transform_f32(&kernels, samples, &x, true, &mut out)?
+            }
+            GpuBenchMode::Maps => {
+                let band = 0..scales;
+                backend.diff_reduce_signals(
+                    &kernels,
+                    samples,
+                    &x[..samples],
+                    &x,
+                    true,
+                    band,
+                    None,
+                )?;
+            }
+        }
+        let secs = t.elapsed().as_secs_f64();
+        if let Some(reason) = backend.fallback_reason() {
+            return Err(Error::Backend(format!(
+                "the GPU failed during the benchmark: {reason}"
+            )));
+        }
+        // Repetition 0 warms up (pipeline compilation, first-touch allocations).
+        if rep > 0 && best.is_none_or(|(b, _)| secs < b) {
+            best = Some((secs, backend.timings()));
+        }
+    }
+    let (seconds, t) = best.unwrap_or_default();
+    Ok(GpuBenchReport {
+        backend: "gpu",
+        adapter: backend.adapter().clone(),
+        mode,
+        signals,
+        samples,
+        scales,
+        repeats,
+        coefficients,
+        seconds,
+        coefficients_per_second: coefficients as f64 / seconds,
+        upload_s: t.upload_s,
+        compute_s: t.compute_s,
+        readback_s: t.readback_s,
+        compute_coefficients_per_second: coefficients as f64 / t.compute_s,
+        chunks: t.chunks,
+    })
+}
