@@ -10,9 +10,10 @@
 // with x = 0 outside [0, n). This is what the shader computes.
 //
 // Dispatch: workgroup (tile, scale in chunk, signal in chunk). A workgroup
-// computes TILE consecutive outputs of one (signal, scale) row; it walks the
-// kernel in blocks of TAPS taps and stages the matching signal segment
-// (TILE + TAPS − 1 samples) and kernel block in workgroup memory.
+// computes TILE consecutive outputs of one (signal, scale) row, R consecutive
+// ones per invocation; it walks the kernel in blocks of TAPS taps and stages
+// the matching signal segment (TILE + TAPS − 1 samples) and kernel block in
+// workgroup memory.
 
 // Keep in sync with src/cwt/gpu/types.rs (`CwtParams`).
 struct CwtParams {
@@ -46,14 +47,23 @@ struct ScaleInfo {
 @group(0) @binding(4) var<storage, read_write> coefs: array<f32>;
 
 const WG: u32 = 64u;
-// Outputs per invocation, WG apart (conflict-free workgroup-memory reads).
+// Consecutive outputs per invocation, kept as a sliding window in registers:
+// one workgroup-memory load feeds R fused multiply-adds.
 const R: u32 = 4u;
 const TILE: u32 = 256u; // WG · R
 const TAPS: u32 = 256u;
 const SEG: u32 = 511u; // TILE + TAPS − 1
+// SEG plus one pad word per 32 (see `pad`).
+const SEG_PADDED: u32 = 527u;
 
-var<workgroup> xs: array<f32, SEG>;
+var<workgroup> xs: array<f32, SEG_PADDED>;
 var<workgroup> gs: array<f32, TAPS>;
+
+// Workgroup-memory address of segment sample i: one pad word every 32, so
+// that invocations reading R = 4 apart hit distinct banks.
+fn pad(i: u32) -> u32 {
+    return i + (i >> 5u);
+}
 
 @compute @workgroup_size(64)
 fn cwt(
@@ -73,6 +83,9 @@ fn cwt(
         j_begin = k0 + info.shift + 1u - n;
     }
 
+    // This invocation's outputs: k = k0 + R·lid + r, r = 0 … R − 1. Output
+    // k + r at tap j0 + jj reads segment sample b0 + r − jj.
+    let b0 = R * lid + TAPS - 1u;
     var acc0 = 0.0;
     var acc1 = 0.0;
     var acc2 = 0.0;
@@ -87,7 +100,7 @@ fn cwt(
             if (xi >= 0 && xi < i32(n)) {
                 v = signals[sig_base + u32(xi)];
             }
-            xs[i] = v;
+            xs[pad(i)] = v;
         }
         for (var i = lid; i < TAPS; i += WG) {
             let j = j0 + i;
@@ -99,31 +112,36 @@ fn cwt(
         }
         workgroupBarrier();
         let count = min(TAPS, j_end - j0);
+        // Window w_r = segment sample b0 + r − jj; each step loads only w_0.
+        var w1 = xs[pad(b0 + 1u)];
+        var w2 = xs[pad(b0 + 2u)];
+        var w3 = xs[pad(b0 + 3u)];
         for (var jj = 0u; jj < count; jj++) {
             let g = gs[jj];
-            // Output k = k0 + lid + r·WG reads x[k + shift − j0 − jj],
-            // which is xs[lid + r·WG + TAPS − 1 − jj].
-            let b = lid + TAPS - 1u - jj;
-            acc0 = fma(xs[b], g, acc0);
-            acc1 = fma(xs[b + WG], g, acc1);
-            acc2 = fma(xs[b + 2u * WG], g, acc2);
-            acc3 = fma(xs[b + 3u * WG], g, acc3);
+            let w0 = xs[pad(b0 - jj)];
+            acc0 = fma(w0, g, acc0);
+            acc1 = fma(w1, g, acc1);
+            acc2 = fma(w2, g, acc2);
+            acc3 = fma(w3, g, acc3);
+            w3 = w2;
+            w2 = w1;
+            w1 = w0;
         }
         workgroupBarrier();
     }
 
     let row = (wg.z * params.n_scales + wg.y) * n;
-    let k = k0 + lid;
+    let k = k0 + R * lid;
     if (k < n) {
         coefs[row + k] = acc0;
     }
-    if (k + WG < n) {
-        coefs[row + k + WG] = acc1;
+    if (k + 1u < n) {
+        coefs[row + k + 1u] = acc1;
     }
-    if (k + 2u * WG < n) {
-        coefs[row + k + 2u * WG] = acc2;
+    if (k + 2u < n) {
+        coefs[row + k + 2u] = acc2;
     }
-    if (k + 3u * WG < n) {
-        coefs[row + k + 3u * WG] = acc3;
+    if (k + 3u < n) {
+        coefs[row + k + 3u] = acc3;
     }
 }
