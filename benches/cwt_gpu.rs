@@ -41,7 +41,7 @@ fn gpu_cases(c: &mut Criterion) {
         group.throughput(Throughput::Elements((b * s * n) as u64));
         group.bench_function(format!("transform_{b}x{n}x{s}"), |bench| {
             bench.iter(|| {
-                gpu.transform_f32(&kernels, n, &x, true, &mut out)
+                gpu.transform_kernels_f32(&kernels, n, &x, true, &mut out)
                     .expect("transform")
             })
         });

@@ -185,7 +185,7 @@ fn transform_matches_cpu_with_chunking() {
             gpu.set_chunk_limit(Some(limit));
             gpu.reset_timings();
             let mut out = vec![f32::NAN; batch * s * n];
-            gpu.transform_f32(&kernels, n, &signals, true, &mut out)
+            gpu.transform_kernels_f32(&kernels, n, &signals, true, &mut out)
                 .unwrap();
             let chunks = gpu.timings().chunks;
             if limit != u64::MAX {
@@ -213,7 +213,7 @@ fn transform_without_normalisation_matches_cpu() {
         .collect();
     let want = reference_transform(&signals, n, &scales, false);
     let mut out = vec![0.0; 2 * scales.len() * n];
-    gpu.transform_f32(&kernels, n, &signals, false, &mut out)
+    gpu.transform_kernels_f32(&kernels, n, &signals, false, &mut out)
         .unwrap();
     compare_maps(&out, &want, scales.len() * n).assert_within("transform, no normalisation");
 }
@@ -335,7 +335,7 @@ fn device_loss_falls_back_to_cpu_without_losing_results() {
     gpu.set_chunk_limit(Some((scales.len() * n * 4) as u64)); // one signal per chunk
     gpu.inject_device_loss_after(2);
     let mut out = vec![f32::NAN; batch * scales.len() * n];
-    gpu.transform_f32(&kernels, n, &signals, true, &mut out)
+    gpu.transform_kernels_f32(&kernels, n, &signals, true, &mut out)
         .unwrap();
     assert!(
         gpu.fallback_reason().is_some(),

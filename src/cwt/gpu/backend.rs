@@ -207,6 +207,25 @@ impl GpuBackend {
         Ok(kernels)
     }
 
+    /// The kernels of `scales` from filters the caller already has (a
+    /// plan's `kernel(i)`, which equal [`crate::cwt::kernel::filter`]),
+    /// cached like [`kernels_for_scales`](Self::kernels_for_scales).
+    pub fn kernels_for_filters(
+        &mut self,
+        scales: &[f64],
+        filters: &[&[f64]],
+    ) -> Result<Arc<DiffKernels>> {
+        let key: Vec<u64> = scales.iter().map(|a| a.to_bits()).collect();
+        if let Some(k) = &self.kernels {
+            if k.key == key {
+                return Ok(k.kernels.clone());
+            }
+        }
+        let kernels = Arc::new(DiffKernels::from_filters(scales, filters)?);
+        self.upload_kernels(kernels.clone())?;
+        Ok(kernels)
+    }
+
     /// Makes `kernels` the resident set (uploads them unless they already are).
     pub fn upload_kernels(&mut self, kernels: Arc<DiffKernels>) -> Result<()> {
         let key: Vec<u64> = kernels.scales.iter().map(|a| a.to_bits()).collect();
@@ -319,7 +338,7 @@ impl GpuBackend {
     /// each signal is first divided by its standard deviation (on the host,
     /// in f64, like the CPU path). Chunks run on the device; after a device
     /// failure they run on the CPU mirror instead (see the module docs).
-    pub fn transform_f32(
+    pub fn transform_kernels_f32(
         &mut self,
         kernels: &Arc<DiffKernels>,
         n: usize,
@@ -609,7 +628,7 @@ impl GpuBackend {
     /// their difference maps there, reading back only the reductions (and
     /// the maps, when `maps_out` is given: `[other][scale][sample]`).
     /// `references` holds 1 signal or one per other signal, each of `n`
-    /// samples; normalisation as in [`transform_f32`](Self::transform_f32).
+    /// samples; normalisation as in [`transform_kernels_f32`](Self::transform_kernels_f32).
     #[allow(clippy::too_many_arguments)]
     pub fn diff_reduce_signals(
         &mut self,

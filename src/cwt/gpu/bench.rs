@@ -107,7 +107,7 @@ pub fn run_gpu_bench(
         let t = Instant::now();
         match mode {
             GpuBenchMode::Transform => {
-                backend.transform_f32(&kernels, samples, &x, true, &mut out)?
+                backend.transform_kernels_f32(&kernels, samples, &x, true, &mut out)?
             }
             GpuBenchMode::Maps => {
                 let band = 0..scales;
