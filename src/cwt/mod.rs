@@ -31,7 +31,9 @@
 //! ```
 
 pub mod cpu;
+pub mod gpu;
 pub mod kernel;
+pub mod maps;
 pub mod plan;
 
 pub use cpu::CpuBackend;
@@ -77,7 +79,7 @@ pub enum BackendKind {
     Cpu,
     /// The wgpu GPU backend.
     Gpu,
-    /// The best available backend (currently the CPU).
+    /// A GPU adapter when one exists (hardware or software), else the CPU.
     #[default]
     Auto,
 }
@@ -106,14 +108,21 @@ impl FromStr for BackendKind {
 
 /// The one place that turns a [`BackendKind`] into a backend.
 ///
-/// `Auto` is the CPU until the GPU backend is wired in here; `Gpu` is an
-/// [`Error::Unsupported`] until then.
+/// `Gpu` needs an adapter (an error names the problem otherwise); `Auto` takes
+/// a GPU adapter when one exists — hardware or software, the backend's name
+/// says which — and the CPU otherwise.
 pub fn select_backend(kind: BackendKind) -> Result<Box<dyn CwtBackend>> {
     match kind {
-        BackendKind::Cpu | BackendKind::Auto => Ok(Box::new(CpuBackend::new())),
-        BackendKind::Gpu => Err(Error::Unsupported(
-            "GPU backend not built yet: use --backend cpu (or auto)".into(),
-        )),
+        BackendKind::Cpu => Ok(Box::new(CpuBackend::new())),
+        BackendKind::Gpu => Ok(Box::new(gpu::GpuBackend::new()?)),
+        BackendKind::Auto => match gpu::GpuBackend::try_new() {
+            Ok(Some(g)) => Ok(Box::new(g)),
+            Ok(None) => Ok(Box::new(CpuBackend::new())),
+            Err(e) => {
+                eprintln!("driveby: warning: GPU adapter unusable ({e}); using the CPU");
+                Ok(Box::new(CpuBackend::new()))
+            }
+        },
     }
 }
 
