@@ -135,7 +135,8 @@ pub struct RoadProfile {
     x0: f64,
     dx: f64,
     r: Vec<f64>,
-    dr: Vec<f64>,
+    /// Per grid cell, the cubic Hermite polynomial `c0 + c1 t + c2 t² + c3 t³`, t ∈ [0, 1].
+    cells: Vec<[f64; 4]>,
 }
 
 impl RoadProfile {
@@ -145,7 +146,7 @@ impl RoadProfile {
             x0: 0.0,
             dx: 1.0,
             r: Vec::new(),
-            dr: Vec::new(),
+            cells: Vec::new(),
         }
     }
 
@@ -192,39 +193,42 @@ impl RoadProfile {
         c2r.process(&mut spec_d, &mut dr)
             .expect("sizes from the plan");
         // Keep only the part that is used (plus one cell either side).
-        let i0 = 0usize;
         let used = (((x_to - x_from) / dx).ceil() as usize + 3).min(npts);
-        r.truncate(i0 + used);
-        dr.truncate(i0 + used);
+        r.truncate(used);
+        dr.truncate(used);
+        let cells = r
+            .windows(2)
+            .zip(dr.windows(2))
+            .map(|(rw, dw)| {
+                let (r0, r1, d0, d1) = (rw[0], rw[1], dw[0] * dx, dw[1] * dx);
+                [
+                    r0,
+                    d0,
+                    3.0 * (r1 - r0) - 2.0 * d0 - d1,
+                    2.0 * (r0 - r1) + d0 + d1,
+                ]
+            })
+            .collect();
         RoadProfile {
             x0: x_from - dx,
             dx,
             r,
-            dr,
+            cells,
         }
     }
 
     /// Elevation r(x) (m) and slope r'(x) (–) at position x (m).
     #[inline]
     pub fn eval(&self, x: f64) -> (f64, f64) {
-        if self.r.is_empty() {
+        if self.cells.is_empty() {
             return (0.0, 0.0);
         }
         let s = ((x - self.x0) / self.dx).max(0.0);
-        let m = (s as usize).min(self.r.len() - 2);
+        let m = (s as usize).min(self.cells.len() - 1);
         let t = (s - m as f64).min(1.0);
-        let (t2, t3) = (t * t, t * t * t);
-        let (r0, r1) = (self.r[m], self.r[m + 1]);
-        let (d0, d1) = (self.dr[m] * self.dx, self.dr[m + 1] * self.dx);
-        let val = (2.0 * t3 - 3.0 * t2 + 1.0) * r0
-            + (t3 - 2.0 * t2 + t) * d0
-            + (-2.0 * t3 + 3.0 * t2) * r1
-            + (t3 - t2) * d1;
-        let der = ((6.0 * t2 - 6.0 * t) * r0
-            + (3.0 * t2 - 4.0 * t + 1.0) * d0
-            + (-6.0 * t2 + 6.0 * t) * r1
-            + (3.0 * t2 - 2.0 * t) * d1)
-            / self.dx;
+        let [c0, c1, c2, c3] = self.cells[m];
+        let val = c0 + t * (c1 + t * (c2 + t * c3));
+        let der = (c1 + t * (2.0 * c2 + t * 3.0 * c3)) / self.dx;
         (val, der)
     }
 

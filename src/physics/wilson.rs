@@ -144,6 +144,9 @@ fn solve_small<const N: usize>(a: &mut [[f64; N]; N], b: &mut [f64; N], n: usize
 
 const SMALL: usize = MAX_DOF + MAX_AXLES;
 
+/// Marks a vehicle dimension known only at run time in [`ModalSolver`]'s step.
+const DYN: usize = usize::MAX;
+
 /// Vehicle part of the state and its constant Wilson matrix.
 #[derive(Debug, Clone)]
 struct VehicleState {
@@ -331,16 +334,25 @@ impl<'a> ModalSolver<'a> {
 
     /// One Wilson-θ step; `inline(always)` so each CPU-feature build below gets its own copy.
     #[inline(always)]
-    fn step_impl<const USE_AVX: bool>(&mut self, input: &StepInput) {
+    ///
+    /// `NV`/`NA` are the vehicle DOFs and axles when known at compile time
+    /// (the common vehicles get their own unrolled copy), or [`DYN`].
+    fn step_impl<const USE_AVX: bool, const NV: usize, const NA: usize>(
+        &mut self,
+        input: &StepInput,
+    ) {
         let co = self.co;
         let np = self.np;
-        let (nv, na) = (self.vs.nv, self.vs.na);
+        let nv = if NV == DYN { self.vs.nv } else { NV };
+        let na = if NA == DYN { self.vs.na } else { NA };
         let theta = co.theta;
         // Axle shapes and loads at t+Δt and t+τ.
         let mut any_on = false;
         let mut road_next = [0.0; MAX_AXLES];
         let mut bforce_next = [0.0; MAX_AXLES];
-        for (i, a) in self.veh.axles.iter().enumerate() {
+        let veh = self.veh;
+        let axles = &veh.axles[..na];
+        for (i, a) in axles.iter().enumerate() {
             let slot = i * np..(i + 1) * np;
             any_on |= shape::<USE_AVX>(
                 self.bridge,
@@ -405,7 +417,6 @@ impl<'a> ModalSolver<'a> {
         }
 
         // δ_i = e_i w_v − u_i·w_q ; R̂_v ; the small system in (v_τ, ρ).
-        let veh = self.veh;
         let mut delta = [0.0; MAX_AXLES];
         let mut a = [[0.0; SMALL]; SMALL];
         let mut rhs = [0.0; SMALL];
@@ -417,7 +428,7 @@ impl<'a> ModalSolver<'a> {
             }
             rhs[r] = b;
         }
-        for (i, ax) in veh.axles.iter().enumerate() {
+        for (i, ax) in axles.iter().enumerate() {
             let ew: f64 = (0..nv).map(|k| ax.e[k] * wv[k]).sum();
             delta[i] = ew - uw[i];
             let road_tau = (1.0 - theta) * vs.road_force[i] + theta * road_next[i];
@@ -430,12 +441,12 @@ impl<'a> ModalSolver<'a> {
             let row = nv + j;
             let mut h = ub[j];
             for i in 0..na {
-                h -= veh.axles[i].c * delta[i] * g[j][i];
+                h -= axles[i].c * delta[i] * g[j][i];
                 a[row][nv + i] = g[j][i] * vs.s[i];
             }
             a[row][nv + j] += 1.0;
             for k in 0..nv {
-                a[row][k] = -veh.axles[j].e[k];
+                a[row][k] = -axles[j].e[k];
             }
             rhs[row] = -h;
         }
@@ -459,7 +470,7 @@ impl<'a> ModalSolver<'a> {
         if active {
             let coef: [f64; MAX_AXLES] = std::array::from_fn(|i| {
                 if i < na {
-                    vs.s[i] * rhs[nv + i] - veh.axles[i].c * delta[i]
+                    vs.s[i] * rhs[nv + i] - axles[i].c * delta[i]
                 } else {
                     0.0
                 }
@@ -490,7 +501,18 @@ impl<'a> ModalSolver<'a> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn step_avx2(&mut self, input: &StepInput) {
-        self.step_impl::<true>(input)
+        self.step_dispatch::<true>(input)
+    }
+
+    /// Picks the compile-time specialisation for this vehicle's shape.
+    #[inline(always)]
+    fn step_dispatch<const USE_AVX: bool>(&mut self, input: &StepInput) {
+        match (self.vs.nv, self.vs.na) {
+            (2, 2) => self.step_impl::<USE_AVX, 2, 2>(input),
+            (1, 1) => self.step_impl::<USE_AVX, 1, 1>(input),
+            (0, 1) => self.step_impl::<USE_AVX, 0, 1>(input),
+            _ => self.step_impl::<USE_AVX, DYN, DYN>(input),
+        }
     }
 }
 
@@ -763,7 +785,7 @@ impl CoupledSolver for ModalSolver<'_> {
             unsafe { self.step_avx2(input) };
             return;
         }
-        self.step_impl::<false>(input)
+        self.step_dispatch::<false>(input)
     }
 
     fn observe(&self) -> Observation {
