@@ -392,3 +392,33 @@ fn modal_solver_equals_dense_solver() {
         assert!(e < 1e-8, "modal vs dense: {e}");
     }
 }
+
+/// Quarter-car on rigid ground: the two roots of the 2-DOF characteristic
+/// equation m_s m_u ω⁴ − (m_s(k_s + k_t) + m_u k_s) ω² + k_s k_t = 0.
+#[test]
+fn quarter_car_frequencies() {
+    let v = VehicleSpec {
+        kind: Some(VehicleKind::QuarterCar),
+        ..Default::default()
+    }
+    .build("--")
+    .unwrap();
+    let (ms, mu, ks, kt) = (v.mass[0][0], v.mass[1][1], v.k_int[0][0], v.axles[0].k);
+    let b = ms * (ks + kt) + mu * ks;
+    let disc = (b * b - 4.0 * ms * mu * ks * kt).sqrt();
+    let w2 = [(b - disc) / (2.0 * ms * mu), (b + disc) / (2.0 * ms * mu)];
+    let f = v.frequencies_hz();
+    for (got, w2) in f.iter().zip(w2) {
+        let want = w2.sqrt() / (2.0 * PI);
+        assert!((got - want).abs() / want < 1e-9, "{got} vs {want}");
+    }
+    // And it settles to the static deflection under its full weight.
+    let spec = BeamSpec::preset(Preset::Span15).unwrap();
+    let bridge = BridgeModel::new(&spec);
+    let mut damped = v.clone();
+    damped.axles[0].c = 2e4;
+    let w =
+        driveby::physics::crossing::parked(&bridge, &damped, spec.span / 2.0, 40.0, 1e-3).unwrap();
+    let want = -v.weight() * spec.span.powi(3) / (48.0 * spec.ej);
+    assert!((w - want).abs() / want.abs() < 1e-3, "{w} vs {want}");
+}

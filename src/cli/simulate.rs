@@ -16,7 +16,7 @@ use crate::physics::vehicle::{VehicleKind, VehicleSpec};
 pub struct Args {
     #[command(flatten)]
     bridge: BridgeArgs,
-    /// Vehicle: moving-force, sprung-mass, halfcar, lab-v1, lab-v2, lab-v3.
+    /// Vehicle: moving-force, sprung-mass, halfcar, lab-v1, lab-v2, lab-v3, quarter-car.
     #[arg(long, default_value = "halfcar")]
     vehicle: String,
     /// Moving force P (N), moving-force only.
@@ -37,6 +37,15 @@ pub struct Args {
     /// Half-car axle distance to the centre of gravity, both axles (m).
     #[arg(long = "axle-distance")]
     axle_distance: Option<f64>,
+    /// Quarter-car unsprung mass (kg).
+    #[arg(long = "unsprung-mass")]
+    unsprung_mass: Option<f64>,
+    /// Quarter-car tyre stiffness (N/m).
+    #[arg(long = "tyre-stiffness")]
+    tyre_stiffness: Option<f64>,
+    /// Quarter-car tyre damping (N s/m).
+    #[arg(long = "tyre-damping")]
+    tyre_damping: Option<f64>,
     /// Vehicle speed (m/s).
     #[arg(long, default_value_t = 2.0)]
     speed: f64,
@@ -80,6 +89,9 @@ pub fn run(args: Args) -> Result<()> {
         stiffness: args.stiffness,
         damping: args.suspension_damping,
         axle_distance: args.axle_distance,
+        unsprung_mass: args.unsprung_mass,
+        tyre_stiffness: args.tyre_stiffness,
+        tyre_damping: args.tyre_damping,
     }
     .build("--")?;
     let cs = CrossingSpec {

@@ -129,6 +129,8 @@ pub enum VehicleKind {
     LabV2,
     /// Laboratory vehicle V3.
     LabV3,
+    /// Quarter-car: sprung mass on a suspension over an unsprung (axle) mass on a tyre (2 DOF).
+    QuarterCar,
 }
 
 impl VehicleKind {
@@ -141,11 +143,12 @@ impl VehicleKind {
             "lab-v1" => VehicleKind::LabV1,
             "lab-v2" => VehicleKind::LabV2,
             "lab-v3" => VehicleKind::LabV3,
+            "quarter-car" => VehicleKind::QuarterCar,
             _ => {
                 return Err(Error::invalid(
                     field,
                     name,
-                    "must be one of moving-force, sprung-mass, halfcar, lab-v1, lab-v2, lab-v3",
+                    "must be one of moving-force, sprung-mass, halfcar, lab-v1, lab-v2, lab-v3, quarter-car",
                 ))
             }
         })
@@ -160,6 +163,7 @@ impl VehicleKind {
             VehicleKind::LabV1 => "lab-v1",
             VehicleKind::LabV2 => "lab-v2",
             VehicleKind::LabV3 => "lab-v3",
+            VehicleKind::QuarterCar => "quarter-car",
         }
     }
 }
@@ -238,6 +242,29 @@ pub struct VehicleSpec {
     pub damping: Option<f64>,
     /// Half-car axle distance to the centre of gravity, both axles (m).
     pub axle_distance: Option<f64>,
+    /// Quarter-car unsprung (axle and wheel) mass (kg).
+    pub unsprung_mass: Option<f64>,
+    /// Quarter-car tyre stiffness (N/m).
+    pub tyre_stiffness: Option<f64>,
+    /// Quarter-car tyre damping (N s/m).
+    pub tyre_damping: Option<f64>,
+}
+
+/// Quarter-car defaults: a heavy-vehicle corner with a 1.5 Hz body and an
+/// 11 Hz wheel-hop mode.
+pub mod quarter {
+    /// Sprung mass (kg).
+    pub const MASS: f64 = 4500.0;
+    /// Unsprung mass (kg).
+    pub const UNSPRUNG_MASS: f64 = 500.0;
+    /// Suspension stiffness (N/m).
+    pub const STIFFNESS: f64 = 5.0e5;
+    /// Suspension damping (N s/m).
+    pub const DAMPING: f64 = 1.0e4;
+    /// Tyre stiffness (N/m).
+    pub const TYRE_STIFFNESS: f64 = 2.0e6;
+    /// Tyre damping (N s/m).
+    pub const TYRE_DAMPING: f64 = 0.0;
 }
 
 fn half_car(name: &str, m: f64, inertia: f64, k: [f64; 2], c: [f64; 2], d: [f64; 2]) -> Vehicle {
@@ -310,6 +337,27 @@ impl VehicleSpec {
             .map(|x| non_negative(&format!("{prefix}suspension-damping"), x, "N s/m"))
             .transpose()?;
         let axle_distance = chk("axle-distance", self.axle_distance, "m")?;
+        let unsprung = chk("unsprung-mass", self.unsprung_mass, "kg")?;
+        let tyre_k = chk("tyre-stiffness", self.tyre_stiffness, "N/m")?;
+        let tyre_c = self
+            .tyre_damping
+            .map(|x| non_negative(&format!("{prefix}tyre-damping"), x, "N s/m"))
+            .transpose()?;
+        if kind != VehicleKind::QuarterCar {
+            for (name, v) in [
+                ("unsprung-mass", unsprung),
+                ("tyre-stiffness", tyre_k),
+                ("tyre-damping", tyre_c),
+            ] {
+                if let Some(x) = v {
+                    return Err(Error::invalid(
+                        format!("{prefix}{name}"),
+                        x,
+                        format!("does not apply to vehicle {}", kind.name()),
+                    ));
+                }
+            }
+        }
         let unused = |name: &str, v: Option<f64>| -> Result<()> {
             match v {
                 Some(x) => Err(Error::invalid(
@@ -378,6 +426,45 @@ impl VehicleSpec {
                     [c, c],
                     [d, d],
                 )
+            }
+            VehicleKind::QuarterCar => {
+                unused("force", force)?;
+                unused("inertia", inertia)?;
+                unused("axle-distance", axle_distance)?;
+                let (ms, mu) = (
+                    mass.unwrap_or(quarter::MASS),
+                    unsprung.unwrap_or(quarter::UNSPRUNG_MASS),
+                );
+                let ks = stiffness.unwrap_or(quarter::STIFFNESS);
+                let cs = damping.unwrap_or(quarter::DAMPING);
+                let mut mm = [[0.0; MAX_DOF]; MAX_DOF];
+                mm[0][0] = ms;
+                mm[1][1] = mu;
+                let mut k_int = [[0.0; MAX_DOF]; MAX_DOF];
+                let mut c_int = [[0.0; MAX_DOF]; MAX_DOF];
+                k_int[0][0] = ks;
+                k_int[1][1] = ks;
+                k_int[0][1] = -ks;
+                k_int[1][0] = -ks;
+                c_int[0][0] = cs;
+                c_int[1][1] = cs;
+                c_int[0][1] = -cs;
+                c_int[1][0] = -cs;
+                Vehicle {
+                    name: kind.name().into(),
+                    n_dof: 2,
+                    mass: mm,
+                    k_int,
+                    c_int,
+                    // The tyre is the contact spring; "axle acceleration" is the unsprung mass's.
+                    axles: vec![Axle {
+                        offset: 0.0,
+                        k: tyre_k.unwrap_or(quarter::TYRE_STIFFNESS),
+                        c: tyre_c.unwrap_or(quarter::TYRE_DAMPING),
+                        static_load: (ms + mu) * G,
+                        e: [0.0, 1.0, 0.0, 0.0],
+                    }],
+                }
             }
             VehicleKind::LabV1 | VehicleKind::LabV2 | VehicleKind::LabV3 => {
                 unused("force", force)?;
