@@ -319,6 +319,7 @@ impl<'a> ModalSolver<'a> {
         s
     }
 
+    #[inline(always)]
     fn refresh_observation(&mut self, axles: &[AxleInput; MAX_AXLES]) {
         self.obs.v = self.vs.v;
         self.obs.vd = self.vs.vd;
@@ -354,17 +355,11 @@ impl<'a> ModalSolver<'a> {
         let axles = &veh.axles[..na];
         for (i, a) in axles.iter().enumerate() {
             let slot = i * np..(i + 1) * np;
-            any_on |= shape::<USE_AVX>(
+            any_on |= shape_pair::<USE_AVX>(
                 self.bridge,
-                input.next[i].x,
-                &mut self.u_next[slot.clone()],
-                &mut self.zero_next[i],
-            );
-            any_on |= shape::<USE_AVX>(
-                self.bridge,
-                input.tau[i].x,
-                &mut self.u_tau[slot],
-                &mut self.zero_tau[i],
+                [input.next[i].x, input.tau[i].x],
+                [&mut self.u_next[slot.clone()], &mut self.u_tau[slot]],
+                [&mut self.zero_next[i], &mut self.zero_tau[i]],
             );
             road_next[i] = a.k * input.next[i].r + a.c * input.next[i].rdot;
             bforce_next[i] = a.static_load + road_next[i];
@@ -574,6 +569,75 @@ fn shape<const USE_AVX: bool>(
     }
 }
 
+/// Modal shapes at two positions (t + Δt and t + τ). When both lie in the
+/// same element (nearly every step) the four Φ rows are read once for both.
+#[inline(always)]
+fn shape_pair<const USE_AVX: bool>(
+    bridge: &BridgeModel,
+    x: [f64; 2],
+    out: [&mut [f64]; 2],
+    zero: [&mut bool; 2],
+) -> bool {
+    let [o0, o1] = out;
+    let [z0, z1] = zero;
+    match (bridge.shape_rows(x[0]), bridge.shape_rows(x[1])) {
+        (Some((n0, r0)), Some((n1, r1))) if std::ptr::eq(r0, r1) => {
+            *z0 = false;
+            *z1 = false;
+            let np = o0.len();
+            assert!(r0.len() == 4 * np && o1.len() == np && np.is_multiple_of(LANES));
+            #[cfg(target_arch = "x86_64")]
+            if USE_AVX {
+                use std::arch::x86_64::*;
+                // SAFETY: AVX2 and FMA detected at run time (USE_AVX only from
+                // `step_avx2`); loads/stores stay within `r0` (4·np) and the outputs (np).
+                unsafe {
+                    let k = _mm256_set1_pd;
+                    let a = [k(n0[0]), k(n0[1]), k(n0[2]), k(n0[3])];
+                    let b = [k(n1[0]), k(n1[1]), k(n1[2]), k(n1[3])];
+                    let p = r0.as_ptr();
+                    for c in (0..np / LANES).map(|k| k * LANES) {
+                        let rows = [
+                            _mm256_loadu_pd(p.add(c)),
+                            _mm256_loadu_pd(p.add(np + c)),
+                            _mm256_loadu_pd(p.add(2 * np + c)),
+                            _mm256_loadu_pd(p.add(3 * np + c)),
+                        ];
+                        let mut va = _mm256_mul_pd(a[0], rows[0]);
+                        let mut vb = _mm256_mul_pd(b[0], rows[0]);
+                        for m in 1..4 {
+                            va = _mm256_fmadd_pd(a[m], rows[m], va);
+                            vb = _mm256_fmadd_pd(b[m], rows[m], vb);
+                        }
+                        _mm256_storeu_pd(o0.as_mut_ptr().add(c), va);
+                        _mm256_storeu_pd(o1.as_mut_ptr().add(c), vb);
+                    }
+                }
+                return true;
+            }
+            let (q0, rest) = r0.split_at(np);
+            let (q1, rest) = rest.split_at(np);
+            let (q2, q3) = rest.split_at(np);
+            for j in 0..np {
+                o0[j] = n0[3].mul_add(
+                    q3[j],
+                    n0[2].mul_add(q2[j], n0[1].mul_add(q1[j], n0[0] * q0[j])),
+                );
+                o1[j] = n1[3].mul_add(
+                    q3[j],
+                    n1[2].mul_add(q2[j], n1[1].mul_add(q1[j], n1[0] * q0[j])),
+                );
+            }
+            true
+        }
+        _ => {
+            let a = shape::<USE_AVX>(bridge, x[0], o0, z0);
+            let b = shape::<USE_AVX>(bridge, x[1], o1, z1);
+            a | b
+        }
+    }
+}
+
 /// Inputs of the first fused pass over the modes (all slices `np` long).
 struct RhsPass<'s> {
     q: &'s [f64],
@@ -677,6 +741,7 @@ fn rhs_pass_avx(co: &Coefs, r: &RhsPass, base: &mut [f64]) -> [f64; 7] {
     assert!(np.is_multiple_of(LANES));
     // SAFETY: only called from `step_avx2` (AVX2 and FMA detected at run time);
     // every load and store is within slices of length `np`, a multiple of 4.
+    const ACC: usize = 7;
     unsafe {
         let ld = |s: &[f64], c: usize| _mm256_loadu_pd(s.as_ptr().add(c));
         let k = _mm256_set1_pd;
@@ -706,11 +771,13 @@ fn rhs_pass_avx(co: &Coefs, r: &RhsPass, base: &mut [f64]) -> [f64; 7] {
             acc[5] = fma(t1, d0, acc[5]);
             acc[6] = fma(t1, mul(dj, t1), acc[6]);
         }
-        acc.map(|v| {
+        let mut out = [0.0; ACC];
+        for (o, v) in out.iter_mut().zip(acc) {
             let mut a = [0.0; LANES];
             _mm256_storeu_pd(a.as_mut_ptr(), v);
-            hsum(a)
-        })
+            *o = hsum(a);
+        }
+        out
     }
 }
 
@@ -732,6 +799,7 @@ fn update_pass_avx(
     );
     assert!(np.is_multiple_of(LANES));
     // SAFETY: as in `rhs_pass_avx`.
+    const ACC: usize = 4;
     unsafe {
         let ld = |s: &[f64], c: usize| _mm256_loadu_pd(s.as_ptr().add(c));
         let k = _mm256_set1_pd;
@@ -766,11 +834,13 @@ fn update_pass_avx(
             acc[2] = fma(n0, v, acc[2]);
             acc[3] = fma(n1, v, acc[3]);
         }
-        acc.map(|v| {
+        let mut out = [0.0; ACC];
+        for (o, v) in out.iter_mut().zip(acc) {
             let mut a = [0.0; LANES];
             _mm256_storeu_pd(a.as_mut_ptr(), v);
-            hsum(a)
-        })
+            *o = hsum(a);
+        }
+        out
     }
 }
 
