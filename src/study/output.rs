@@ -1,0 +1,341 @@
+//! Study files on disk: `summary.csv` (one row per scenario and channel),
+//! per-scenario `runs.csv` (Monte-Carlo), `montecarlo.csv`/`.json`,
+//! heatmaps (`heatmap-<indicator>-<channel>.csv`/`.png`) and `manifest.json`.
+//! Every file is written atomically ([`crate::io::write_atomic`]).
+
+use std::io::Write;
+use std::path::Path;
+
+use super::plot;
+use super::runner::{RunReport, ScenarioResult};
+use super::spec::Study;
+use crate::error::{Error, Result};
+
+fn fmt(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        String::new()
+    }
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The summary columns of one scenario and channel, as (name, text) pairs.
+pub fn row(study: &Study, r: &ScenarioResult, channel: usize) -> Vec<(String, String)> {
+    let mut v: Vec<(String, String)> = vec![("id".into(), r.id.clone())];
+    if study.has_cases {
+        v.push(("case".into(), r.case.clone()));
+    }
+    for (k, x) in &r.swept {
+        v.push((k.clone(), x.clone()));
+    }
+    let (ch, ind) = &r.indicators[channel];
+    v.push(("channel".into(), ch.clone()));
+    let centre = r.element_m.map(|(a, b)| 0.5 * (a + b));
+    let nums: [(&str, f64); 10] = [
+        ("peak_abs_diff", ind.peak_abs_diff),
+        ("peak_time_s", ind.peak_time_s),
+        ("peak_freq_hz", ind.peak_freq_hz),
+        ("peak_position_m", ind.peak_position_m),
+        ("band_peak_abs_diff", ind.band_peak_abs_diff),
+        ("band_peak_time_s", ind.band_peak_time_s),
+        ("band_peak_freq_hz", ind.band_peak_freq_hz),
+        ("band_peak_position_m", ind.band_peak_position_m),
+        ("onset_time_s", ind.onset_time_s),
+        ("location_m", ind.location_m),
+    ];
+    for (k, x) in nums {
+        v.push((k.into(), fmt(x)));
+    }
+    let opt = |x: Option<f64>| x.map(fmt).unwrap_or_default();
+    v.push(("element_start_m".into(), opt(r.element_m.map(|e| e.0))));
+    v.push(("element_end_m".into(), opt(r.element_m.map(|e| e.1))));
+    v.push(("location_error_m".into(), opt(centre.map(|c| ind.location_m - c))));
+    v.push(("peak_position_error_m".into(), opt(centre.map(|c| ind.peak_position_m - c))));
+    v.push(("band_lo_hz".into(), fmt(r.band_hz[0])));
+    v.push(("band_hi_hz".into(), fmt(r.band_hz[1])));
+    v.push(("dt_s".into(), fmt(r.dt_s)));
+    v.push(("min_wheel_load_n".into(), fmt(r.test_lift.min_wheel_load_n)));
+    let lift = |l: &super::runner::LiftInfo| {
+        l.liftoff
+            .iter()
+            .map(|(a, t)| format!("axle{a}@{t:.3}s"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    v.push(("liftoff".into(), lift(&r.test_lift)));
+    v.push(("reference_liftoff".into(), lift(&r.reference_lift)));
+    if study.montecarlo.is_some() {
+        if let Some((_, m)) = r.montecarlo.get(channel) {
+            let mc: [(&str, f64); 12] = [
+                ("mc_runs", m.runs as f64),
+                ("h0_mean", m.h0_mean),
+                ("h0_std", m.h0_std),
+                ("h1_mean", m.h1_mean),
+                ("h1_std", m.h1_std),
+                ("threshold", m.threshold),
+                ("pfa_target", m.pfa_target),
+                ("pfa", m.pfa),
+                ("pd", m.pd),
+                ("auc", m.auc),
+                ("mc_location_median_m", m.location_median_m),
+                ("mc_location_abs_error_median_m", m.location_abs_error_median_m),
+            ];
+            for (k, x) in mc {
+                v.push((k.into(), fmt(x)));
+            }
+        }
+    }
+    v
+}
+
+fn write_rows(path: &Path, rows: &[Vec<(String, String)>]) -> Result<()> {
+    crate::io::write_atomic(path, |w| {
+        if let Some(first) = rows.first() {
+            let head: Vec<String> = first.iter().map(|(k, _)| csv_field(k)).collect();
+            writeln!(w, "{}", head.join(","))?;
+        }
+        for r in rows {
+            let vals: Vec<String> = r.iter().map(|(_, v)| csv_field(v)).collect();
+            writeln!(w, "{}", vals.join(","))?;
+        }
+        Ok(())
+    })
+}
+
+/// Writes `summary.csv` for the finished scenarios.
+pub fn write_summary(study: &Study, results: &[&ScenarioResult], out: &Path) -> Result<()> {
+    let mut rows = Vec::new();
+    for r in results {
+        for c in 0..r.indicators.len() {
+            rows.push(row(study, r, c));
+        }
+    }
+    write_rows(&out.join("summary.csv"), &rows)
+}
+
+/// Writes one scenario's Monte-Carlo runs.
+pub fn write_runs_csv(
+    path: &Path,
+    study: &Study,
+    seeds: &[(u64, u64)],
+    h0: &[Vec<f64>],
+    h1: &[Vec<f64>],
+    loc: &[Vec<f64>],
+) -> Result<()> {
+    crate::io::write_atomic(path, |w| {
+        let mut head = vec!["run".to_string(), "reference_road_seed".into(), "test_road_seed".into()];
+        for ch in &study.channels {
+            head.push(format!("{}_h0", ch.name()));
+            head.push(format!("{}_h1", ch.name()));
+            head.push(format!("{}_location_m", ch.name()));
+        }
+        writeln!(w, "{}", head.join(","))?;
+        for (r, s) in seeds.iter().enumerate() {
+            let mut line = vec![r.to_string(), s.0.to_string(), s.1.to_string()];
+            for c in 0..study.channels.len() {
+                line.push(fmt(h0[c][r]));
+                line.push(fmt(h1[c][r]));
+                line.push(fmt(loc[c][r]));
+            }
+            writeln!(w, "{}", line.join(","))?;
+        }
+        Ok(())
+    })
+}
+
+fn lookup(row: &[(String, String)], key: &str) -> Option<f64> {
+    row.iter().find(|(k, _)| k == key).and_then(|(_, v)| v.parse().ok())
+}
+
+/// Heatmaps and Monte-Carlo tables, once every scenario is finished.
+pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Path) -> Result<()> {
+    if let Some(h) = &study.output.heatmap {
+        let ch_name = h.channel.clone().unwrap_or_else(|| study.channels[0].name().to_string());
+        let c = study.channels.iter().position(|x| x.name() == ch_name).unwrap_or(0);
+        let mut xs: Vec<String> = Vec::new();
+        let mut ys: Vec<String> = Vec::new();
+        let mut cells: Vec<(String, String, f64)> = Vec::new();
+        for r in results {
+            let get = |k: &str| r.swept.iter().find(|(a, _)| a == k).map(|(_, v)| v.clone()).unwrap_or_default();
+            let (x, y) = (get(&h.x), get(&h.y));
+            if !xs.contains(&x) {
+                xs.push(x.clone());
+            }
+            if !ys.contains(&y) {
+                ys.push(y.clone());
+            }
+            let rw = row(study, r, c);
+            let v = if h.indicator == "location_error_m" {
+                lookup(&rw, "location_error_m").map(f64::abs)
+            } else {
+                lookup(&rw, &h.indicator)
+            };
+            cells.push((x, y, v.unwrap_or(f64::NAN)));
+        }
+        // Several cells per (x, y) (other swept axes): keep the mean.
+        let mut grid = vec![vec![f64::NAN; xs.len()]; ys.len()];
+        for (yi, y) in ys.iter().enumerate() {
+            for (xi, x) in xs.iter().enumerate() {
+                let vals: Vec<f64> = cells.iter().filter(|c| &c.0 == x && &c.1 == y).map(|c| c.2).collect();
+                if !vals.is_empty() {
+                    grid[yi][xi] = vals.iter().sum::<f64>() / vals.len() as f64;
+                }
+            }
+        }
+        let stem = format!("heatmap-{}-{}", h.indicator, ch_name);
+        crate::io::write_atomic(&out.join(format!("{stem}.csv")), |w| {
+            let head: Vec<String> = xs.iter().map(|x| format!("{}={}", h.x, x)).collect();
+            writeln!(w, "{},{}", h.y, head.join(","))?;
+            for (yi, y) in ys.iter().enumerate() {
+                let vals: Vec<String> = grid[yi].iter().map(|&v| fmt(v)).collect();
+                writeln!(w, "{},{}", y, vals.join(","))?;
+            }
+            Ok(())
+        })?;
+        if study.output.pictures {
+            plot::heatmap_png(
+                &out.join(format!("{stem}.png")),
+                &xs,
+                &ys,
+                &grid,
+                &h.x,
+                &h.y,
+                &format!("{}: {} ({})", study.name, h.indicator, ch_name),
+            )?;
+        }
+    }
+    if study.montecarlo.is_some() {
+        let mut rows = Vec::new();
+        let mut json = Vec::new();
+        for r in results {
+            for (c, (ch, m)) in r.montecarlo.iter().enumerate() {
+                let _ = c;
+                let mut rw: Vec<(String, String)> = vec![("id".into(), r.id.clone())];
+                if study.has_cases {
+                    rw.push(("case".into(), r.case.clone()));
+                }
+                for (k, x) in &r.swept {
+                    rw.push((k.clone(), x.clone()));
+                }
+                rw.push(("channel".into(), ch.clone()));
+                for (k, x) in [
+                    ("runs", m.runs as f64),
+                    ("h0_mean", m.h0_mean),
+                    ("h0_std", m.h0_std),
+                    ("h1_mean", m.h1_mean),
+                    ("h1_std", m.h1_std),
+                    ("threshold", m.threshold),
+                    ("pfa_target", m.pfa_target),
+                    ("pfa", m.pfa),
+                    ("pd", m.pd),
+                    ("auc", m.auc),
+                ] {
+                    rw.push((k.into(), fmt(x)));
+                }
+                rows.push(rw);
+                json.push(serde_json::json!({
+                    "id": r.id, "label": r.label, "channel": ch, "stats": m,
+                }));
+            }
+        }
+        write_rows(&out.join("montecarlo.csv"), &rows)?;
+        let plan = study.montecarlo.as_ref().expect("checked");
+        let doc = serde_json::json!({
+            "indicator": plan.indicator,
+            "pairing": plan.pairing,
+            "snr_db": plan.snr_db,
+            "false_alarm": plan.false_alarm,
+            "reference_distribution": reference_text(study),
+            "scenarios": json,
+        });
+        write_json(&out.join("montecarlo.json"), &doc)?;
+    }
+    Ok(())
+}
+
+/// What the Monte-Carlo reference distribution is, in words.
+pub fn reference_text(study: &Study) -> String {
+    match &study.montecarlo {
+        None => String::new(),
+        Some(m) => {
+            let road = match m.pairing {
+                super::spec::Pairing::Paired => "the same road profile as the reference crossing",
+                super::spec::Pairing::Independent => "a road profile independent of the reference crossing's",
+            };
+            let noise = match m.snr_db {
+                Some(s) => format!("; every signal carries independent white noise at {s} dB SNR"),
+                None => String::new(),
+            };
+            format!(
+                "h0: indicator of (healthy crossing) - (healthy reference crossing); h1: (damaged crossing) - (healthy reference crossing); the tested crossings run on {road}{noise}"
+            )
+        }
+    }
+}
+
+fn write_json(path: &Path, v: &serde_json::Value) -> Result<()> {
+    let text = serde_json::to_string_pretty(v).map_err(|e| Error::Input(format!("internal: {e}")))?;
+    crate::io::write_atomic(path, |w| w.write_all(text.as_bytes()))
+}
+
+/// Writes `manifest.json`: study hash, program version, backend, seeds, timings.
+pub fn write_manifest(study: &Study, report: &RunReport, hashes: &[String], out: &Path) -> Result<()> {
+    let scenarios: Vec<serde_json::Value> = study
+        .scenarios
+        .iter()
+        .zip(hashes)
+        .map(|(s, h)| {
+            let status = if report.computed.contains(&s.id) {
+                "computed"
+            } else if report.reused.contains(&s.id) {
+                "reused"
+            } else {
+                "pending"
+            };
+            serde_json::json!({
+                "id": s.id, "label": s.label(), "hash": h, "status": status,
+                "road_seed": s.test.crossing.road.seed,
+            })
+        })
+        .collect();
+    let seeds = study.montecarlo.as_ref().map(|m| {
+        serde_json::json!({
+            "master_seed": m.seed,
+            "runs": m.runs,
+            "pairing": m.pairing,
+            "rule": "run r: reference road seed = derive_seed(master, r, 0); test road seed = the same (paired) or derive_seed(master, r, 1) (independent); noise of crossing k (0 reference, 1 damaged, 2 healthy test) = derive_seed(master, r, 10 + k), per channel c derive_seed(that, c, 7); derive_seed is SplitMix64 mixing (src/study/spec.rs); every run's seeds are listed in scenarios/<id>/runs.csv",
+        })
+    });
+    let rate = if report.wall_s > 0.0 { report.crossings as f64 / report.wall_s } else { 0.0 };
+    let doc = serde_json::json!({
+        "study": study.name,
+        "description": study.description,
+        "study_sha256": study.hash,
+        "program": format!("driveby {}", env!("CARGO_PKG_VERSION")),
+        "backend": report.backend,
+        "adapter": report.adapter,
+        "threads": report.threads,
+        "scenarios_total": study.scenarios.len(),
+        "computed": report.computed.len(),
+        "reused": report.reused.len(),
+        "interrupted": report.interrupted,
+        "crossings": report.crossings,
+        "timings_s": {
+            "wall": report.wall_s, "vbi": report.vbi_s, "transform": report.transform_s,
+            "maps_indicators_writing": report.reduce_write_s,
+        },
+        "crossings_per_s": rate,
+        "montecarlo": seeds,
+        "reference_distribution": reference_text(study),
+        "scenarios": scenarios,
+    });
+    write_json(&out.join("manifest.json"), &doc)
+}
