@@ -48,7 +48,11 @@ pub fn run(args: Args) -> Result<()> {
         study.crossings()
     );
     let r = runner::run(&study, &opts)?;
-    let rate = if r.wall_s > 0.0 { r.crossings as f64 / r.wall_s } else { 0.0 };
+    let rate = if r.wall_s > 0.0 {
+        r.crossings as f64 / r.wall_s
+    } else {
+        0.0
+    };
     eprintln!(
         "driveby run: {} computed, {} reused, {} crossings in {:.2} s ({:.1} crossings/s; vbi {:.2} s, transform {:.2} s [{}], maps+writing {:.2} s) → {}",
         r.computed.len(),

@@ -85,10 +85,20 @@ pub fn band_rows(scales: &[f64], fs: f64, lo: f64, hi: f64, key: &str) -> Result
         .collect();
     match (inside.first(), inside.last()) {
         (Some(&a), Some(&b)) if b - a + 1 == inside.len() => Ok(a..b + 1),
-        (Some(_), Some(_)) => Err(Error::invalid(key, format!("[{lo}, {hi}] Hz"), "the transform's frequencies must be sorted so that the band is contiguous")),
+        (Some(_), Some(_)) => Err(Error::invalid(
+            key,
+            format!("[{lo}, {hi}] Hz"),
+            "the transform's frequencies must be sorted so that the band is contiguous",
+        )),
         _ => {
-            let fmin = scales.iter().map(|&a| scale_to_frequency(a, fs)).fold(f64::INFINITY, f64::min);
-            let fmax = scales.iter().map(|&a| scale_to_frequency(a, fs)).fold(0.0, f64::max);
+            let fmin = scales
+                .iter()
+                .map(|&a| scale_to_frequency(a, fs))
+                .fold(f64::INFINITY, f64::min);
+            let fmax = scales
+                .iter()
+                .map(|&a| scale_to_frequency(a, fs))
+                .fold(0.0, f64::max);
             Err(Error::invalid(
                 key,
                 format!("[{lo:.3}, {hi:.3}] Hz"),
@@ -157,7 +167,11 @@ pub fn upper_envelope(x: &[f32]) -> Vec<f32> {
     for w in knots.windows(2) {
         let (i, j) = (w[0], w[1]);
         for (k, o) in out.iter_mut().enumerate().take(j + 1).skip(i) {
-            let f = if j > i { (k - i) as f32 / (j - i) as f32 } else { 0.0 };
+            let f = if j > i {
+                (k - i) as f32 / (j - i) as f32
+            } else {
+                0.0
+            };
             *o = a[i] + (a[j] - a[i]) * f;
         }
     }
@@ -181,7 +195,11 @@ pub fn half_max_onset(env: &[f32], peak: usize) -> f64 {
     }
     // env[k-1] < half <= env[k]
     let (a, b) = (env[k - 1] as f64, env[k] as f64);
-    let frac = if b > a { (half as f64 - a) / (b - a) } else { 1.0 };
+    let frac = if b > a {
+        (half as f64 - a) / (b - a)
+    } else {
+        1.0
+    };
     (k - 1) as f64 + frac
 }
 
@@ -204,7 +222,14 @@ mod tests {
         let mut map = vec![0.0f32; 12];
         map[1] = -3.0; // row 0, sample 1
         map[2 * n + 3] = 2.0; // row 2, sample 3
-        let g = MapGeometry { scales: &scales, n, fs: 100.0, speed: 2.0, axle_offset: 0.0, band: 1..3 };
+        let g = MapGeometry {
+            scales: &scales,
+            n,
+            fs: 100.0,
+            speed: 2.0,
+            axle_offset: 0.0,
+            band: 1..3,
+        };
         let ind = compute(&map, &g);
         assert_eq!(ind.peak_abs_diff, 3.0);
         assert_eq!(ind.peak_time_s, 0.01);

@@ -57,8 +57,14 @@ pub fn row(study: &Study, r: &ScenarioResult, channel: usize) -> Vec<(String, St
     let opt = |x: Option<f64>| x.map(fmt).unwrap_or_default();
     v.push(("element_start_m".into(), opt(r.element_m.map(|e| e.0))));
     v.push(("element_end_m".into(), opt(r.element_m.map(|e| e.1))));
-    v.push(("location_error_m".into(), opt(centre.map(|c| ind.location_m - c))));
-    v.push(("peak_position_error_m".into(), opt(centre.map(|c| ind.peak_position_m - c))));
+    v.push((
+        "location_error_m".into(),
+        opt(centre.map(|c| ind.location_m - c)),
+    ));
+    v.push((
+        "peak_position_error_m".into(),
+        opt(centre.map(|c| ind.peak_position_m - c)),
+    ));
     v.push(("band_lo_hz".into(), fmt(r.band_hz[0])));
     v.push(("band_hi_hz".into(), fmt(r.band_hz[1])));
     v.push(("dt_s".into(), fmt(r.dt_s)));
@@ -86,7 +92,10 @@ pub fn row(study: &Study, r: &ScenarioResult, channel: usize) -> Vec<(String, St
                 ("pd", m.pd),
                 ("auc", m.auc),
                 ("mc_location_median_m", m.location_median_m),
-                ("mc_location_abs_error_median_m", m.location_abs_error_median_m),
+                (
+                    "mc_location_abs_error_median_m",
+                    m.location_abs_error_median_m,
+                ),
             ];
             for (k, x) in mc {
                 v.push((k.into(), fmt(x)));
@@ -131,7 +140,11 @@ pub fn write_runs_csv(
     loc: &[Vec<f64>],
 ) -> Result<()> {
     crate::io::write_atomic(path, |w| {
-        let mut head = vec!["run".to_string(), "reference_road_seed".into(), "test_road_seed".into()];
+        let mut head = vec![
+            "run".to_string(),
+            "reference_road_seed".into(),
+            "test_road_seed".into(),
+        ];
         for ch in &study.channels {
             head.push(format!("{}_h0", ch.name()));
             head.push(format!("{}_h1", ch.name()));
@@ -152,19 +165,34 @@ pub fn write_runs_csv(
 }
 
 fn lookup(row: &[(String, String)], key: &str) -> Option<f64> {
-    row.iter().find(|(k, _)| k == key).and_then(|(_, v)| v.parse().ok())
+    row.iter()
+        .find(|(k, _)| k == key)
+        .and_then(|(_, v)| v.parse().ok())
 }
 
 /// Heatmaps and Monte-Carlo tables, once every scenario is finished.
 pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Path) -> Result<()> {
-    if let Some(h) = &study.output.heatmap {
-        let ch_name = h.channel.clone().unwrap_or_else(|| study.channels[0].name().to_string());
-        let c = study.channels.iter().position(|x| x.name() == ch_name).unwrap_or(0);
+    for h in &study.output.heatmap {
+        let ch_name = h
+            .channel
+            .clone()
+            .unwrap_or_else(|| study.channels[0].name().to_string());
+        let c = study
+            .channels
+            .iter()
+            .position(|x| x.name() == ch_name)
+            .unwrap_or(0);
         let mut xs: Vec<String> = Vec::new();
         let mut ys: Vec<String> = Vec::new();
         let mut cells: Vec<(String, String, f64)> = Vec::new();
         for r in results {
-            let get = |k: &str| r.swept.iter().find(|(a, _)| a == k).map(|(_, v)| v.clone()).unwrap_or_default();
+            let get = |k: &str| {
+                r.swept
+                    .iter()
+                    .find(|(a, _)| a == k)
+                    .map(|(_, v)| v.clone())
+                    .unwrap_or_default()
+            };
             let (x, y) = (get(&h.x), get(&h.y));
             if !xs.contains(&x) {
                 xs.push(x.clone());
@@ -173,8 +201,8 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
                 ys.push(y.clone());
             }
             let rw = row(study, r, c);
-            let v = if h.indicator == "location_error_m" {
-                lookup(&rw, "location_error_m").map(f64::abs)
+            let v = if h.indicator.ends_with("_error_m") {
+                lookup(&rw, &h.indicator).map(f64::abs)
             } else {
                 lookup(&rw, &h.indicator)
             };
@@ -184,7 +212,11 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
         let mut grid = vec![vec![f64::NAN; xs.len()]; ys.len()];
         for (yi, y) in ys.iter().enumerate() {
             for (xi, x) in xs.iter().enumerate() {
-                let vals: Vec<f64> = cells.iter().filter(|c| &c.0 == x && &c.1 == y).map(|c| c.2).collect();
+                let vals: Vec<f64> = cells
+                    .iter()
+                    .filter(|c| &c.0 == x && &c.1 == y)
+                    .map(|c| c.2)
+                    .collect();
                 if !vals.is_empty() {
                     grid[yi][xi] = vals.iter().sum::<f64>() / vals.len() as f64;
                 }
@@ -212,7 +244,7 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
             )?;
         }
     }
-    if study.montecarlo.is_some() {
+    if let Some(plan) = &study.montecarlo {
         let mut rows = Vec::new();
         let mut json = Vec::new();
         for r in results {
@@ -247,7 +279,6 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
             }
         }
         write_rows(&out.join("montecarlo.csv"), &rows)?;
-        let plan = study.montecarlo.as_ref().expect("checked");
         let doc = serde_json::json!({
             "indicator": plan.indicator,
             "pairing": plan.pairing,
@@ -268,7 +299,9 @@ pub fn reference_text(study: &Study) -> String {
         Some(m) => {
             let road = match m.pairing {
                 super::spec::Pairing::Paired => "the same road profile as the reference crossing",
-                super::spec::Pairing::Independent => "a road profile independent of the reference crossing's",
+                super::spec::Pairing::Independent => {
+                    "a road profile independent of the reference crossing's"
+                }
             };
             let noise = match m.snr_db {
                 Some(s) => format!("; every signal carries independent white noise at {s} dB SNR"),
@@ -282,12 +315,18 @@ pub fn reference_text(study: &Study) -> String {
 }
 
 fn write_json(path: &Path, v: &serde_json::Value) -> Result<()> {
-    let text = serde_json::to_string_pretty(v).map_err(|e| Error::Input(format!("internal: {e}")))?;
+    let text =
+        serde_json::to_string_pretty(v).map_err(|e| Error::Input(format!("internal: {e}")))?;
     crate::io::write_atomic(path, |w| w.write_all(text.as_bytes()))
 }
 
 /// Writes `manifest.json`: study hash, program version, backend, seeds, timings.
-pub fn write_manifest(study: &Study, report: &RunReport, hashes: &[String], out: &Path) -> Result<()> {
+pub fn write_manifest(
+    study: &Study,
+    report: &RunReport,
+    hashes: &[String],
+    out: &Path,
+) -> Result<()> {
     let scenarios: Vec<serde_json::Value> = study
         .scenarios
         .iter()
@@ -314,7 +353,11 @@ pub fn write_manifest(study: &Study, report: &RunReport, hashes: &[String], out:
             "rule": "run r: reference road seed = derive_seed(master, r, 0); test road seed = the same (paired) or derive_seed(master, r, 1) (independent); noise of crossing k (0 reference, 1 damaged, 2 healthy test) = derive_seed(master, r, 10 + k), per channel c derive_seed(that, c, 7); derive_seed is SplitMix64 mixing (src/study/spec.rs); every run's seeds are listed in scenarios/<id>/runs.csv",
         })
     });
-    let rate = if report.wall_s > 0.0 { report.crossings as f64 / report.wall_s } else { 0.0 };
+    let rate = if report.wall_s > 0.0 {
+        report.crossings as f64 / report.wall_s
+    } else {
+        0.0
+    };
     let doc = serde_json::json!({
         "study": study.name,
         "description": study.description,

@@ -16,7 +16,9 @@ static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 fn fonts() -> Result<()> {
     static DONE: OnceLock<bool> = OnceLock::new();
-    let ok = *DONE.get_or_init(|| plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok());
+    let ok = *DONE.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
+    });
     if ok {
         Ok(())
     } else {
@@ -29,7 +31,11 @@ fn perr(e: impl std::fmt::Display) -> Error {
 }
 
 /// Draws into a temporary `.png` beside `path`, then renames it over `path`.
-fn atomic_png(path: &Path, size: (u32, u32), draw: impl FnOnce(DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()>) -> Result<()> {
+fn atomic_png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()>,
+) -> Result<()> {
     fonts()?;
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -52,7 +58,11 @@ fn atomic_png(path: &Path, size: (u32, u32), draw: impl FnOnce(DrawingArea<BitMa
 
 /// The "jet" colour map of MATLAB figures, `t` in [0, 1].
 pub fn jet(t: f64) -> RGBColor {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let c = |x: f64| ((1.5 - x.abs()).clamp(0.0, 1.0) * 255.0) as u8;
     RGBColor(c(4.0 * t - 3.0), c(4.0 * t - 2.0), c(4.0 * t - 1.0))
 }
@@ -87,14 +97,26 @@ pub struct MapPicture<'a> {
 pub fn map_png(path: &Path, p: &MapPicture) -> Result<()> {
     let ns = p.scales.len();
     let n = p.n;
-    let freqs: Vec<f64> = p.scales.iter().map(|&a| scale_to_frequency(a, p.fs)).collect();
+    let freqs: Vec<f64> = p
+        .scales
+        .iter()
+        .map(|&a| scale_to_frequency(a, p.fs))
+        .collect();
     // Row bounds: geometric midpoints between neighbouring frequencies.
     let mut order: Vec<usize> = (0..ns).collect();
     order.sort_by(|&a, &b| freqs[a].total_cmp(&freqs[b]));
     let mut bounds = vec![(0.0, 0.0); ns];
     for (k, &i) in order.iter().enumerate() {
-        let lo = if k == 0 { freqs[i] * (freqs[i] / freqs[order[(k + 1).min(ns - 1)]]).sqrt() } else { (freqs[i] * freqs[order[k - 1]]).sqrt() };
-        let hi = if k + 1 == ns { freqs[i] * (freqs[i] / freqs[order[k.saturating_sub(1)]]).sqrt() } else { (freqs[i] * freqs[order[k + 1]]).sqrt() };
+        let lo = if k == 0 {
+            freqs[i] * (freqs[i] / freqs[order[(k + 1).min(ns - 1)]]).sqrt()
+        } else {
+            (freqs[i] * freqs[order[k - 1]]).sqrt()
+        };
+        let hi = if k + 1 == ns {
+            freqs[i] * (freqs[i] / freqs[order[k.saturating_sub(1)]]).sqrt()
+        } else {
+            (freqs[i] * freqs[order[k + 1]]).sqrt()
+        };
         bounds[i] = (lo.min(hi), hi.max(lo));
     }
     if ns == 1 {
@@ -122,10 +144,11 @@ pub fn map_png(path: &Path, p: &MapPicture) -> Result<()> {
             (pos + p.axle_offset) / p.speed
         }
     };
-    atomic_png(path, (1000, 560), |root| {
+    atomic_png(path, (1000, 580), |root| {
+        let root = root.titled(p.title, ("sans-serif", 18)).map_err(perr)?;
+        let root = root.titled(p.subtitle, ("sans-serif", 14)).map_err(perr)?;
         let (main, bar) = root.split_horizontally(880);
         let mut chart = ChartBuilder::on(&main)
-            .caption(format!("{}\n{}", p.title, p.subtitle), ("sans-serif", 17))
             .margin(12)
             .x_label_area_size(42)
             .y_label_area_size(56)
@@ -134,13 +157,17 @@ pub fn map_png(path: &Path, p: &MapPicture) -> Result<()> {
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc(if p.by_position { "axle position (m)" } else { "time (s)" })
+            .x_desc(if p.by_position {
+                "axle position (m)"
+            } else {
+                "time (s)"
+            })
             .y_desc("frequency (Hz)")
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(perr)?;
         let mut rects = Vec::with_capacity(ns * n / merge + ns);
-        for s in 0..ns {
+        for (s, bound) in bounds.iter().enumerate() {
             let row = &p.data[s * n..(s + 1) * n];
             let mut k = 0;
             while k < n {
@@ -148,7 +175,10 @@ pub fn map_png(path: &Path, p: &MapPicture) -> Result<()> {
                 let v = row[k..e].iter().fold(0.0f32, |m, v| m.max(v.abs())) as f64;
                 let xa = xs(k as f64 - 0.5).max(x0);
                 let xb = xs(e as f64 - 0.5).min(x1);
-                rects.push(Rectangle::new([(xa, bounds[s].0), (xb, bounds[s].1)], jet(v / vmax).filled()));
+                rects.push(Rectangle::new(
+                    [(xa, bound.0), (xb, bound.1)],
+                    jet(v / vmax).filled(),
+                ));
                 k = e;
             }
         }
@@ -156,7 +186,10 @@ pub fn map_png(path: &Path, p: &MapPicture) -> Result<()> {
         if let Some((a, b)) = p.element {
             for x in [to_x(a), to_x(b)] {
                 chart
-                    .draw_series(LineSeries::new(vec![(x, fmin), (x, fmax)], WHITE.stroke_width(2)))
+                    .draw_series(LineSeries::new(
+                        vec![(x, fmin), (x, fmax)],
+                        WHITE.stroke_width(2),
+                    ))
                     .map_err(perr)?;
             }
         }
@@ -164,7 +197,10 @@ pub fn map_png(path: &Path, p: &MapPicture) -> Result<()> {
             let x = to_x(loc);
             if x.is_finite() && x >= x0 && x <= x1 {
                 chart
-                    .draw_series(LineSeries::new(vec![(x, fmin), (x, fmax)], MAGENTA.stroke_width(1)))
+                    .draw_series(LineSeries::new(
+                        vec![(x, fmin), (x, fmax)],
+                        MAGENTA.stroke_width(1),
+                    ))
                     .map_err(perr)?;
             }
         }
@@ -173,9 +209,14 @@ pub fn map_png(path: &Path, p: &MapPicture) -> Result<()> {
     })
 }
 
-fn colour_bar(area: &DrawingArea<BitMapBackend, plotters::coord::Shift>, lo: f64, hi: f64, label: &str) -> Result<()> {
+fn colour_bar(
+    area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+    lo: f64,
+    hi: f64,
+    label: &str,
+) -> Result<()> {
     let mut cb = ChartBuilder::on(area)
-        .margin_top(60)
+        .margin_top(30)
         .margin_bottom(54)
         .margin_right(8)
         .y_label_area_size(62)
@@ -193,18 +234,40 @@ fn colour_bar(area: &DrawingArea<BitMapBackend, plotters::coord::Shift>, lo: f64
     cb.draw_series((0..steps).map(|i| {
         let a = lo + (hi - lo) * i as f64 / steps as f64;
         let b = lo + (hi - lo) * (i + 1) as f64 / steps as f64;
-        Rectangle::new([(0.0, a), (1.0, b)], jet((i as f64 + 0.5) / steps as f64).filled())
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            jet((i as f64 + 0.5) / steps as f64).filled(),
+        )
     }))
     .map_err(perr)?;
     Ok(())
 }
 
 /// Heatmap of `grid[y][x]` with categorical axes.
-pub fn heatmap_png(path: &Path, xs: &[String], ys: &[String], grid: &[Vec<f64>], xname: &str, yname: &str, title: &str) -> Result<()> {
-    let finite: Vec<f64> = grid.iter().flatten().cloned().filter(|v| v.is_finite()).collect();
+pub fn heatmap_png(
+    path: &Path,
+    xs: &[String],
+    ys: &[String],
+    grid: &[Vec<f64>],
+    xname: &str,
+    yname: &str,
+    title: &str,
+) -> Result<()> {
+    let finite: Vec<f64> = grid
+        .iter()
+        .flatten()
+        .cloned()
+        .filter(|v| v.is_finite())
+        .collect();
     let lo = finite.iter().cloned().fold(f64::INFINITY, f64::min);
     let hi = finite.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else if lo.is_finite() { (lo - 0.5, lo + 0.5) } else { (0.0, 1.0) };
+    let (lo, hi) = if lo.is_finite() && hi > lo {
+        (lo, hi)
+    } else if lo.is_finite() {
+        (lo - 0.5, lo + 0.5)
+    } else {
+        (0.0, 1.0)
+    };
     let nx = xs.len().max(1) as f64;
     let ny = ys.len().max(1) as f64;
     atomic_png(path, (900, 600), |root| {
@@ -218,11 +281,19 @@ pub fn heatmap_png(path: &Path, xs: &[String], ys: &[String], grid: &[Vec<f64>],
             .map_err(perr)?;
         let xl = |v: &f64| {
             let i = (*v - 0.5).round();
-            if (v - 0.5 - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < xs.len() { xs[i as usize].clone() } else { String::new() }
+            if (v - 0.5 - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < xs.len() {
+                xs[i as usize].clone()
+            } else {
+                String::new()
+            }
         };
         let yl = |v: &f64| {
             let i = (*v - 0.5).round();
-            if (v - 0.5 - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < ys.len() { ys[i as usize].clone() } else { String::new() }
+            if (v - 0.5 - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < ys.len() {
+                ys[i as usize].clone()
+            } else {
+                String::new()
+            }
         };
         chart
             .configure_mesh()
@@ -238,13 +309,24 @@ pub fn heatmap_png(path: &Path, xs: &[String], ys: &[String], grid: &[Vec<f64>],
             .map_err(perr)?;
         for (yi, rowv) in grid.iter().enumerate() {
             for (xi, &v) in rowv.iter().enumerate() {
-                let c = if v.is_finite() { jet((v - lo) / (hi - lo)) } else { RGBColor(200, 200, 200) };
+                let c = if v.is_finite() {
+                    jet((v - lo) / (hi - lo))
+                } else {
+                    RGBColor(200, 200, 200)
+                };
                 chart
-                    .draw_series(std::iter::once(Rectangle::new([(xi as f64, yi as f64), (xi as f64 + 1.0, yi as f64 + 1.0)], c.filled())))
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(xi as f64, yi as f64), (xi as f64 + 1.0, yi as f64 + 1.0)],
+                        c.filled(),
+                    )))
                     .map_err(perr)?;
                 chart
                     .draw_series(std::iter::once(Text::new(
-                        if v.is_finite() { format!("{v:.3}") } else { "-".into() },
+                        if v.is_finite() {
+                            format!("{v:.3}")
+                        } else {
+                            "-".into()
+                        },
                         (xi as f64 + 0.35, yi as f64 + 0.55),
                         ("sans-serif", 14).into_font().color(&BLACK),
                     )))
@@ -258,11 +340,27 @@ pub fn heatmap_png(path: &Path, xs: &[String], ys: &[String], grid: &[Vec<f64>],
 
 /// Overlaid histograms of the reference (`h0`, blue) and damaged (`h1`, red)
 /// indicator values with the detection threshold (black line).
-pub fn histogram_png(path: &Path, h0: &[f64], h1: &[f64], threshold: f64, title: &str, subtitle: &str) -> Result<()> {
-    let all: Vec<f64> = h0.iter().chain(h1).cloned().filter(|v| v.is_finite()).collect();
+pub fn histogram_png(
+    path: &Path,
+    h0: &[f64],
+    h1: &[f64],
+    threshold: f64,
+    title: &str,
+    subtitle: &str,
+) -> Result<()> {
+    let all: Vec<f64> = h0
+        .iter()
+        .chain(h1)
+        .cloned()
+        .filter(|v| v.is_finite())
+        .collect();
     let lo = all.iter().cloned().fold(f64::INFINITY, f64::min);
     let hi = all.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let (lo, hi) = if hi > lo { (lo, hi) } else { (lo - 0.5, lo + 0.5) };
+    let (lo, hi) = if hi > lo {
+        (lo, hi)
+    } else {
+        (lo - 0.5, lo + 0.5)
+    };
     let bins = 40usize;
     let w = (hi - lo) / bins as f64;
     let count = |x: &[f64]| {
@@ -276,9 +374,10 @@ pub fn histogram_png(path: &Path, h0: &[f64], h1: &[f64], threshold: f64, title:
     };
     let (c0, c1) = (count(h0), count(h1));
     let top = c0.iter().chain(&c1).cloned().max().unwrap_or(1).max(1) as f64 * 1.1;
-    atomic_png(path, (900, 520), |root| {
+    atomic_png(path, (900, 540), |root| {
+        let root = root.titled(title, ("sans-serif", 17)).map_err(perr)?;
+        let root = root.titled(subtitle, ("sans-serif", 14)).map_err(perr)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(format!("{title}\n{subtitle}"), ("sans-serif", 16))
             .margin(12)
             .x_label_area_size(42)
             .y_label_area_size(56)
@@ -292,7 +391,10 @@ pub fn histogram_png(path: &Path, h0: &[f64], h1: &[f64], threshold: f64, title:
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(perr)?;
-        for (c, col, name) in [(&c0, BLUE, "reference: healthy vs healthy"), (&c1, RED, "damaged vs healthy")] {
+        for (c, col, name) in [
+            (&c0, BLUE, "reference: healthy vs healthy"),
+            (&c1, RED, "damaged vs healthy"),
+        ] {
             chart
                 .draw_series(c.iter().enumerate().map(|(i, &k)| {
                     let a = lo + i as f64 * w;
@@ -300,10 +402,15 @@ pub fn histogram_png(path: &Path, h0: &[f64], h1: &[f64], threshold: f64, title:
                 }))
                 .map_err(perr)?
                 .label(name)
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], col.mix(0.45).filled()));
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 14, y + 5)], col.mix(0.45).filled())
+                });
         }
         chart
-            .draw_series(LineSeries::new(vec![(threshold, 0.0), (threshold, top)], BLACK.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                vec![(threshold, 0.0), (threshold, top)],
+                BLACK.stroke_width(2),
+            ))
             .map_err(perr)?
             .label("threshold")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], BLACK.stroke_width(2)));

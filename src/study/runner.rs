@@ -209,7 +209,11 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
     let mut transformer = Transformer::new(opts.backend)?;
 
     // Resume: which scenarios are finished?
-    let hashes: Vec<String> = study.scenarios.iter().map(|s| scenario_hash(study, s)).collect();
+    let hashes: Vec<String> = study
+        .scenarios
+        .iter()
+        .map(|s| scenario_hash(study, s))
+        .collect();
     let mut results: Vec<Option<ScenarioResult>> = vec![None; study.scenarios.len()];
     let mut reused = Vec::new();
     for (i, s) in study.scenarios.iter().enumerate() {
@@ -223,7 +227,9 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
             }
         }
     }
-    let pending: Vec<usize> = (0..study.scenarios.len()).filter(|&i| results[i].is_none()).collect();
+    let pending: Vec<usize> = (0..study.scenarios.len())
+        .filter(|&i| results[i].is_none())
+        .collect();
     let runs = study.montecarlo.as_ref().map_or(1, |m| m.runs);
     let per_job = if study.montecarlo.is_some() { 3 } else { 2 };
     let jobs: Vec<(usize, usize)> = pending
@@ -265,8 +271,16 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
             let s = &study.scenarios[si];
             match &study.montecarlo {
                 None => {
-                    cjobs.push(CrossingJob { setup: s.reference.clone(), road_seed: None, noise_seed: None });
-                    cjobs.push(CrossingJob { setup: s.test.clone(), road_seed: None, noise_seed: None });
+                    cjobs.push(CrossingJob {
+                        setup: s.reference.clone(),
+                        road_seed: None,
+                        noise_seed: None,
+                    });
+                    cjobs.push(CrossingJob {
+                        setup: s.test.clone(),
+                        road_seed: None,
+                        noise_seed: None,
+                    });
                 }
                 Some(mc) => {
                     let r64 = r as u64;
@@ -276,9 +290,21 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
                         Pairing::Independent => derive_seed(mc.seed, r64, 1),
                     };
                     let noise = |k: u64| mc.snr_db.map(|_| derive_seed(mc.seed, r64, 10 + k));
-                    cjobs.push(CrossingJob { setup: s.reference.clone(), road_seed: Some(ref_seed), noise_seed: noise(0) });
-                    cjobs.push(CrossingJob { setup: s.test.clone(), road_seed: Some(test_seed), noise_seed: noise(1) });
-                    cjobs.push(CrossingJob { setup: s.reference.clone(), road_seed: Some(test_seed), noise_seed: noise(2) });
+                    cjobs.push(CrossingJob {
+                        setup: s.reference.clone(),
+                        road_seed: Some(ref_seed),
+                        noise_seed: noise(0),
+                    });
+                    cjobs.push(CrossingJob {
+                        setup: s.test.clone(),
+                        road_seed: Some(test_seed),
+                        noise_seed: noise(1),
+                    });
+                    cjobs.push(CrossingJob {
+                        setup: s.reference.clone(),
+                        road_seed: Some(test_seed),
+                        noise_seed: noise(2),
+                    });
                 }
             }
         }
@@ -373,9 +399,14 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
                 done_jobs: 0,
             });
             worst(&mut acc.test_lift, &sims[base + 1].lift, acc.done_jobs == 0);
-            worst(&mut acc.reference_lift, &sims[base].lift, acc.done_jobs == 0);
+            worst(
+                &mut acc.reference_lift,
+                &sims[base].lift,
+                acc.done_jobs == 0,
+            );
             if let Some(j) = cjobs.get(base + 1) {
-                acc.seeds.push((cjobs[base].road_seed.unwrap_or(0), j.road_seed.unwrap_or(0)));
+                acc.seeds
+                    .push((cjobs[base].road_seed.unwrap_or(0), j.road_seed.unwrap_or(0)));
             }
             let len = ns * n;
             let mut dw = vec![0.0f32; len];
@@ -385,21 +416,33 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
                     Channel::Axle2 => vehicle.wheelbase(),
                     _ => 0.0,
                 };
-                let geo = MapGeometry { scales, n, fs, speed: s.test.crossing.speed, axle_offset: offset, band: band.clone() };
+                let geo = MapGeometry {
+                    scales,
+                    n,
+                    fs,
+                    speed: s.test.crossing.speed,
+                    axle_offset: offset,
+                    band: band.clone(),
+                };
                 let wr = &w_ref[c * len..(c + 1) * len];
                 let wt = &w_test[c * len..(c + 1) * len];
                 for ((d, &a), &b) in dw.iter_mut().zip(wt).zip(wr) {
                     *d = a - b;
                 }
                 let ind = indicators::compute(&dw, &geo);
-                let value = |i: &Indicators| match study.montecarlo.as_ref().map(|m| m.indicator.as_str()) {
+                let value = |i: &Indicators| match study
+                    .montecarlo
+                    .as_ref()
+                    .map(|m| m.indicator.as_str())
+                {
                     Some("peak_abs_diff") => i.peak_abs_diff,
                     _ => i.band_peak_abs_diff,
                 };
                 acc.h1[c].push(value(&ind));
                 acc.loc[c].push(ind.location_m);
                 if study.montecarlo.is_some() {
-                    let wh = &coeffs[base + 2].as_deref().expect("transformed")[c * len..(c + 1) * len];
+                    let wh =
+                        &coeffs[base + 2].as_deref().expect("transformed")[c * len..(c + 1) * len];
                     let mut d0 = vec![0.0f32; len];
                     for ((d, &a), &b) in d0.iter_mut().zip(wh).zip(wr) {
                         *d = a - b;
@@ -421,8 +464,15 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
                         let stem = format!("{}-{}", kind, ch.name());
                         crate::io::write_npy(&dir.join(format!("{stem}.npy")), &[ns, n], data)?;
                         if study.output.pictures {
-                            let what = if is_diff { "|ΔW|" } else if kind == "w-reference" { "|W| reference" } else { "|W|" };
-                            let title = format!("{} {}: {} {}", study.name, s.id, what, ch.name());
+                            let what = if is_diff {
+                                "|ΔW|"
+                            } else if kind == "w-reference" {
+                                "|W| reference"
+                            } else {
+                                "|W|"
+                            };
+                            let title =
+                                format!("{} {}: {} of {}", study.name, s.id, what, ch.name());
                             plot::map_png(
                                 &dir.join(format!("{stem}.png")),
                                 &plot::MapPicture {
@@ -436,7 +486,11 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
                                     title: &title,
                                     subtitle: &s.label(),
                                     element: s.test.beam.damaged_element_range(),
-                                    marker: if is_diff { Some((ind.location_m, ind.band_peak_position_m - offset)) } else { None },
+                                    marker: if is_diff {
+                                        Some((ind.location_m, ind.band_peak_position_m - offset))
+                                    } else {
+                                        None
+                                    },
                                 },
                             )?;
                         }
@@ -501,7 +555,11 @@ fn simulate_one(
         let src: &[f64] = match ch {
             Channel::Axle1 => &c.axle_acc[0],
             Channel::Axle2 => c.axle_acc.get(1).ok_or_else(|| {
-                Error::invalid("output.channels", "axle2", format!("vehicle {} has one axle", vehicle.name))
+                Error::invalid(
+                    "output.channels",
+                    "axle2",
+                    format!("vehicle {} has one axle", vehicle.name),
+                )
             })?,
             Channel::Midspan => &c.mid_acc,
         };
@@ -512,10 +570,18 @@ fn simulate_one(
         signals.push(x.iter().map(|&v| v as f32).collect());
     }
     let lift = LiftInfo {
-        min_wheel_load_n: c.min_wheel_load.iter().cloned().fold(f64::INFINITY, f64::min),
+        min_wheel_load_n: c
+            .min_wheel_load
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min),
         liftoff: c.liftoff.iter().map(|l| (l.axle + 1, l.time)).collect(),
     };
-    Ok(Simulated { signals, lift, dt: c.dt })
+    Ok(Simulated {
+        signals,
+        lift,
+        dt: c.dt,
+    })
 }
 
 /// Adds white Gaussian noise with standard deviation `std(x)·10^(−snr/20)`.
@@ -553,7 +619,13 @@ fn finish_scenario(
     let mut mc = Vec::new();
     if let Some(plan) = &study.montecarlo {
         for (c, ch) in study.channels.iter().enumerate() {
-            let st = stats::mc_stats(&acc.h0[c], &acc.h1[c], &acc.loc[c], plan.false_alarm, s.test.beam.damaged_element_range());
+            let st = stats::mc_stats(
+                &acc.h0[c],
+                &acc.h1[c],
+                &acc.loc[c],
+                plan.false_alarm,
+                s.test.beam.damaged_element_range(),
+            );
             if study.output.pictures {
                 plot::histogram_png(
                     &dir.join(format!("histogram-{}.png", ch.name())),
@@ -561,12 +633,25 @@ fn finish_scenario(
                     &acc.h1[c],
                     st.threshold,
                     &format!("{} {}: {} {}", study.name, s.id, plan.indicator, ch.name()),
-                    &format!("{}; PD {:.3} at PFA {}, AUC {:.3}", s.label(), st.pd, plan.false_alarm, st.auc),
+                    &format!(
+                        "{}; PD {:.3} at PFA {}, AUC {:.3}",
+                        s.label(),
+                        st.pd,
+                        plan.false_alarm,
+                        st.auc
+                    ),
                 )?;
             }
             mc.push((ch.name().to_string(), st));
         }
-        output::write_runs_csv(&dir.join("runs.csv"), study, &acc.seeds, &acc.h0, &acc.h1, &acc.loc)?;
+        output::write_runs_csv(
+            &dir.join("runs.csv"),
+            study,
+            &acc.seeds,
+            &acc.h0,
+            &acc.h1,
+            &acc.loc,
+        )?;
     }
     let res = ScenarioResult {
         id: s.id.clone(),
@@ -590,7 +675,8 @@ fn finish_scenario(
         band_hz: [band_hz[0], band_hz[1].min(f64::MAX)],
         dt_s: acc.dt,
     };
-    let json = serde_json::to_string_pretty(&res).map_err(|e| Error::Input(format!("internal: {e}")))?;
+    let json =
+        serde_json::to_string_pretty(&res).map_err(|e| Error::Input(format!("internal: {e}")))?;
     crate::io::write_atomic(&dir.join("result.json"), |w| {
         use std::io::Write;
         w.write_all(json.as_bytes())

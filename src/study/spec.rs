@@ -121,7 +121,9 @@ impl Position {
                     let coef = if num.is_empty() {
                         1.0
                     } else {
-                        num.trim_end_matches('*').parse::<f64>().map_err(|_| bad())?
+                        num.trim_end_matches('*')
+                            .parse::<f64>()
+                            .map_err(|_| bad())?
                     };
                     let rest = &rest[1..];
                     let den = if rest.is_empty() {
@@ -270,8 +272,9 @@ pub struct OutputSpec {
     /// Horizontal axis of the map pictures: `time` (s) or `position` (m, of the channel's axle).
     #[serde(default = "default_x_axis")]
     pub x_axis: String,
-    /// Optional sensitivity heatmap.
-    pub heatmap: Option<HeatmapSpec>,
+    /// Sensitivity heatmaps (`[[output.heatmap]]`), any number.
+    #[serde(default)]
+    pub heatmap: Vec<HeatmapSpec>,
 }
 
 fn default_channels() -> Vec<String> {
@@ -289,7 +292,7 @@ impl Default for OutputSpec {
             coefficient_maps: false,
             pictures: true,
             x_axis: default_x_axis(),
-            heatmap: None,
+            heatmap: Vec::new(),
         }
     }
 }
@@ -455,7 +458,16 @@ pub struct MonteCarloPlan {
 }
 
 /// Names of the indicators a heatmap or Monte-Carlo block may use.
-pub const INDICATORS: [&str; 3] = ["peak_abs_diff", "band_peak_abs_diff", "location_m"];
+pub const INDICATORS: [&str; 8] = [
+    "peak_abs_diff",
+    "band_peak_abs_diff",
+    "location_m",
+    "location_error_m",
+    "peak_position_error_m",
+    "pd",
+    "auc",
+    "h1_mean",
+];
 
 fn input_err(section: &str, e: impl std::fmt::Display) -> Error {
     let msg = e.to_string();
@@ -479,7 +491,11 @@ impl Params {
         let mut beam = if preset == Preset::Custom {
             let need = |v: Option<f64>, k: &str| {
                 v.ok_or_else(|| {
-                    Error::invalid(name_of(k), "missing", "bridge = \"custom\" needs span, ej and mu")
+                    Error::invalid(
+                        name_of(k),
+                        "missing",
+                        "bridge = \"custom\" needs span, ej and mu",
+                    )
                 })
             };
             BeamSpec::custom(
@@ -516,7 +532,11 @@ impl Params {
         crate::error::positive(&name_of("span"), beam.span, "m")?;
         let severity = self.severity.unwrap_or(0.0);
         if !(severity.is_finite() && (0.0..1.0).contains(&severity)) {
-            return Err(Error::invalid(name_of("severity"), severity, "must be in [0, 1)"));
+            return Err(Error::invalid(
+                name_of("severity"),
+                severity,
+                "must be in [0, 1)",
+            ));
         }
         let at_key = name_of("damage-at");
         let at = self
@@ -650,8 +670,16 @@ fn expand_axis(key: &str, v: &toml::Value) -> Result<Vec<toml::Value>> {
                 match t.get(k) {
                     Some(toml::Value::Float(f)) => Ok(*f),
                     Some(toml::Value::Integer(i)) => Ok(*i as f64),
-                    Some(other) => Err(Error::invalid(format!("{name}.{k}"), other, "must be a number")),
-                    None => Err(Error::invalid(format!("{name}.{k}"), "missing", "a range needs start, stop and step or count")),
+                    Some(other) => Err(Error::invalid(
+                        format!("{name}.{k}"),
+                        other,
+                        "must be a number",
+                    )),
+                    None => Err(Error::invalid(
+                        format!("{name}.{k}"),
+                        "missing",
+                        "a range needs start, stop and step or count",
+                    )),
                 }
             };
             let start = num("start")?;
@@ -666,7 +694,7 @@ fn expand_axis(key: &str, v: &toml::Value) -> Result<Vec<toml::Value>> {
                         return Err(Error::invalid(format!("{name}.step"), step, "must be > 0"));
                     }
                     let n = ((stop - start) / step + 1e-9).floor();
-                    if !(n >= 0.0) || n > MAX_SCENARIOS as f64 {
+                    if n.is_nan() || n < 0.0 || n > MAX_SCENARIOS as f64 {
                         Vec::new()
                     } else {
                         (0..=n as usize).map(|i| start + i as f64 * step).collect()
@@ -675,11 +703,21 @@ fn expand_axis(key: &str, v: &toml::Value) -> Result<Vec<toml::Value>> {
                 (false, true) => {
                     let c = num("count")?;
                     if !(c >= 1.0 && c.fract() == 0.0 && c <= MAX_SCENARIOS as f64) {
-                        return Err(Error::invalid(format!("{name}.count"), c, "must be an integer >= 1"));
+                        return Err(Error::invalid(
+                            format!("{name}.count"),
+                            c,
+                            "must be an integer >= 1",
+                        ));
                     }
                     let c = c as usize;
                     (0..c)
-                        .map(|i| if c == 1 { start } else { start + (stop - start) * i as f64 / (c - 1) as f64 })
+                        .map(|i| {
+                            if c == 1 {
+                                start
+                            } else {
+                                start + (stop - start) * i as f64 / (c - 1) as f64
+                            }
+                        })
                         .collect()
                 }
                 _ => {
@@ -703,7 +741,11 @@ fn expand_axis(key: &str, v: &toml::Value) -> Result<Vec<toml::Value>> {
         other => vec![other.clone()],
     };
     if vals.is_empty() {
-        return Err(Error::invalid(name, v, "must give at least one value (the sweep is empty)"));
+        return Err(Error::invalid(
+            name,
+            v,
+            "must give at least one value (the sweep is empty)",
+        ));
     }
     for x in &vals {
         if matches!(x, toml::Value::Array(_) | toml::Value::Table(_)) {
@@ -756,7 +798,11 @@ impl Study {
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
         {
-            return Err(Error::invalid("name", &name, "must be non-empty ASCII letters, digits, '-', '_' or '.'"));
+            return Err(Error::invalid(
+                "name",
+                &name,
+                "must be non-empty ASCII letters, digits, '-', '_' or '.'",
+            ));
         }
         Params::from_table(&file.base, "base")?;
         let reference_table = file.reference.clone().unwrap_or_else(|| {
@@ -784,7 +830,11 @@ impl Study {
             let label = match c.remove("label") {
                 Some(toml::Value::String(s)) => s,
                 Some(other) => {
-                    return Err(Error::invalid(format!("case[{i}].label"), other, "must be a string"))
+                    return Err(Error::invalid(
+                        format!("case[{i}].label"),
+                        other,
+                        "must be a string",
+                    ))
                 }
                 None => format!("case{i}"),
             };
@@ -809,7 +859,11 @@ impl Study {
             .try_fold(cases.len(), |a, n| a.checked_mul(n))
             .unwrap_or(usize::MAX);
         if total > MAX_SCENARIOS {
-            return Err(Error::invalid("sweep", total, format!("expands to too many scenarios (at most {MAX_SCENARIOS})")));
+            return Err(Error::invalid(
+                "sweep",
+                total,
+                format!("expands to too many scenarios (at most {MAX_SCENARIOS})"),
+            ));
         }
 
         let montecarlo = match &file.montecarlo {
@@ -821,33 +875,61 @@ impl Study {
         for (i, c) in output.channels.iter().enumerate() {
             let ch = Channel::parse(c, &format!("output.channels[{i}]"))?;
             if channels.contains(&ch) {
-                return Err(Error::invalid(format!("output.channels[{i}]"), c, "is listed twice"));
+                return Err(Error::invalid(
+                    format!("output.channels[{i}]"),
+                    c,
+                    "is listed twice",
+                ));
             }
             channels.push(ch);
         }
         if channels.is_empty() {
-            return Err(Error::invalid("output.channels", "[]", "must name at least one of axle1, axle2, midspan"));
+            return Err(Error::invalid(
+                "output.channels",
+                "[]",
+                "must name at least one of axle1, axle2, midspan",
+            ));
         }
         if !["time", "position"].contains(&output.x_axis.as_str()) {
-            return Err(Error::invalid("output.x-axis", &output.x_axis, "must be time or position"));
+            return Err(Error::invalid(
+                "output.x-axis",
+                &output.x_axis,
+                "must be time or position",
+            ));
         }
-        if let Some(h) = &output.heatmap {
+        for h in &output.heatmap {
             for (k, v) in [("x", &h.x), ("y", &h.y)] {
                 if !file.sweep.contains_key(v) {
                     let swept: Vec<&String> = file.sweep.keys().collect();
-                    return Err(Error::invalid(format!("output.heatmap.{k}"), v, format!("must be a swept key, one of {swept:?}")));
+                    return Err(Error::invalid(
+                        format!("output.heatmap.{k}"),
+                        v,
+                        format!("must be a swept key, one of {swept:?}"),
+                    ));
                 }
             }
             if h.x == h.y {
-                return Err(Error::invalid("output.heatmap.y", &h.y, "must differ from output.heatmap.x"));
+                return Err(Error::invalid(
+                    "output.heatmap.y",
+                    &h.y,
+                    "must differ from output.heatmap.x",
+                ));
             }
             if !INDICATORS.contains(&h.indicator.as_str()) {
-                return Err(Error::invalid("output.heatmap.indicator", &h.indicator, format!("must be one of {INDICATORS:?}")));
+                return Err(Error::invalid(
+                    "output.heatmap.indicator",
+                    &h.indicator,
+                    format!("must be one of {INDICATORS:?}"),
+                ));
             }
             if let Some(c) = &h.channel {
                 let ch = Channel::parse(c, "output.heatmap.channel")?;
                 if !channels.contains(&ch) {
-                    return Err(Error::invalid("output.heatmap.channel", c, "must be one of output.channels"));
+                    return Err(Error::invalid(
+                        "output.heatmap.channel",
+                        c,
+                        "must be one of output.channels",
+                    ));
                 }
             }
         }
@@ -855,19 +937,35 @@ impl Study {
         // Transform.
         let t = &file.transform;
         if t.wavelet != "morl" {
-            return Err(Error::invalid("transform.wavelet", &t.wavelet, "must be morl (PyWavelets' real Morlet)"));
+            return Err(Error::invalid(
+                "transform.wavelet",
+                &t.wavelet,
+                "must be morl (PyWavelets' real Morlet)",
+            ));
         }
         let (frequencies, explicit_scales) = match (&t.frequencies, &t.scales) {
             (Some(_), Some(_)) => {
-                return Err(Error::invalid("transform.scales", "given", "give either transform.frequencies or transform.scales, not both"))
+                return Err(Error::invalid(
+                    "transform.scales",
+                    "given",
+                    "give either transform.frequencies or transform.scales, not both",
+                ))
             }
             (None, Some(s)) => {
                 if s.is_empty() {
-                    return Err(Error::invalid("transform.scales", "[]", "must hold at least one scale"));
+                    return Err(Error::invalid(
+                        "transform.scales",
+                        "[]",
+                        "must hold at least one scale",
+                    ));
                 }
                 for (i, &a) in s.iter().enumerate() {
                     if !(a.is_finite() && a >= 0.0625) {
-                        return Err(Error::invalid(format!("transform.scales[{i}]"), a, "must be a finite number >= 0.0625 samples"));
+                        return Err(Error::invalid(
+                            format!("transform.scales[{i}]"),
+                            a,
+                            "must be a finite number >= 0.0625 samples",
+                        ));
                     }
                 }
                 (Vec::new(), Some(s.clone()))
@@ -878,20 +976,36 @@ impl Study {
                     Some(FrequencySpec::List(l)) => l.clone(),
                     Some(FrequencySpec::Range { min, max, count }) => {
                         if !(*count >= 1 && *count <= 4096) {
-                            return Err(Error::invalid("transform.frequencies.count", count, "must be an integer in [1, 4096]"));
+                            return Err(Error::invalid(
+                                "transform.frequencies.count",
+                                count,
+                                "must be an integer in [1, 4096]",
+                            ));
                         }
                         if !(min.is_finite() && *min > 0.0 && max >= min && max.is_finite()) {
-                            return Err(Error::invalid("transform.frequencies", format!("{min}..{max}"), "must have 0 < min <= max (Hz)"));
+                            return Err(Error::invalid(
+                                "transform.frequencies",
+                                format!("{min}..{max}"),
+                                "must have 0 < min <= max (Hz)",
+                            ));
                         }
                         geomspace(*min, *max, *count as usize)
                     }
                 };
                 if freqs.is_empty() {
-                    return Err(Error::invalid("transform.frequencies", "[]", "must hold at least one frequency"));
+                    return Err(Error::invalid(
+                        "transform.frequencies",
+                        "[]",
+                        "must hold at least one frequency",
+                    ));
                 }
                 for (i, &f) in freqs.iter().enumerate() {
                     if !(f.is_finite() && f > 0.0) {
-                        return Err(Error::invalid(format!("transform.frequencies[{i}]"), f, "must be > 0 Hz"));
+                        return Err(Error::invalid(
+                            format!("transform.frequencies[{i}]"),
+                            f,
+                            "must be > 0 Hz",
+                        ));
                     }
                 }
                 (freqs, None)
@@ -899,7 +1013,11 @@ impl Study {
         };
         if let Some([lo, hi]) = t.band_hz {
             if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
-                return Err(Error::invalid("transform.band-hz", format!("[{lo}, {hi}]"), "must be [low, high] with 0 < low <= high (Hz)"));
+                return Err(Error::invalid(
+                    "transform.band-hz",
+                    format!("[{lo}, {hi}]"),
+                    "must be [low, high] with 0 < low <= high (Hz)",
+                ));
             }
         }
 
@@ -1029,19 +1147,37 @@ impl Study {
 
 fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
     if !(2..=1_000_000).contains(&mc.runs) {
-        return Err(Error::invalid("montecarlo.runs", mc.runs, "must be an integer in [2, 1000000]"));
+        return Err(Error::invalid(
+            "montecarlo.runs",
+            mc.runs,
+            "must be an integer in [2, 1000000]",
+        ));
     }
     if mc.seed < 0 {
-        return Err(Error::invalid("montecarlo.seed", mc.seed, "must be an integer >= 0"));
+        return Err(Error::invalid(
+            "montecarlo.seed",
+            mc.seed,
+            "must be an integer >= 0",
+        ));
     }
     let pairing = match mc.pairing.as_str() {
         "paired" => Pairing::Paired,
         "independent" => Pairing::Independent,
-        other => return Err(Error::invalid("montecarlo.pairing", other, "must be paired or independent")),
+        other => {
+            return Err(Error::invalid(
+                "montecarlo.pairing",
+                other,
+                "must be paired or independent",
+            ))
+        }
     };
     if let Some(s) = mc.snr_db {
         if !(s.is_finite() && (-20.0..=200.0).contains(&s)) {
-            return Err(Error::invalid("montecarlo.snr-db", s, "must be in [-20, 200] dB"));
+            return Err(Error::invalid(
+                "montecarlo.snr-db",
+                s,
+                "must be in [-20, 200] dB",
+            ));
         }
     } else if pairing == Pairing::Paired {
         return Err(Error::invalid(
@@ -1051,10 +1187,18 @@ fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
         ));
     }
     if !(mc.false_alarm > 0.0 && mc.false_alarm < 1.0) {
-        return Err(Error::invalid("montecarlo.false-alarm", mc.false_alarm, "must be in (0, 1)"));
+        return Err(Error::invalid(
+            "montecarlo.false-alarm",
+            mc.false_alarm,
+            "must be in (0, 1)",
+        ));
     }
     if !["peak_abs_diff", "band_peak_abs_diff"].contains(&mc.indicator.as_str()) {
-        return Err(Error::invalid("montecarlo.indicator", &mc.indicator, "must be peak_abs_diff or band_peak_abs_diff"));
+        return Err(Error::invalid(
+            "montecarlo.indicator",
+            &mc.indicator,
+            "must be peak_abs_diff or band_peak_abs_diff",
+        ));
     }
     Ok(MonteCarloPlan {
         runs: mc.runs as usize,

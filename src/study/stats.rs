@@ -88,7 +88,13 @@ pub fn auc(h0: &[f64], h1: &[f64]) -> f64 {
 }
 
 /// All statistics of one scenario and channel.
-pub fn mc_stats(h0: &[f64], h1: &[f64], loc: &[f64], pfa: f64, element: Option<(f64, f64)>) -> McStats {
+pub fn mc_stats(
+    h0: &[f64],
+    h1: &[f64],
+    loc: &[f64],
+    pfa: f64,
+    element: Option<(f64, f64)>,
+) -> McStats {
     let (h0_mean, h0_std) = mean_std(h0);
     let (h1_mean, h1_std) = mean_std(h1);
     let th = threshold(h0, pfa);

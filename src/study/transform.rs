@@ -61,7 +61,7 @@ impl Transformer {
         out: &mut [f32],
     ) -> Result<()> {
         let ns = scales.len();
-        if n == 0 || signals.len() % n != 0 || out.len() != signals.len() / n * ns * n {
+        if n == 0 || !signals.len().is_multiple_of(n) || out.len() != signals.len() / n * ns * n {
             return Err(Error::Input(format!(
                 "internal: transform shapes {} / {} for n = {n}, {ns} scales",
                 signals.len(),
@@ -73,7 +73,10 @@ impl Transformer {
             .try_for_each(|(row, o)| -> Result<()> {
                 let b = row / ns;
                 let s = row % ns;
-                let x: Vec<f64> = signals[b * n..(b + 1) * n].iter().map(|&v| v as f64).collect();
+                let x: Vec<f64> = signals[b * n..(b + 1) * n]
+                    .iter()
+                    .map(|&v| v as f64)
+                    .collect();
                 let x = if normalize { normalized(&x)? } else { x };
                 let r = naive_cwt_row(&x, scales[s])?;
                 for (d, v) in o.iter_mut().zip(r) {
@@ -90,7 +93,9 @@ fn normalized(x: &[f64]) -> Result<Vec<f64>> {
     let var = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
     let sd = var.sqrt();
     if sd.is_nan() || sd == 0.0 {
-        return Err(Error::Input("a constant signal cannot be normalised by its standard deviation".into()));
+        return Err(Error::Input(
+            "a constant signal cannot be normalised by its standard deviation".into(),
+        ));
     }
     Ok(x.iter().map(|v| v / sd).collect())
 }

@@ -1,0 +1,285 @@
+//! Studies end to end: a small study, resume after an interruption, bad
+//! study files, and the damage-location estimate.
+
+use std::path::Path;
+
+use driveby::study::runner::{run, RunOptions};
+use driveby::study::spec::Study;
+use driveby::study::transform::BackendChoice;
+
+fn opts(dir: &Path) -> RunOptions {
+    RunOptions {
+        out_dir: dir.to_path_buf(),
+        backend: BackendChoice::Cpu,
+        jobs: Some(2),
+        progress: false,
+        stop_after: None,
+    }
+}
+
+const SMALL: &str = r#"
+name = "small"
+[base]
+bridge = "15"
+severity = 0.1
+[sweep]
+speed = [10.0, 20.0]
+damage-at = ["L/2", "5L/8"]
+[transform]
+frequencies = { min = 0.5, max = 10.0, count = 24 }
+[output]
+channels = ["axle1", "midspan"]
+[[output.heatmap]]
+x = "speed"
+y = "damage-at"
+indicator = "peak_abs_diff"
+"#;
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn same_file(a: &Path, b: &Path) {
+    let (x, y) = (read(a), read(b));
+    if x != y {
+        panic!(
+            "{} and {} differ:\n{}\n---\n{}",
+            a.display(),
+            b.display(),
+            String::from_utf8_lossy(&x[..x.len().min(3000)]),
+            String::from_utf8_lossy(&y[..y.len().min(3000)])
+        );
+    }
+}
+
+#[test]
+fn small_study_end_to_end_and_deterministic() {
+    let study = Study::parse(SMALL, "small").unwrap();
+    assert_eq!(study.scenarios.len(), 4);
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    let ra = run(&study, &opts(a.path())).unwrap();
+    assert_eq!(ra.computed.len(), 4);
+    assert_eq!(ra.crossings, 8);
+    let summary = String::from_utf8(read(&a.path().join("summary.csv"))).unwrap();
+    let head = summary.lines().next().unwrap();
+    for col in [
+        "damage-at",
+        "speed",
+        "channel",
+        "peak_abs_diff",
+        "peak_time_s",
+        "peak_freq_hz",
+        "peak_position_m",
+        "band_peak_abs_diff",
+        "band_peak_time_s",
+        "band_peak_position_m",
+        "location_m",
+    ] {
+        assert!(
+            head.split(',').any(|c| c == col),
+            "summary.csv lacks {col}: {head}"
+        );
+    }
+    assert_eq!(summary.lines().count(), 1 + 4 * 2);
+    let npy = read(&a.path().join("scenarios/s0000/dw-axle1.npy"));
+    let arr = npyz::NpyFile::new(&npy[..]).unwrap();
+    assert_eq!(arr.shape()[0], 24);
+    for f in [
+        "scenarios/s0000/dw-axle1.png",
+        "scenarios/s0003/dw-midspan.png",
+        "heatmap-peak_abs_diff-axle1.csv",
+        "heatmap-peak_abs_diff-axle1.png",
+        "manifest.json",
+    ] {
+        assert!(a.path().join(f).exists(), "missing {f}");
+    }
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&read(&a.path().join("manifest.json"))).unwrap();
+    assert_eq!(manifest["study_sha256"].as_str().unwrap(), study.hash);
+    assert!(manifest["program"]
+        .as_str()
+        .unwrap()
+        .starts_with("driveby "));
+    assert!(manifest["timings_s"]["wall"].as_f64().unwrap() > 0.0);
+    // Same study, fresh directory: bit-identical results.
+    run(&study, &opts(b.path())).unwrap();
+    same_file(&a.path().join("summary.csv"), &b.path().join("summary.csv"));
+    for s in ["s0000", "s0003"] {
+        for f in ["dw-axle1.npy", "dw-midspan.npy"] {
+            let p = format!("scenarios/{s}/{f}");
+            same_file(&a.path().join(&p), &b.path().join(&p));
+        }
+    }
+}
+
+#[test]
+fn resume_after_interruption_recomputes_nothing_finished() {
+    let study = Study::parse(SMALL, "small").unwrap();
+    let full = tempfile::tempdir().unwrap();
+    run(&study, &opts(full.path())).unwrap();
+
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = opts(dir.path());
+    o.stop_after = Some(1);
+    let first = run(&study, &o).unwrap();
+    assert!(first.interrupted);
+    assert_eq!(first.computed, vec!["s0000".to_string()]);
+    let done = dir.path().join("scenarios/s0000/result.json");
+    let npy = dir.path().join("scenarios/s0000/dw-axle1.npy");
+    let (t_res, t_npy) = (
+        std::fs::metadata(&done).unwrap().modified().unwrap(),
+        std::fs::metadata(&npy).unwrap().modified().unwrap(),
+    );
+    assert!(!dir.path().join("scenarios/s0003/result.json").exists());
+
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    let second = run(&study, &opts(dir.path())).unwrap();
+    assert_eq!(second.reused, vec!["s0000".to_string()]);
+    assert_eq!(second.computed.len(), 3);
+    assert_eq!(second.crossings, 6);
+    assert_eq!(std::fs::metadata(&done).unwrap().modified().unwrap(), t_res);
+    assert_eq!(std::fs::metadata(&npy).unwrap().modified().unwrap(), t_npy);
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&read(&dir.path().join("manifest.json"))).unwrap();
+    assert_eq!(manifest["reused"], 1);
+    assert_eq!(manifest["computed"], 3);
+    // Identical results to the uninterrupted run.
+    same_file(
+        &dir.path().join("summary.csv"),
+        &full.path().join("summary.csv"),
+    );
+    same_file(
+        &dir.path().join("scenarios/s0002/dw-midspan.npy"),
+        &full.path().join("scenarios/s0002/dw-midspan.npy"),
+    );
+    // A third run reuses everything.
+    let third = run(&study, &opts(dir.path())).unwrap();
+    assert_eq!(third.reused.len(), 4);
+    assert_eq!(third.crossings, 0);
+}
+
+fn error_of(text: &str) -> String {
+    match Study::parse(text, "bad") {
+        Ok(_) => panic!("accepted a bad study:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_study_files_name_the_key() {
+    let cases: &[(&str, &[&str])] = &[
+        ("[base]\nsped = 2.0\n", &["base", "sped"]),
+        ("colour = \"red\"\n", &["colour"]),
+        ("[base]\nspeed = \"fast\"\n", &["base", "speed"]),
+        ("[sweep]\nspeed = []\n", &["sweep.speed", "empty"]),
+        ("[sweep]\nspeed = { start = 5, stop = 2, step = 1 }\n", &["sweep.speed"]),
+        ("[sweep]\nspeedd = [1.0]\n", &["sweep.speedd", "speedd"]),
+        ("[base]\nbridge = \"15\"\nseverity = 0.1\ndamage-at = 20.0\n", &["base.damage-at", "20", "[0, 15]"]),
+        ("[base]\nseverity = 0.1\n[sweep]\ndamage-at = [\"L/2\", \"3L/2\"]\n", &["sweep.damage-at", "22.5"]),
+        ("[base]\nseverity = 1.5\n", &["base.severity", "1.5"]),
+        ("[base]\nspeed = -1.0\n", &["base.speed", "-1"]),
+        ("[base]\nbridge = \"16\"\n", &["base.bridge", "16"]),
+        ("[base]\nroad = \"Z\"\n", &["base.road", "Z"]),
+        ("[montecarlo]\nruns = 10\nseed = 1\nsnr-db = 30.0\n", &["base.road", "smooth", "road class"]),
+        ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\n", &["montecarlo.snr-db"]),
+        ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\npairing = \"twin\"\nsnr-db = 3.0\n", &["montecarlo.pairing", "twin"]),
+        ("[transform]\nwavelet = \"mexh\"\n", &["transform.wavelet", "mexh"]),
+        ("[transform]\nband-hz = [3.0, 1.0]\n", &["transform.band-hz"]),
+        ("[output]\nchannels = [\"axle3\"]\n", &["output.channels[0]", "axle3"]),
+        ("[output]\nheatmap = [{ x = \"speed\", y = \"span\" }]\n", &["output.heatmap.x", "speed"]),
+        ("[reference]\ndampin = 0.03\n", &["reference", "dampin"]),
+        ("[[case]]\nlabel = \"x\"\nstifness = 1.0\n", &["case", "stifness"]),
+    ];
+    for (text, needles) in cases {
+        let e = error_of(text);
+        for n in *needles {
+            assert!(
+                e.contains(n),
+                "error for\n{text}\nis `{e}`, which does not mention `{n}`"
+            );
+        }
+    }
+}
+
+#[test]
+fn location_within_half_a_metre_on_15_m_at_2_and_5_m_per_s() {
+    let text = r#"
+[base]
+bridge = "15"
+road = "smooth"
+damage-at = "L/2"
+severity = 0.10
+[sweep]
+speed = [2.0, 5.0]
+[output]
+pictures = false
+maps = false
+"#;
+    let study = Study::parse(text, "loc").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    run(&study, &opts(dir.path())).unwrap();
+    let summary = std::fs::read_to_string(dir.path().join("summary.csv")).unwrap();
+    let mut lines = summary.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |k: &str| head.iter().position(|c| *c == k).unwrap();
+    let mut n = 0;
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let loc: f64 = f[col("location_m")].parse().unwrap();
+        let a: f64 = f[col("element_start_m")].parse().unwrap();
+        let b: f64 = f[col("element_end_m")].parse().unwrap();
+        let peak: f64 = f[col("peak_position_m")].parse().unwrap();
+        assert_eq!((a, b), (7.5, 8.0));
+        let centre = 0.5 * (a + b);
+        assert!(
+            (loc - centre).abs() <= 0.5,
+            "speed {}: location {loc} m, element centre {centre} m",
+            f[col("speed")]
+        );
+        assert!(
+            (loc - centre).abs() < (peak - centre).abs(),
+            "location must beat the raw peak"
+        );
+        n += 1;
+    }
+    assert_eq!(n, 2);
+}
+
+#[test]
+fn small_monte_carlo_writes_statistics() {
+    let text = r#"
+[base]
+bridge = "15"
+speed = 10.0
+road = "A"
+severity = 0.4
+[montecarlo]
+runs = 6
+seed = 3
+pairing = "independent"
+[transform]
+frequencies = { min = 0.5, max = 10.0, count = 16 }
+"#;
+    let study = Study::parse(text, "mc").unwrap();
+    assert_eq!(study.crossings(), 18);
+    let dir = tempfile::tempdir().unwrap();
+    let r = run(&study, &opts(dir.path())).unwrap();
+    assert_eq!(r.crossings, 18);
+    let j: serde_json::Value =
+        serde_json::from_slice(&read(&dir.path().join("montecarlo.json"))).unwrap();
+    let st = &j["scenarios"][0]["stats"];
+    let auc = st["auc"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&auc));
+    assert!(
+        st["h0_mean"].as_f64().unwrap() > 0.0,
+        "reference distribution must not be trivially zero"
+    );
+    assert!(dir.path().join("scenarios/s0000/runs.csv").exists());
+    assert!(dir
+        .path()
+        .join("scenarios/s0000/histogram-axle1.png")
+        .exists());
+    let runs = std::fs::read_to_string(dir.path().join("scenarios/s0000/runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 7);
+}
