@@ -14,6 +14,7 @@ fn opts(dir: &Path) -> RunOptions {
         jobs: Some(2),
         progress: false,
         stop_after: None,
+        vbi_only: false,
     }
 }
 

@@ -23,6 +23,10 @@ pub struct Args {
     /// Worker threads for the crossings and the CPU transform (default: all cores).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Benchmark aid: simulate the crossings only (no transform, no files)
+    /// and report the VBI-only crossing rate.
+    #[arg(long)]
+    pub vbi_only: bool,
 }
 
 /// Runs `driveby run`.
@@ -40,6 +44,7 @@ pub fn run(args: Args) -> Result<()> {
         jobs: args.jobs,
         progress: std::io::stderr().is_terminal(),
         stop_after: None,
+        vbi_only: args.vbi_only,
     };
     eprintln!(
         "driveby run: {} — {} scenarios, {} crossings",
@@ -48,6 +53,16 @@ pub fn run(args: Args) -> Result<()> {
         study.crossings()
     );
     let r = runner::run(&study, &opts)?;
+    if args.vbi_only {
+        eprintln!(
+            "driveby run --vbi-only: {} crossings in {:.2} s ({:.1} crossings/s, {} threads); nothing written",
+            r.crossings,
+            r.wall_s,
+            r.crossings as f64 / r.wall_s.max(1e-9),
+            r.threads
+        );
+        return Ok(());
+    }
     let rate = if r.wall_s > 0.0 {
         r.crossings as f64 / r.wall_s
     } else {

@@ -42,6 +42,10 @@ pub struct RunOptions {
     /// Stop after this many scenarios have been finished in this run
     /// (simulates an interruption; for tests).
     pub stop_after: Option<usize>,
+    /// Benchmark aid: simulate every pending crossing exactly as a real run
+    /// does (same chunks, same threads), then discard the signals: no
+    /// transform, no files. Measures the VBI-only crossing rate.
+    pub vbi_only: bool,
 }
 
 /// What a run did.
@@ -205,8 +209,14 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
     let t_start = Instant::now();
     let out = &opts.out_dir;
     let sdir = out.join("scenarios");
-    std::fs::create_dir_all(&sdir).map_err(|e| Error::io(&sdir, e))?;
-    let mut transformer = Transformer::new(opts.backend)?;
+    if !opts.vbi_only {
+        std::fs::create_dir_all(&sdir).map_err(|e| Error::io(&sdir, e))?;
+    }
+    let mut transformer = Transformer::new(if opts.vbi_only {
+        BackendChoice::Cpu
+    } else {
+        opts.backend
+    })?;
 
     // Resume: which scenarios are finished?
     let hashes: Vec<String> = study
@@ -217,6 +227,9 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
     let mut results: Vec<Option<ScenarioResult>> = vec![None; study.scenarios.len()];
     let mut reused = Vec::new();
     for (i, s) in study.scenarios.iter().enumerate() {
+        if opts.vbi_only {
+            break;
+        }
         let p = sdir.join(&s.id).join("result.json");
         if let Ok(text) = std::fs::read_to_string(&p) {
             if let Ok(r) = serde_json::from_str::<ScenarioResult>(&text) {
@@ -337,6 +350,9 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
             .collect::<Result<_>>()?;
         vbi_s += t0.elapsed().as_secs_f64();
         crossings_done += sims.len();
+        if opts.vbi_only {
+            continue;
+        }
 
         // Transform, grouped by (length, fs).
         let t1 = Instant::now();
@@ -515,6 +531,21 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
         reduce_s += t2.elapsed().as_secs_f64();
     }
     bar.finish_and_clear();
+    if opts.vbi_only {
+        return Ok(RunReport {
+            computed: Vec::new(),
+            reused,
+            crossings: crossings_done,
+            wall_s: t_start.elapsed().as_secs_f64(),
+            vbi_s,
+            transform_s: 0.0,
+            reduce_write_s: 0.0,
+            backend: "none (vbi-only)".into(),
+            adapter: String::new(),
+            threads,
+            interrupted: false,
+        });
+    }
 
     let report = RunReport {
         computed,
@@ -524,7 +555,7 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
         vbi_s,
         transform_s,
         reduce_write_s: reduce_s,
-        backend: transformer.name().to_string(),
+        backend: transformer.name(),
         adapter: transformer.adapter().to_string(),
         threads,
         interrupted,

@@ -1,50 +1,58 @@
 //! The study's view of the CWT: one object that transforms a batch of
-//! equal-length signals at given scales, on the backend chosen by
-//! `--backend`. Plans are cached per (length, scales).
+//! equal-length signals at given scales on the backend chosen by
+//! `--backend` ([`crate::cwt::CwtBackend`]), with plans cached per
+//! (length, scales) by a [`CwtPlanner`].
+//!
+//! `auto` in a study means: a *hardware* GPU adapter when one exists, else
+//! the CPU backend. (A software adapter such as llvmpipe is slower than the
+//! CPU backend on the same cores, so a study does not pick it by itself;
+//! `--backend gpu` still uses whatever adapter wgpu offers.)
 
-use rayon::prelude::*;
+use crate::cwt::gpu::GpuBackend;
+use crate::cwt::{select_backend, CpuBackend, CwtBackend, CwtPlanner};
+use crate::error::Result;
 
-use crate::cwt::kernel::naive_cwt_row;
-use crate::error::{Error, Result};
-
-/// Which backend the user asked for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum BackendChoice {
-    /// The best available backend.
-    #[default]
-    Auto,
-    /// The CPU backend.
-    Cpu,
-    /// The GPU backend.
-    Gpu,
-}
+/// Which backend the user asked for (`--backend auto|cpu|gpu`).
+pub use crate::cwt::BackendKind as BackendChoice;
 
 /// Batched transform for the study runner.
 pub struct Transformer {
-    name: String,
+    backend: Box<dyn CwtBackend>,
+    planner: CwtPlanner,
     adapter: String,
 }
 
 impl Transformer {
-    /// Selects a backend.
+    /// Selects a backend (see the module docs for `auto`).
     pub fn new(choice: BackendChoice) -> Result<Self> {
-        match choice {
-            BackendChoice::Auto | BackendChoice::Cpu => Ok(Transformer {
-                name: "cpu-direct".into(),
-                adapter: "cpu".into(),
-            }),
-            BackendChoice::Gpu => Err(Error::Unsupported(
-                "the GPU backend is not built into this version: use --backend cpu or auto".into(),
-            )),
-        }
+        let (backend, adapter): (Box<dyn CwtBackend>, String) = match choice {
+            BackendChoice::Cpu => (Box::new(CpuBackend::new()), "cpu".into()),
+            BackendChoice::Gpu => {
+                let g = GpuBackend::new()?;
+                let a = g.adapter().to_string();
+                (Box::new(g), a)
+            }
+            BackendChoice::Auto => match GpuBackend::try_new() {
+                Ok(Some(g)) if !g.adapter().software => {
+                    let a = g.adapter().to_string();
+                    (Box::new(g), a)
+                }
+                _ => (select_backend(BackendChoice::Cpu)?, "cpu".into()),
+            },
+        };
+        Ok(Transformer {
+            backend,
+            planner: CwtPlanner::new(),
+            adapter,
+        })
     }
 
-    /// Backend name, e.g. `cpu (2 threads)`.
-    pub fn name(&self) -> &str {
-        &self.name
+    /// Backend name, e.g. `cpu (2 threads)` or `gpu: <adapter>`.
+    pub fn name(&self) -> String {
+        self.backend.name()
     }
 
-    /// Adapter description (GPU name, or `cpu`).
+    /// Adapter description (GPU adapter, or `cpu`).
     pub fn adapter(&self) -> &str {
         &self.adapter
     }
@@ -60,42 +68,7 @@ impl Transformer {
         normalize: bool,
         out: &mut [f32],
     ) -> Result<()> {
-        let ns = scales.len();
-        if n == 0 || !signals.len().is_multiple_of(n) || out.len() != signals.len() / n * ns * n {
-            return Err(Error::Input(format!(
-                "internal: transform shapes {} / {} for n = {n}, {ns} scales",
-                signals.len(),
-                out.len()
-            )));
-        }
-        out.par_chunks_mut(n)
-            .enumerate()
-            .try_for_each(|(row, o)| -> Result<()> {
-                let b = row / ns;
-                let s = row % ns;
-                let x: Vec<f64> = signals[b * n..(b + 1) * n]
-                    .iter()
-                    .map(|&v| v as f64)
-                    .collect();
-                let x = if normalize { normalized(&x)? } else { x };
-                let r = naive_cwt_row(&x, scales[s])?;
-                for (d, v) in o.iter_mut().zip(r) {
-                    *d = v as f32;
-                }
-                Ok(())
-            })
+        let plan = self.planner.plan(n, scales)?;
+        self.backend.transform_f32(&plan, signals, normalize, out)
     }
-}
-
-fn normalized(x: &[f64]) -> Result<Vec<f64>> {
-    let n = x.len() as f64;
-    let mean = x.iter().sum::<f64>() / n;
-    let var = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
-    let sd = var.sqrt();
-    if sd.is_nan() || sd == 0.0 {
-        return Err(Error::Input(
-            "a constant signal cannot be normalised by its standard deviation".into(),
-        ));
-    }
-    Ok(x.iter().map(|v| v / sd).collect())
 }
