@@ -53,7 +53,7 @@ fn atomic_png(
         root.present().map_err(perr)?;
     }
     tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-    Ok(())
+    super::output::readable(path)
 }
 
 /// The "jet" colour map of MATLAB figures, `t` in [0, 1].

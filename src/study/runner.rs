@@ -478,7 +478,9 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
                     }
                     for (kind, data, is_diff) in maps {
                         let stem = format!("{}-{}", kind, ch.name());
-                        crate::io::write_npy(&dir.join(format!("{stem}.npy")), &[ns, n], data)?;
+                        let npy = dir.join(format!("{stem}.npy"));
+                        crate::io::write_npy(&npy, &[ns, n], data)?;
+                        output::readable(&npy)?;
                         if study.output.pictures {
                             let what = if is_diff {
                                 "|ΔW|"
@@ -502,7 +504,7 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
                                     title: &title,
                                     subtitle: &s.label(),
                                     element: s.test.beam.damaged_element_range(),
-                                    marker: if is_diff {
+                                    marker: if is_diff && s.test.beam.damage.is_some() {
                                         Some((ind.location_m, ind.band_peak_position_m - offset))
                                     } else {
                                         None
@@ -708,9 +710,11 @@ fn finish_scenario(
     };
     let json =
         serde_json::to_string_pretty(&res).map_err(|e| Error::Input(format!("internal: {e}")))?;
-    crate::io::write_atomic(&dir.join("result.json"), |w| {
+    let path = dir.join("result.json");
+    crate::io::write_atomic(&path, |w| {
         use std::io::Write;
         w.write_all(json.as_bytes())
     })?;
+    output::readable(&path)?;
     Ok(res)
 }
