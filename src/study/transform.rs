@@ -37,6 +37,14 @@ impl Transformer {
                     let a = g.adapter().to_string();
                     (Box::new(g), a)
                 }
+                Ok(Some(g)) => {
+                    // A software adapter, not used. It is not dropped: one
+                    // run crashed in the driver's teardown ("corrupted
+                    // double-linked list") after such a probe; the process
+                    // exit reclaims it.
+                    std::mem::forget(g);
+                    (select_backend(BackendChoice::Cpu)?, "cpu".into())
+                }
                 _ => (select_backend(BackendChoice::Cpu)?, "cpu".into()),
             },
         };
