@@ -276,6 +276,7 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
     let mut crossings_done = 0usize;
     let chunk_jobs = (8 * threads).max(8);
     let mut interrupted = false;
+    let mut last_summary = Instant::now();
 
     'chunks: for chunk in jobs.chunks(chunk_jobs) {
         // Crossing jobs of this chunk.
@@ -529,6 +530,13 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
                     }
                 }
             }
+        }
+        // Keep summary.csv current on long runs (at most every 5 s), so an
+        // interrupted run leaves a summary of what it finished.
+        if last_summary.elapsed().as_secs_f64() > 5.0 {
+            let finished: Vec<&ScenarioResult> = results.iter().flatten().collect();
+            output::write_summary(study, &finished, out)?;
+            last_summary = Instant::now();
         }
         reduce_s += t2.elapsed().as_secs_f64();
     }
