@@ -59,7 +59,7 @@ pub struct Params {
     pub point_mass: Option<f64>,
     /// Where the lumped mass sits (same syntax as `damage-at`), default `"L/2"`.
     pub point_mass_at: Option<Position>,
-    /// Vehicle model: `halfcar` (default), `moving-force`, `sprung-mass`, `lab-v1|2|3`.
+    /// Vehicle model: `halfcar` (default), `moving-force`, `sprung-mass`, `quarter-car`, `lab-v1|2|3`.
     pub vehicle: Option<String>,
     /// Moving force P (N), `moving-force` only.
     pub force: Option<f64>,
@@ -73,6 +73,12 @@ pub struct Params {
     pub suspension_damping: Option<f64>,
     /// Half-car axle distance to the centre of gravity D (m).
     pub axle_distance: Option<f64>,
+    /// Quarter-car unsprung (axle) mass (kg).
+    pub unsprung_mass: Option<f64>,
+    /// Quarter-car tyre stiffness (N/m).
+    pub tyre_stiffness: Option<f64>,
+    /// Quarter-car tyre damping (N s/m).
+    pub tyre_damping: Option<f64>,
     /// Vehicle speed c (m/s), default 2.
     pub speed: Option<f64>,
     /// Largest integration step (s), default 1e-3.
@@ -591,6 +597,9 @@ impl Params {
             stiffness: self.stiffness,
             damping: self.suspension_damping,
             axle_distance: self.axle_distance,
+            unsprung_mass: self.unsprung_mass,
+            tyre_stiffness: self.tyre_stiffness,
+            tyre_damping: self.tyre_damping,
         };
         vehicle.build("").map_err(|e| rename(e, name_of))?;
 
@@ -1244,6 +1253,9 @@ pub fn param_keys() -> BTreeMap<&'static str, &'static str> {
         ("stiffness", "N/m"),
         ("suspension-damping", "N s/m"),
         ("axle-distance", "m"),
+        ("unsprung-mass", "kg"),
+        ("tyre-stiffness", "N/m"),
+        ("tyre-damping", "N s/m"),
         ("speed", "m/s"),
         ("dt", "s"),
         ("fs", "Hz"),
