@@ -284,3 +284,45 @@ frequencies = { min = 0.5, max = 10.0, count = 16 }
     let runs = std::fs::read_to_string(dir.path().join("scenarios/s0000/runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 7);
 }
+
+#[test]
+fn cli_runs_a_study_and_rejects_a_bad_one_with_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("tiny.toml");
+    std::fs::write(
+        &study,
+        "[base]\nspeed = 20.0\nseverity = 0.1\n[transform]\nfrequencies = { min = 0.5, max = 10.0, count = 8 }\n[output]\npictures = false\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_driveby"))
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--jobs",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    assert!(out.join("summary.csv").exists());
+    assert!(out.join("scenarios/s0000/dw-axle1.npy").exists());
+
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[base]\nspeed = 2.0\n[sweep]\nseverity = []\n").unwrap();
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_driveby"))
+        .args(["run", bad.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert!(err.contains("sweep.severity"), "{err}");
+}
