@@ -326,3 +326,42 @@ fn cli_runs_a_study_and_rejects_a_bad_one_with_exit_code_2() {
     let err = String::from_utf8_lossy(&st.stderr);
     assert!(err.contains("sweep.severity"), "{err}");
 }
+
+#[test]
+fn every_shipped_study_is_valid() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+    let mut names = Vec::new();
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) == Some("toml") {
+            let s = Study::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            assert_eq!(
+                Some(s.name.as_str()),
+                p.file_stem().and_then(|x| x.to_str())
+            );
+            names.push(s.name.clone());
+            if s.name == "montecarlo-roughness" {
+                assert!(s.crossings() >= 1000);
+            }
+        }
+    }
+    names.sort();
+    for want in [
+        "fig03-span",
+        "fig04-speed",
+        "fig05-severity-location",
+        "fig06-vehicle-frequency",
+        "fig07-damping-span",
+        "fig08-damping-speed",
+        "fig09-damping-level",
+        "fig10-damping-roughness",
+        "lab-figs12-14",
+        "montecarlo-roughness",
+        "sensitivity-speed-span",
+    ] {
+        assert!(
+            names.iter().any(|n| n == want),
+            "studies/{want}.toml missing"
+        );
+    }
+}
