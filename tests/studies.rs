@@ -204,6 +204,16 @@ fn bad_study_files_name_the_key() {
 }
 
 #[test]
+fn a_band_outside_the_transform_is_refused_before_any_crossing() {
+    let text = "[base]\nstiffness = 1.42e8\nseverity = 0.1\n[output]\npictures = false\n";
+    let study = Study::parse(text, "band").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let e = run(&study, &opts(dir.path())).unwrap_err().to_string();
+    assert!(e.contains("transform.band-hz"), "{e}");
+    assert!(!dir.path().join("scenarios/s0000").exists());
+}
+
+#[test]
 fn location_within_half_a_metre_on_15_m_at_2_and_5_m_per_s() {
     let text = r#"
 [base]

@@ -205,8 +205,46 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunReport> {
     pool.install(|| run_inner(study, opts, threads))
 }
 
+/// Checks, before any crossing runs, that every scenario's band holds at
+/// least one of the transform's frequencies and that its vehicle builds.
+fn preflight(study: &Study) -> Result<()> {
+    for s in &study.scenarios {
+        let v = s.test.vehicle.build("")?;
+        let band = band_for(study, &v.frequencies_hz());
+        let scales = study.scales(s.test.crossing.fs);
+        band_rows(
+            &scales,
+            s.test.crossing.fs,
+            band[0],
+            band[1],
+            "transform.band-hz",
+        )
+        .map_err(|e| match e {
+            Error::Invalid {
+                name,
+                value,
+                allowed,
+            } => Error::Invalid {
+                name: format!("{name} (scenario {}: {})", s.id, s.label()),
+                value,
+                allowed,
+            },
+            other => other,
+        })?;
+        if study.channels.contains(&Channel::Axle2) && v.axles.len() < 2 {
+            return Err(Error::invalid(
+                "output.channels",
+                "axle2",
+                format!("vehicle {} of scenario {} has one axle", v.name, s.id),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunReport> {
     let t_start = Instant::now();
+    preflight(study)?;
     let out = &opts.out_dir;
     let sdir = out.join("scenarios");
     if !opts.vbi_only {
