@@ -32,19 +32,15 @@ impl Transformer {
                 let a = g.adapter().to_string();
                 (Box::new(g), a)
             }
-            BackendChoice::Auto => match GpuBackend::try_new() {
-                Ok(Some(g)) if !g.adapter().software => {
-                    let a = g.adapter().to_string();
-                    (Box::new(g), a)
-                }
-                Ok(Some(g)) => {
-                    // A software adapter, not used. It is not dropped: one
-                    // run crashed in the driver's teardown ("corrupted
-                    // double-linked list") after such a probe; the process
-                    // exit reclaims it.
-                    std::mem::forget(g);
-                    (select_backend(BackendChoice::Cpu)?, "cpu".into())
-                }
+            // Only a hardware adapter is opened: probing for it opens no device.
+            BackendChoice::Auto => match crate::cwt::gpu::preferred_adapter() {
+                Some(a) if !a.software => match GpuBackend::try_new() {
+                    Ok(Some(g)) => {
+                        let a = g.adapter().to_string();
+                        (Box::new(g), a)
+                    }
+                    _ => (select_backend(BackendChoice::Cpu)?, "cpu".into()),
+                },
                 _ => (select_backend(BackendChoice::Cpu)?, "cpu".into()),
             },
         };

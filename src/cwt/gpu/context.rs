@@ -69,17 +69,33 @@ impl fmt::Display for AdapterSummary {
 }
 
 fn instance() -> wgpu::Instance {
-    // WGPU_BACKEND and friends still select backends when set.
-    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle().with_env())
+    // Compute needs no window system: the primary backends (Vulkan, Metal,
+    // DX12) only, so a headless machine's GL/EGL probe does not complain
+    // about a missing display. WGPU_BACKEND and friends still override.
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.backends = wgpu::Backends::PRIMARY;
+    wgpu::Instance::new(desc.with_env())
 }
 
-/// Every adapter wgpu can see, on every backend (for `driveby devices`).
+/// Every adapter wgpu can see on the compute backends (for `driveby devices`).
 pub fn list_adapters() -> Vec<AdapterSummary> {
     let instance = instance();
-    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
+    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY))
         .iter()
         .map(|a| AdapterSummary::from_info(&a.get_info()))
         .collect()
+}
+
+/// The adapter [`GpuContext::try_new`] would open, found without opening a
+/// device (cheap; used by callers that only want a hardware adapter).
+pub fn preferred_adapter() -> Option<AdapterSummary> {
+    let instance = instance();
+    pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        ..Default::default()
+    }))
+    .ok()
+    .map(|a| AdapterSummary::from_info(&a.get_info()))
 }
 
 /// Device, queue and pipelines, made once per process (or per backend).

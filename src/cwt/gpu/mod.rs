@@ -21,5 +21,5 @@ pub mod kernels;
 pub mod types;
 
 pub use backend::{GpuBackend, GpuTimings};
-pub use context::{list_adapters, AdapterSummary, GpuContext};
+pub use context::{list_adapters, preferred_adapter, AdapterSummary, GpuContext};
 pub use kernels::DiffKernels;
