@@ -1,14 +1,210 @@
-//! `driveby bench` (being written).
+//! `driveby bench …`: throughput benchmarks, one subcommand per engine part.
 
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::cwt::{bench_scales, select_backend, BackendKind, CwtBackend, CwtPlanner};
 use crate::error::{Error, Result};
 
 /// Options of `driveby bench`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[command(subcommand)]
+    what: BenchWhat,
+}
 
-/// Runs `driveby bench`.
-pub fn run(_args: Args) -> Result<()> {
-    Err(Error::Unsupported(
-        "driveby bench is not available in this build yet".into(),
-    ))
+/// What to benchmark.
+#[derive(Debug, clap::Subcommand)]
+pub enum BenchWhat {
+    /// Morlet CWT throughput (coefficients = signals × scales × samples per second)
+    /// on seeded random input; scales from log-spaced 0.5–20 Hz at fs = 100 Hz.
+    Cwt(CwtArgs),
+}
+
+/// Options of `driveby bench cwt`.
+#[derive(Debug, clap::Args)]
+pub struct CwtArgs {
+    /// Signals per batch.
+    #[arg(long, default_value_t = 64)]
+    signals: usize,
+    /// Samples per signal.
+    #[arg(long, default_value_t = 1024)]
+    samples: usize,
+    /// Number of scales (log-spaced pseudo-frequencies 0.5–20 Hz at fs = 100 Hz).
+    #[arg(long, default_value_t = 64)]
+    scales: usize,
+    /// Backend to time.
+    #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
+    backend: BackendKind,
+    /// Time the double-precision path instead of single precision.
+    #[arg(long)]
+    f64: bool,
+    /// Minimum measuring time per variant (seconds).
+    #[arg(long, default_value_t = 1.0)]
+    min_time: f64,
+    /// Seed of the random input.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Skip the fresh-output timing (for profiling the reused-output case).
+    #[arg(long)]
+    skip_fresh: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `driveby bench …`.
+pub fn run(args: Args) -> Result<()> {
+    match args.what {
+        BenchWhat::Cwt(a) => bench_cwt(a),
+    }
+}
+
+/// Median and best of repeated timings (seconds).
+struct Timing {
+    median: f64,
+    best: f64,
+    runs: usize,
+}
+
+fn time_repeated(min_time: f64, skip: bool, mut f: impl FnMut() -> Result<()>) -> Result<Timing> {
+    let mut t = Vec::new();
+    if skip {
+        return Ok(Timing {
+            median: f64::NAN,
+            best: f64::NAN,
+            runs: 0,
+        });
+    }
+    let start = Instant::now();
+    while t.len() < 3 || (start.elapsed().as_secs_f64() < min_time && t.len() < 100_000) {
+        let t0 = Instant::now();
+        f()?;
+        t.push(t0.elapsed().as_secs_f64());
+    }
+    t.sort_by(f64::total_cmp);
+    Ok(Timing {
+        median: t[t.len() / 2],
+        best: t[0],
+        runs: t.len(),
+    })
+}
+
+fn bench_cwt(a: CwtArgs) -> Result<()> {
+    for (name, v) in [
+        ("--signals", a.signals),
+        ("--samples", a.samples),
+        ("--scales", a.scales),
+    ] {
+        if v == 0 {
+            return Err(Error::invalid(name, v, "must be at least 1"));
+        }
+    }
+    crate::error::positive("--min-time", a.min_time, "s")?;
+    let scales = bench_scales(a.scales)?;
+    let mut backend = select_backend(a.backend)?;
+    let t0 = Instant::now();
+    let plan = CwtPlanner::new().plan(a.samples, &scales)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(a.seed);
+    let total = a.signals * a.samples;
+    let coefs = a.signals * plan.coefficients_per_signal();
+    let x64: Vec<f64> = (0..total).map(|_| rng.random_range(-1.0..1.0)).collect();
+
+    let (reused, fresh, plan_s) = if a.f64 {
+        let mut out = vec![0.0f64; coefs];
+        backend.transform_f64(&plan, &x64, true, &mut out)?; // builds the tables
+        let plan_s = t0.elapsed().as_secs_f64();
+        let reused = time_repeated(a.min_time, false, || {
+            backend.transform_f64(&plan, &x64, true, &mut out)
+        })?;
+        drop(out);
+        let fresh = time_repeated(a.min_time, a.skip_fresh, || {
+            let mut o = vec![0.0f64; coefs];
+            backend.transform_f64(&plan, &x64, true, &mut o)
+        })?;
+        (reused, fresh, plan_s)
+    } else {
+        let x: Vec<f32> = x64.iter().map(|&v| v as f32).collect();
+        let mut out = vec![0.0f32; coefs];
+        backend.transform_f32(&plan, &x, true, &mut out)?;
+        let plan_s = t0.elapsed().as_secs_f64();
+        let reused = time_repeated(a.min_time, false, || {
+            backend.transform_f32(&plan, &x, true, &mut out)
+        })?;
+        drop(out);
+        let fresh = time_repeated(a.min_time, a.skip_fresh, || {
+            let mut o = vec![0.0f32; coefs];
+            backend.transform_f32(&plan, &x, true, &mut o)
+        })?;
+        (reused, fresh, plan_s)
+    };
+    report(&a, backend.as_ref(), &plan, coefs, plan_s, &reused, &fresh);
+    Ok(())
+}
+
+fn report(
+    a: &CwtArgs,
+    backend: &dyn CwtBackend,
+    plan: &crate::cwt::CwtPlan,
+    coefs: usize,
+    plan_s: f64,
+    reused: &Timing,
+    fresh: &Timing,
+) {
+    let rate = coefs as f64 / reused.median;
+    let fresh_rate = coefs as f64 / fresh.median;
+    let precision = if a.f64 { "f64" } else { "f32" };
+    if a.json {
+        let v = serde_json::json!({
+            "bench": "cwt",
+            "backend": backend.name(),
+            "precision": precision,
+            "signals": a.signals,
+            "samples": a.samples,
+            "scales": a.scales,
+            "coefficients": coefs,
+            "threads": rayon::current_num_threads(),
+            "fft_groups": plan.groups().len(),
+            "direct_scales": plan.direct_scales().len(),
+            "plan_seconds": plan_s,
+            "seconds_median": reused.median,
+            "seconds_best": reused.best,
+            "runs": reused.runs,
+            "coefficients_per_second": rate,
+            "fresh_output_seconds_median": fresh.median,
+            "fresh_output_coefficients_per_second": fresh_rate,
+        });
+        println!("{v}");
+    } else {
+        println!(
+            "cwt on {}: {} signals × {} samples × {} scales ({precision}) = {:.2} M coefficients",
+            backend.name(),
+            a.signals,
+            a.samples,
+            a.scales,
+            coefs as f64 / 1e6
+        );
+        println!(
+            "  plan: {} FFT group(s), {} direct scale(s), built in {:.1} ms",
+            plan.groups().len(),
+            plan.direct_scales().len(),
+            plan_s * 1e3
+        );
+        println!(
+            "  reused output: median {:.3} ms (best {:.3} ms, {} runs) → {:.1} M coefficients/s",
+            reused.median * 1e3,
+            reused.best * 1e3,
+            reused.runs,
+            rate / 1e6
+        );
+        println!(
+            "  fresh output:  median {:.3} ms (best {:.3} ms, {} runs) → {:.1} M coefficients/s",
+            fresh.median * 1e3,
+            fresh.best * 1e3,
+            fresh.runs,
+            fresh_rate / 1e6
+        );
+    }
 }

@@ -16,7 +16,7 @@ use std::sync::Mutex;
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
 
-use super::plan::{CwtPlan, Real, Tables};
+use super::plan::{paired_len, to_paired, CwtPlan, Real, Tables};
 use super::CwtBackend;
 use crate::error::{Error, Result};
 
@@ -24,10 +24,14 @@ use crate::error::{Error, Result};
 struct Buffers<T> {
     /// One FFT block (real, `M`), also the inverse FFT's output.
     block: Vec<T>,
-    /// Forward spectra of every block of the current signal (`blocks × (M/2+1)`).
+    /// Forward spectrum of one block (`M/2 + 1`).
     spectra: Vec<Complex<T>>,
-    /// Spectrum × kernel spectrum (`M/2+1`).
+    /// Every block's spectrum in split form (`blocks × 4·M/2`).
+    split: Vec<T>,
+    /// Input of the inverse complex FFT (`M/2`).
     product: Vec<Complex<T>>,
+    /// Output of the inverse complex FFT (`M/2` complex = `M` real).
+    output: Vec<Complex<T>>,
     /// FFT scratch.
     fft: Vec<Complex<T>>,
     /// Zero-padded signal for direct scales (`N + L`).
@@ -39,7 +43,9 @@ impl<T> Default for Buffers<T> {
         Buffers {
             block: Vec::new(),
             spectra: Vec::new(),
+            split: Vec::new(),
             product: Vec::new(),
+            output: Vec::new(),
             fft: Vec::new(),
             padded: Vec::new(),
         }
@@ -337,33 +343,40 @@ fn fft_item<T: Real>(
     let gt = &tables.groups[gi];
     let n = plan.len();
     let m = g.size;
-    let h = m / 2 + 1;
+    let h = m / 2;
     let zero = Complex::new(T::zero(), T::zero());
     bufs.block.resize(m, T::zero());
-    bufs.spectra.resize(g.blocks * h, zero);
+    bufs.spectra.resize(h + 1, zero);
+    let plen = paired_len(m);
+    bufs.split.resize(g.blocks * plen, T::zero());
     bufs.product.resize(h, zero);
+    bufs.output.resize(h, zero);
     bufs.fft.resize(gt.scratch_len, zero);
-    let fft_err = |e: realfft::FftError| Error::Backend(format!("FFT of size {m}: {e}"));
-    for (blk, spec) in bufs.spectra.chunks_exact_mut(h).enumerate() {
+    // Forward transforms, stored in the paired layout.
+    for (blk, split) in bufs.split.chunks_exact_mut(plen).enumerate() {
         let start = (blk * g.block_outputs) as isize - g.lead as isize;
         load_block(&mut bufs.block, x, start, gain);
         gt.forward
-            .process_with_scratch(&mut bufs.block, spec, &mut bufs.fft)
-            .map_err(fft_err)?;
+            .process_with_scratch(&mut bufs.block, &mut bufs.spectra, &mut bufs.fft)
+            .map_err(|e| Error::Backend(format!("FFT of size {m}: {e}")))?;
+        to_paired(&bufs.spectra, split);
     }
     for (pos, row) in members.zip(rows.iter_mut()) {
-        let kspec = &gt.spectra[pos * h..(pos + 1) * h];
-        for (blk, spec) in bufs.spectra.chunks_exact(h).enumerate() {
-            complex_mul(simd, spec, kspec, &mut bufs.product);
-            // DC and Nyquist are real up to rounding; realfft insists on exact zeros.
-            bufs.product[0].im = T::zero();
-            bufs.product[h - 1].im = T::zero();
-            gt.inverse
-                .process_with_scratch(&mut bufs.product, &mut bufs.block, &mut bufs.fft)
-                .map_err(fft_err)?;
+        let kspec = &gt.spectra[pos * plen..(pos + 1) * plen];
+        for (blk, split) in bufs.split.chunks_exact(plen).enumerate() {
+            spectrum_product(simd, split, kspec, &gt.twiddles, &mut bufs.product);
+            gt.inverse.process_outofplace_with_scratch(
+                &mut bufs.product,
+                &mut bufs.output,
+                &mut bufs.fft,
+            );
+            // SAFETY: `Complex<T>` is `#[repr(C)] { re, im }`, so `h` complex
+            // values are `2h = M` reals `y[2m] = z[m].re, y[2m+1] = z[m].im`.
+            let y: &[T] =
+                unsafe { std::slice::from_raw_parts(bufs.output.as_ptr() as *const T, m) };
             let b0 = blk * g.block_outputs;
             let count = g.block_outputs.min(n - b0);
-            row[b0..b0 + count].copy_from_slice(&bufs.block[..count]);
+            row[b0..b0 + count].copy_from_slice(&y[..count]);
         }
     }
     Ok(())
@@ -449,26 +462,145 @@ fn correlate_impl<T: Real, const FMA: bool, const B: usize>(xp: &[T], w: &[T], o
     }
 }
 
-/// `out[k] = a[k]·b[k]` (complex).
-fn complex_mul<T: Real>(simd: Simd, a: &[Complex<T>], b: &[Complex<T>], out: &mut [Complex<T>]) {
+/// The inverse FFT's input `Z` (see [`super::plan`]'s `GroupTables`) from
+/// the signal spectrum `x` and kernel spectrum `k`, both in the paired layout,
+/// and the twiddles `t` (`2·np` values).
+fn spectrum_product<T: Real>(simd: Simd, x: &[T], k: &[T], t: &[T], z: &mut [Complex<T>]) {
     match simd {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the CPU supports AVX2 and FMA (checked by `Simd::detect`).
-        Simd::Avx2Fma => unsafe { complex_mul_avx2(a, b, out) },
-        Simd::Plain => complex_mul_impl(a, b, out),
+        Simd::Avx2Fma => unsafe { spectrum_product_avx2(x, k, t, z) },
+        Simd::Plain => spectrum_product_impl::<T, false>(x, k, t, z, 0),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn complex_mul_avx2<T: Real>(a: &[Complex<T>], b: &[Complex<T>], out: &mut [Complex<T>]) {
-    complex_mul_impl(a, b, out)
+unsafe fn spectrum_product_avx2<T: Real>(x: &[T], k: &[T], t: &[T], z: &mut [Complex<T>]) {
+    use std::any::TypeId;
+    if TypeId::of::<T>() == TypeId::of::<f32>() {
+        // SAFETY: T is f32 (checked above), so these are the same slices.
+        let cast = |v: &[T]| std::slice::from_raw_parts(v.as_ptr() as *const f32, v.len());
+        let zf = std::slice::from_raw_parts_mut(z.as_mut_ptr() as *mut Complex<f32>, z.len());
+        let done = pairs_avx2_f32(cast(x), cast(k), cast(t), zf);
+        spectrum_product_impl::<T, true>(x, k, t, z, done);
+    } else {
+        spectrum_product_impl::<T, true>(x, k, t, z, 0);
+    }
+}
+
+/// The pair loop of [`spectrum_product_impl`] for f32, eight bins at a time
+/// with AVX2 intrinsics; returns how many pairs it did (a multiple of 8).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn pairs_avx2_f32(x: &[f32], k: &[f32], t: &[f32], z: &mut [Complex<f32>]) -> usize {
+    use std::arch::x86_64::*;
+    let h = z.len();
+    let np = (h - 1) / 2;
+    let [xlr, xli, xrr, xri, _] = split_paired(x, np);
+    let [klr, kli, krr, kri, _] = split_paired(k, np);
+    let (tr, ti) = t.split_at(np);
+    let zp = z.as_mut_ptr() as *mut f32;
+    let rev = _mm256_setr_epi32(7, 6, 5, 4, 3, 2, 1, 0);
+    let mut j = 0;
+    while j + 8 <= np {
+        let ld = |v: &[f32]| _mm256_loadu_ps(v.as_ptr().add(j));
+        let (xlr, xli, xrr, xri) = (ld(xlr), ld(xli), ld(xrr), ld(xri));
+        let (klr, kli, krr, kri) = (ld(klr), ld(kli), ld(krr), ld(kri));
+        let (tr, ti) = (ld(tr), ld(ti));
+        let ar = _mm256_fmsub_ps(xlr, klr, _mm256_mul_ps(xli, kli));
+        let ai = _mm256_fmadd_ps(xlr, kli, _mm256_mul_ps(xli, klr));
+        let br = _mm256_fmsub_ps(xrr, krr, _mm256_mul_ps(xri, kri));
+        let bi = _mm256_fmadd_ps(xrr, kri, _mm256_mul_ps(xri, krr));
+        let sr = _mm256_add_ps(ar, br);
+        let si = _mm256_sub_ps(ai, bi);
+        let er = _mm256_sub_ps(ar, br);
+        let ei = _mm256_add_ps(ai, bi);
+        let dr = _mm256_fmsub_ps(tr, er, _mm256_mul_ps(ti, ei));
+        let di = _mm256_fmadd_ps(tr, ei, _mm256_mul_ps(ti, er));
+        // Z[k] = S + D at k = j+1 …, interleaved re/im.
+        let (re, im) = (_mm256_add_ps(sr, dr), _mm256_add_ps(si, di));
+        let lo = _mm256_unpacklo_ps(re, im);
+        let hi = _mm256_unpackhi_ps(re, im);
+        let dst = zp.add(2 * (j + 1));
+        _mm256_storeu_ps(dst, _mm256_permute2f128_ps(lo, hi, 0x20));
+        _mm256_storeu_ps(dst.add(8), _mm256_permute2f128_ps(lo, hi, 0x31));
+        // Z[h−k] = conj(S − D), stored in reverse bin order.
+        let re = _mm256_permutevar8x32_ps(_mm256_sub_ps(sr, dr), rev);
+        let im = _mm256_permutevar8x32_ps(_mm256_sub_ps(di, si), rev);
+        let lo = _mm256_unpacklo_ps(re, im);
+        let hi = _mm256_unpackhi_ps(re, im);
+        let dst = zp.add(2 * (h - (j + 8)));
+        _mm256_storeu_ps(dst, _mm256_permute2f128_ps(lo, hi, 0x20));
+        _mm256_storeu_ps(dst.add(8), _mm256_permute2f128_ps(lo, hi, 0x31));
+        j += 8;
+    }
+    j
+}
+
+/// The five parts of a paired-layout spectrum.
+#[inline(always)]
+fn split_paired<T>(v: &[T], np: usize) -> [&[T]; 5] {
+    let (a, r) = v.split_at(np);
+    let (b, r) = r.split_at(np);
+    let (c, r) = r.split_at(np);
+    let (d, r) = r.split_at(np);
+    [a, b, c, d, &r[..4]]
+}
+
+/// `a·b + c`, fused when `FMA`.
+#[inline(always)]
+fn fma<T: Real, const FMA: bool>(a: T, b: T, c: T) -> T {
+    if FMA {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
 }
 
 #[inline(always)]
-fn complex_mul_impl<T: Real>(a: &[Complex<T>], b: &[Complex<T>], out: &mut [Complex<T>]) {
-    for ((o, x), y) in out.iter_mut().zip(a).zip(b) {
-        *o = Complex::new(x.re * y.re - x.im * y.im, x.re * y.im + x.im * y.re);
+fn spectrum_product_impl<T: Real, const FMA: bool>(
+    x: &[T],
+    k: &[T],
+    t: &[T],
+    z: &mut [Complex<T>],
+    first: usize,
+) {
+    let h = z.len();
+    let np = (h - 1) / 2;
+    let [xlr, xli, xrr, xri, xs] = split_paired(x, np);
+    let [klr, kli, krr, kri, ks] = split_paired(k, np);
+    let (tr, ti) = t.split_at(np);
+    let (zl, zr) = z.split_at_mut(h - np);
+    let zl = &mut zl[1..=np];
+    let zr = &mut zr[..np];
+    let (xlr, xli, xrr, xri) = (&xlr[..np], &xli[..np], &xrr[..np], &xri[..np]);
+    let (klr, kli, krr, kri) = (&klr[..np], &kli[..np], &krr[..np], &kri[..np]);
+    let (tr, ti) = (&tr[..np], &ti[..np]);
+    for j in first..np {
+        // A = X[k]·K[k], B = X[h−k]·K[h−k]
+        let ar = fma::<T, FMA>(xlr[j], klr[j], -(xli[j] * kli[j]));
+        let ai = fma::<T, FMA>(xlr[j], kli[j], xli[j] * klr[j]);
+        let br = fma::<T, FMA>(xrr[j], krr[j], -(xri[j] * kri[j]));
+        let bi = fma::<T, FMA>(xrr[j], kri[j], xri[j] * krr[j]);
+        // S = A + conj(B), E = A − conj(B), D = t·E
+        let (sr, si) = (ar + br, ai - bi);
+        let (er, ei) = (ar - br, ai + bi);
+        let dr = fma::<T, FMA>(tr[j], er, -(ti[j] * ei));
+        let di = fma::<T, FMA>(tr[j], ei, ti[j] * er);
+        zl[j] = Complex::new(sr + dr, si + di);
+        zr[np - 1 - j] = Complex::new(sr - dr, di - si);
+    }
+    // k = 0: Y[0], Y[h] real; Z[0] = (Y0 + Yh) + i(Y0 − Yh).
+    let y0 = xs[0] * ks[0];
+    let yh = xs[1] * ks[1];
+    z[0] = Complex::new(y0 + yh, y0 - yh);
+    if h % 2 == 0 {
+        // k = h/2: Z = 2·conj(Y[h/2]).
+        let two = T::one() + T::one();
+        let yr = xs[2] * ks[2] - xs[3] * ks[3];
+        let yi = xs[2] * ks[3] + xs[3] * ks[2];
+        z[h / 2] = Complex::new(two * yr, -two * yi);
     }
 }
 
@@ -486,9 +618,25 @@ mod tests {
         CpuBackend::new()
             .transform_f64(&plan, &x, false, &mut out)
             .unwrap();
+        let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
+        let mut out32 = vec![0.0f32; scales.len() * n];
+        CpuBackend::new()
+            .transform_f32(&plan, &x32, false, &mut out32)
+            .unwrap();
         for (i, &a) in scales.iter().enumerate() {
             let want = naive_cwt_row(&x, a).unwrap();
             let got = &out[i * n..(i + 1) * n];
+            let got32 = &out32[i * n..(i + 1) * n];
+            let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+            let err32 = want
+                .iter()
+                .zip(got32)
+                .fold(0.0f64, |m, (w, &g)| m.max((w - g as f64).abs()));
+            assert!(
+                err32 <= 2e-6 * scale,
+                "f32: n {n} scale {a} ({:?}): err {err32} vs max {scale}",
+                plan.method(i)
+            );
             let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
             let err = want
                 .iter()
@@ -566,5 +714,38 @@ mod tests {
             .is_ok());
         assert!(be.transform_f32(&plan, &[1.0; 5], false, &mut out).is_err());
         assert!(be.transform_f32(&plan, &[1.0; 4], false, &mut out).is_err());
+    }
+}
+
+#[cfg(test)]
+mod micro {
+    use super::*;
+    #[test]
+    #[ignore]
+    fn time_spectrum_product() {
+        for h in [576usize, 768, 1000, 1024] {
+            let m = 2 * h;
+            let pl = paired_len(m);
+            let np = (h - 1) / 2;
+            let x: Vec<f32> = (0..pl)
+                .map(|i| ((i * 7919 % 1000) as f32) * 1e-3 - 0.5)
+                .collect();
+            let pq: Vec<f32> = (0..pl)
+                .map(|i| ((i * 104729 % 1000) as f32) * 1e-3 - 0.5)
+                .collect();
+            let t: Vec<f32> = (0..2 * np)
+                .map(|i| ((i * 13 % 1000) as f32) * 1e-3 - 0.5)
+                .collect();
+            let mut z = vec![Complex::new(0.0f32, 0.0); h];
+            let reps = 200_000;
+            for simd in [Simd::Plain, Simd::detect()] {
+                let t0 = std::time::Instant::now();
+                for _ in 0..reps {
+                    spectrum_product(simd, std::hint::black_box(&x), &pq, &t, &mut z);
+                }
+                let dt = t0.elapsed().as_secs_f64() / reps as f64 * 1e9;
+                println!("h {h} {simd:?}: {dt:.1} ns ({:.2} ns/bin)", dt / h as f64);
+            }
+        }
     }
 }

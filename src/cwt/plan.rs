@@ -36,7 +36,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use realfft::num_complex::Complex;
 use realfft::num_traits::{Float, FromPrimitive};
-use realfft::{ComplexToReal, FftNum, RealFftPlanner, RealToComplex};
+use realfft::{FftNum, RealFftPlanner, RealToComplex};
 
 use super::kernel;
 use crate::error::{Error, Result};
@@ -88,13 +88,58 @@ struct ScaleEntry {
 }
 
 /// FFT plans and kernel spectra of one group in one precision.
+///
+/// The inverse real FFT of size `M` is done as a complex FFT of size
+/// `h = M/2` (`z[m] = y[2m] + i·y[2m+1]`), whose input is, with `Y = X·K`
+/// the product of signal and kernel spectra and `t_k = i·e^{2πik/M}`,
+///
+/// ```text
+/// S = Y[k] + conj(Y[h−k]),  D = t_k·(Y[k] − conj(Y[h−k]))
+/// Z[k] = S + D,             Z[h−k] = conj(S − D)
+/// ```
+///
+/// One fused, vectorised pass per scale and block evaluates both products
+/// and this pre-processing for the pair (k, h−k), reading every spectrum
+/// in the *paired* split layout of [`paired_len`]: `k = 1 … np`,
+/// `np = (h−1)/2`, as `Xl.re | Xl.im | Xr.re | Xr.im` with `Xl[k] = X[k]`,
+/// `Xr[k] = X[h−k]`, then `X[0].re, X[h].re, X[h/2].re, X[h/2].im`.
 pub(crate) struct GroupTables<T: FftNum> {
+    /// Forward real FFT of size `M`.
     pub forward: Arc<dyn RealToComplex<T>>,
-    pub inverse: Arc<dyn ComplexToReal<T>>,
-    /// `members.len() × (M/2 + 1)` spectra, in member order, scaled by `1/M`.
-    pub spectra: Vec<Complex<T>>,
+    /// Inverse complex FFT of size `h = M/2`.
+    pub inverse: Arc<dyn rustfft::Fft<T>>,
+    /// Per member scale, [`paired_len`]`(M)` values: the kernel spectrum `K`
+    /// (scaled by `1/M`) in the paired layout.
+    pub spectra: Vec<T>,
+    /// `t_k = i·e^{2πik/M}`, `k = 1 … np`: `np` real parts then `np` imaginary parts.
+    pub twiddles: Vec<T>,
     /// Scratch (complex values) both FFTs need.
     pub scratch_len: usize,
+}
+
+/// Values in one paired-layout spectrum of an FFT of size `m` (see [`GroupTables`]).
+pub(crate) fn paired_len(m: usize) -> usize {
+    4 * ((m / 2 - 1) / 2) + 4
+}
+
+/// Writes the half spectrum `x` (`h + 1` values) in the paired layout.
+pub(crate) fn to_paired<T: Copy>(x: &[Complex<T>], out: &mut [T]) {
+    let h = x.len() - 1;
+    let np = (h - 1) / 2;
+    let (lr, rest) = out.split_at_mut(np);
+    let (li, rest) = rest.split_at_mut(np);
+    let (rr, rest) = rest.split_at_mut(np);
+    let (ri, tail) = rest.split_at_mut(np);
+    for k in 1..=np {
+        lr[k - 1] = x[k].re;
+        li[k - 1] = x[k].im;
+        rr[k - 1] = x[h - k].re;
+        ri[k - 1] = x[h - k].im;
+    }
+    tail[0] = x[0].re;
+    tail[1] = x[h].re;
+    tail[2] = x[h / 2].re;
+    tail[3] = x[h / 2].im;
 }
 
 /// Everything a CPU transform needs in one precision.
@@ -269,18 +314,29 @@ impl CwtPlan {
     fn build_tables<T: Real>(&self) -> Tables<T> {
         let mut planner64 = RealFftPlanner::<f64>::new();
         let mut planner = RealFftPlanner::<T>::new();
+        let mut cplanner = rustfft::FftPlanner::<T>::new();
         let n = self.len as isize;
+        let cast = |v: f64| T::from_f64(v).expect("f64 converts");
         let groups = self
             .groups
             .iter()
             .map(|g| {
                 let m = g.size;
-                let h = m / 2 + 1;
+                let h = m / 2;
                 let fwd64 = planner64.plan_fft_forward(m);
                 let mut buf = vec![0.0f64; m];
-                let mut spec = vec![Complex::new(0.0f64, 0.0); h];
-                let mut spectra = Vec::with_capacity(g.members.len() * h);
+                let mut spec = vec![Complex::new(0.0f64, 0.0); h + 1];
+                let plen = paired_len(m);
+                let np = (h - 1) / 2;
+                let mut spectra = Vec::with_capacity(g.members.len() * plen);
                 let inv_m = 1.0 / m as f64;
+                let mut twiddles = vec![T::zero(); 2 * np];
+                for k in 1..=np {
+                    let t = 2.0 * std::f64::consts::PI * k as f64 / m as f64;
+                    twiddles[k - 1] = cast(-t.sin()); // i·e^{it} = −sin t + i cos t
+                    twiddles[np + k - 1] = cast(t.cos());
+                }
+                let mut cspec = vec![Complex::new(T::zero(), T::zero()); h + 1];
                 for &i in &g.members {
                     let e = &self.entries[i];
                     buf.iter_mut().for_each(|v| *v = 0.0);
@@ -297,17 +353,25 @@ impl CwtPlan {
                     fwd64
                         .process(&mut buf, &mut spec)
                         .expect("FFT buffer sizes are consistent");
-                    spectra.extend(spec.iter().map(|c| {
-                        Complex::new(T::from_f64(c.re).unwrap(), T::from_f64(c.im).unwrap())
-                    }));
+                    spec[0].im = 0.0;
+                    spec[h].im = 0.0;
+                    for (c, v) in cspec.iter_mut().zip(&spec) {
+                        *c = Complex::new(cast(v.re), cast(v.im));
+                    }
+                    let base = spectra.len();
+                    spectra.resize(base + plen, T::zero());
+                    to_paired(&cspec, &mut spectra[base..]);
                 }
                 let forward = planner.plan_fft_forward(m);
-                let inverse = planner.plan_fft_inverse(m);
-                let scratch_len = forward.get_scratch_len().max(inverse.get_scratch_len());
+                let inverse = cplanner.plan_fft_inverse(h);
+                let scratch_len = forward
+                    .get_scratch_len()
+                    .max(inverse.get_outofplace_scratch_len());
                 GroupTables {
                     forward,
                     inverse,
                     spectra,
+                    twiddles,
                     scratch_len,
                 }
             })
