@@ -1,14 +1,327 @@
-//! `driveby cwt` (being written).
+//! `driveby cwt`: Morlet CWT (MODEL.md §8) of CSV columns to `.npy`.
+//!
+//! Output: `OUT` holds float32 (or float64 with `--f64`) of shape
+//! (signals, scales, samples), one signal per selected column in the order
+//! given; beside it `STEM.scales.csv` (`index,scale_samples,frequency_hz`)
+//! and `STEM.json` (shape, dtype, columns, fs, scales, frequencies, …), where
+//! `STEM` is `OUT` without its `.npy` extension. Every input is validated
+//! before anything is written, and every file is written atomically.
 
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::cwt::{
+    kernel, log_frequencies, scales_for_frequencies, select_backend, BackendKind, CwtPlanner,
+};
 use crate::error::{Error, Result};
+use crate::io::{write_atomic, write_npy};
 
 /// Options of `driveby cwt`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Input CSV with a header row; each selected column is one signal.
+    #[arg(long, value_name = "FILE.csv")]
+    input: PathBuf,
+    /// Column to transform (repeatable; default: every column).
+    #[arg(long = "column", value_name = "NAME")]
+    columns: Vec<String>,
+    /// Scales in samples, comma-separated (e.g. 1,2.5,10).
+    #[arg(
+        long,
+        value_name = "A1,A2,...",
+        conflicts_with = "freqs",
+        required_unless_present = "freqs"
+    )]
+    scales: Option<String>,
+    /// Log-spaced pseudo-frequencies FMIN:FMAX:COUNT in Hz (needs --fs);
+    /// scale = 0.8125·fs/f, rows in the order FMIN → FMAX.
+    #[arg(long, value_name = "FMIN:FMAX:COUNT")]
+    freqs: Option<String>,
+    /// Sampling rate in Hz (default 1: frequencies then in cycles per sample).
+    #[arg(long, value_name = "HZ")]
+    fs: Option<String>,
+    /// Do not divide each signal by its standard deviation.
+    #[arg(long)]
+    no_normalize: bool,
+    /// Write float64 instead of float32 (and compute in double precision).
+    #[arg(long)]
+    f64: bool,
+    /// Compute backend: cpu, gpu or auto.
+    #[arg(long, default_value = "auto", value_name = "cpu|gpu|auto")]
+    backend: String,
+    /// Output .npy file.
+    #[arg(long, value_name = "FILE.npy")]
+    out: PathBuf,
+}
+
+/// Signals read from a CSV file: column names and samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvColumns {
+    /// The selected column names, in output order.
+    pub names: Vec<String>,
+    /// One vector of samples per selected column.
+    pub columns: Vec<Vec<f64>>,
+}
+
+/// Reads the selected columns (all when `select` is empty) of a CSV text
+/// with a header row. `source` names the file in error messages, which give
+/// the line (1-based) and the column. Non-finite values, ragged rows, unknown
+/// columns and a file without data rows are [`Error::Input`].
+pub fn parse_csv(text: &str, source: &str, select: &[String]) -> Result<CsvColumns> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, header)) = lines.next() else {
+        return Err(Error::Input(format!(
+            "{source}: empty file (expected a header row)"
+        )));
+    };
+    let header: Vec<String> = header
+        .split(',')
+        .map(|h| h.trim().trim_matches('"').to_string())
+        .collect();
+    let picked: Vec<usize> = if select.is_empty() {
+        (0..header.len()).collect()
+    } else {
+        select
+            .iter()
+            .map(|name| {
+                header.iter().position(|h| h == name).ok_or_else(|| {
+                    Error::Input(format!(
+                        "{source}: unknown column '{name}' (columns: {})",
+                        header.join(", ")
+                    ))
+                })
+            })
+            .collect::<Result<_>>()?
+    };
+    let mut columns = vec![Vec::new(); picked.len()];
+    for (idx, line) in lines {
+        let lineno = idx + 1;
+        let fields: Vec<&str> = line.split(',').collect();
+        if fields.len() != header.len() {
+            return Err(Error::Input(format!(
+                "{source}:{lineno}: expected {} fields, found {}",
+                header.len(),
+                fields.len()
+            )));
+        }
+        for (col, &c) in columns.iter_mut().zip(&picked) {
+            let raw = fields[c].trim();
+            let v: f64 = raw.parse().map_err(|_| {
+                Error::Input(format!(
+                    "{source}:{lineno}: column {} '{}': '{raw}' is not a number",
+                    c + 1,
+                    header[c]
+                ))
+            })?;
+            if !v.is_finite() {
+                return Err(Error::Input(format!(
+                    "{source}:{lineno}: column {} '{}': {raw} is not a finite number",
+                    c + 1,
+                    header[c]
+                )));
+            }
+            col.push(v);
+        }
+    }
+    if columns.first().is_none_or(|c| c.is_empty()) {
+        return Err(Error::Input(format!(
+            "{source}: no data rows (empty signal)"
+        )));
+    }
+    Ok(CsvColumns {
+        names: picked.iter().map(|&c| header[c].clone()).collect(),
+        columns,
+    })
+}
+
+fn parse_number(name: &str, raw: &str, what: &str) -> Result<f64> {
+    raw.trim()
+        .parse::<f64>()
+        .map_err(|_| Error::invalid(name, raw, format!("must be {what}")))
+}
+
+/// The scales (samples) and their pseudo-frequencies (Hz) from `--scales` or `--freqs`.
+fn scales_and_freqs(args: &Args, fs: f64) -> Result<(Vec<f64>, Vec<f64>)> {
+    if let Some(spec) = &args.freqs {
+        if args.fs.is_none() {
+            return Err(Error::invalid(
+                "--freqs",
+                spec,
+                "needs --fs HZ (the sampling rate)",
+            ));
+        }
+        let parts: Vec<&str> = spec.split(':').collect();
+        let bad = || Error::invalid("--freqs", spec, "must be FMIN:FMAX:COUNT, e.g. 0.5:20:64");
+        if parts.len() != 3 {
+            return Err(bad());
+        }
+        let fmin = parts[0].trim().parse::<f64>().map_err(|_| bad())?;
+        let fmax = parts[1].trim().parse::<f64>().map_err(|_| bad())?;
+        let count = parts[2].trim().parse::<usize>().map_err(|_| bad())?;
+        let nyquist = fs / 2.0;
+        for (what, f) in [("FMIN", fmin), ("FMAX", fmax)] {
+            if !(f.is_finite() && f > 0.0) {
+                return Err(Error::invalid(
+                    "--freqs",
+                    spec,
+                    format!("{what} must be a finite frequency > 0 Hz"),
+                ));
+            }
+            if f > nyquist {
+                return Err(Error::invalid(
+                    "--freqs",
+                    spec,
+                    format!("{what} = {f} Hz is above the Nyquist frequency fs/2 = {nyquist} Hz"),
+                ));
+            }
+        }
+        if count == 0 {
+            return Err(Error::invalid("--freqs", spec, "COUNT must be at least 1"));
+        }
+        let freqs = log_frequencies(fmin, fmax, count)?;
+        Ok((scales_for_frequencies(&freqs, fs), freqs))
+    } else {
+        let spec = args.scales.as_deref().unwrap_or_default();
+        let scales: Vec<f64> = spec
+            .split(',')
+            .map(|s| parse_number("--scales", s, "comma-separated numbers (samples)"))
+            .collect::<Result<_>>()?;
+        for &a in &scales {
+            if !(a.is_finite() && a > 0.0) {
+                return Err(Error::invalid(
+                    "--scales",
+                    a,
+                    "every scale must be a finite number > 0 (samples)",
+                ));
+            }
+        }
+        let freqs = scales
+            .iter()
+            .map(|&a| kernel::scale_to_frequency(a, fs))
+            .collect();
+        Ok((scales, freqs))
+    }
+}
+
+/// `OUT` without a trailing `.npy`: the stem of the sidecar files.
+fn sidecar(out: &Path, suffix: &str) -> PathBuf {
+    let s = out.as_os_str().to_string_lossy();
+    let stem = s.strip_suffix(".npy").unwrap_or(&s);
+    PathBuf::from(format!("{stem}{suffix}"))
+}
 
 /// Runs `driveby cwt`.
-pub fn run(_args: Args) -> Result<()> {
-    Err(Error::Unsupported(
-        "driveby cwt is not available in this build yet".into(),
-    ))
+pub fn run(args: Args) -> Result<()> {
+    let kind: BackendKind = args.backend.parse()?;
+    let fs = match &args.fs {
+        Some(raw) => {
+            let v = parse_number("--fs", raw, "a sampling rate in Hz")?;
+            crate::error::positive("--fs", v, "Hz")?
+        }
+        None => 1.0,
+    };
+    let (scales, freqs) = scales_and_freqs(&args, fs)?;
+    let source = args.input.display().to_string();
+    let text = std::fs::read_to_string(&args.input).map_err(|e| Error::io(&args.input, e))?;
+    let data = parse_csv(&text, &source, &args.columns)?;
+    let normalize = !args.no_normalize;
+    if normalize {
+        for (name, col) in data.names.iter().zip(&data.columns) {
+            if col.iter().all(|&v| v == col[0]) {
+                return Err(Error::Input(format!(
+                    "{source}: column '{name}' is constant ({}): it cannot be normalised by its \
+                     standard deviation (use --no-normalize)",
+                    col[0]
+                )));
+            }
+        }
+    }
+    let n = data.columns[0].len();
+    let plan = CwtPlanner::new().plan(n, &scales)?;
+    let mut backend = select_backend(kind)?;
+    let shape = [data.columns.len(), scales.len(), n];
+    let total = shape.iter().product::<usize>();
+    if args.f64 {
+        let x: Vec<f64> = data.columns.concat();
+        let mut out = vec![0.0f64; total];
+        backend.transform_f64(&plan, &x, normalize, &mut out)?;
+        write_npy(&args.out, &shape, &out)?;
+    } else {
+        let x: Vec<f32> = data.columns.iter().flatten().map(|&v| v as f32).collect();
+        let mut out = vec![0.0f32; total];
+        backend.transform_f32(&plan, &x, normalize, &mut out)?;
+        write_npy(&args.out, &shape, &out)?;
+    }
+    write_atomic(&sidecar(&args.out, ".scales.csv"), |w| {
+        writeln!(w, "index,scale_samples,frequency_hz")?;
+        for (i, (a, f)) in scales.iter().zip(&freqs).enumerate() {
+            writeln!(w, "{i},{a},{f}")?;
+        }
+        Ok(())
+    })?;
+    let meta = serde_json::json!({
+        "input": source,
+        "output": args.out.display().to_string(),
+        "shape": shape,
+        "dtype": if args.f64 { "float64" } else { "float32" },
+        "axes": ["signal", "scale", "sample"],
+        "columns": data.names,
+        "fs_hz": fs,
+        "normalized": normalize,
+        "wavelet": "morl (PyWavelets discretisation, MODEL.md §8)",
+        "scales_samples": scales,
+        "frequencies_hz": freqs,
+        "backend": backend.name(),
+    });
+    write_atomic(&sidecar(&args.out, ".json"), |w| {
+        serde_json::to_writer_pretty(&mut *w, &meta)?;
+        writeln!(w)
+    })?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_selected_columns() {
+        let c = parse_csv(
+            "t, a ,\"b\"\n0,1,2\n1,3,4\n\n",
+            "x.csv",
+            &["b".into(), "a".into()],
+        )
+        .unwrap();
+        assert_eq!(c.names, vec!["b", "a"]);
+        assert_eq!(c.columns, vec![vec![2.0, 4.0], vec![1.0, 3.0]]);
+    }
+
+    #[test]
+    fn csv_errors_name_line_and_column() {
+        let e = parse_csv("a,b\n1,2\n3,x\n", "f.csv", &[]).unwrap_err();
+        assert_eq!(e.to_string(), "f.csv:3: column 2 'b': 'x' is not a number");
+        let e = parse_csv("a,b\n1,2\n3\n", "f.csv", &[]).unwrap_err();
+        assert!(e.to_string().starts_with("f.csv:3: expected 2 fields"));
+        let e = parse_csv("a,b\n1,NaN\n", "f.csv", &[]).unwrap_err();
+        assert!(e.to_string().contains("not a finite number"));
+        let e = parse_csv("a,b\n", "f.csv", &[]).unwrap_err();
+        assert!(e.to_string().contains("empty signal"));
+        let e = parse_csv("a,b\n1,2\n", "f.csv", &["c".into()]).unwrap_err();
+        assert!(e.to_string().contains("unknown column 'c'"));
+    }
+
+    #[test]
+    fn sidecar_names() {
+        assert_eq!(
+            sidecar(Path::new("a/b.npy"), ".json"),
+            PathBuf::from("a/b.json")
+        );
+        assert_eq!(
+            sidecar(Path::new("b.out"), ".json"),
+            PathBuf::from("b.out.json")
+        );
+    }
 }

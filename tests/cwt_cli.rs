@@ -1,0 +1,231 @@
+//! `driveby cwt` and `driveby bench cwt` through the binary: outputs, and
+//! bad input answered by one line on stderr, exit code 2 and no output file.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn driveby(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_driveby"))
+        .args(args)
+        .output()
+        .expect("run driveby")
+}
+
+fn write_csv(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+/// A two-column CSV of `n` rows: a 5 Hz and a 12 Hz sine at 100 Hz.
+fn signal_csv(n: usize) -> String {
+    let mut s = String::from("time,front,rear\n");
+    for i in 0..n {
+        let t = i as f64 / 100.0;
+        s += &format!(
+            "{t},{},{}\n",
+            (2.0 * std::f64::consts::PI * 5.0 * t).sin(),
+            0.5 * (2.0 * std::f64::consts::PI * 12.0 * t).cos() + 0.1 * t
+        );
+    }
+    s
+}
+
+fn read_npy_f32(p: &Path) -> (Vec<u64>, Vec<f32>) {
+    let bytes = std::fs::read(p).unwrap();
+    let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+    let shape = npy.shape().to_vec();
+    (shape, npy.into_vec().unwrap())
+}
+
+#[test]
+fn writes_npy_scales_and_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_csv(dir.path(), "in.csv", &signal_csv(300));
+    let out = dir.path().join("map.npy");
+    let o = driveby(&[
+        "cwt",
+        "--input",
+        &input,
+        "--column",
+        "rear",
+        "--column",
+        "front",
+        "--freqs",
+        "0.5:20:8",
+        "--fs",
+        "100",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (shape, data) = read_npy_f32(&out);
+    assert_eq!(shape, vec![2, 8, 300]);
+    // Same as the library on the same (f32) input.
+    let csv = std::fs::read_to_string(&input).unwrap();
+    let cols =
+        driveby::cli::cwt::parse_csv(&csv, "in.csv", &["rear".into(), "front".into()]).unwrap();
+    let freqs = driveby::cwt::log_frequencies(0.5, 20.0, 8).unwrap();
+    let scales = driveby::cwt::scales_for_frequencies(&freqs, 100.0);
+    let x: Vec<f64> = cols
+        .columns
+        .concat()
+        .iter()
+        .map(|&v| v as f32 as f64)
+        .collect();
+    let want = driveby::cwt::cwt_f64(&x, 300, &scales, true).unwrap();
+    let peak = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (w, g) in want.iter().zip(&data) {
+        assert!((w - *g as f64).abs() <= 1e-5 * peak);
+    }
+    let sc = std::fs::read_to_string(dir.path().join("map.scales.csv")).unwrap();
+    let lines: Vec<&str> = sc.lines().collect();
+    assert_eq!(lines[0], "index,scale_samples,frequency_hz");
+    assert_eq!(lines.len(), 9);
+    assert!(lines[1].starts_with("0,162.5,0.5"), "{}", lines[1]);
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("map.json")).unwrap())
+            .unwrap();
+    assert_eq!(meta["shape"], serde_json::json!([2, 8, 300]));
+    assert_eq!(meta["columns"], serde_json::json!(["rear", "front"]));
+    assert_eq!(meta["dtype"], "float32");
+}
+
+#[test]
+fn f64_output_and_all_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_csv(dir.path(), "in.csv", &signal_csv(50));
+    let out = dir.path().join("m64.npy");
+    let o = driveby(&[
+        "cwt",
+        "--input",
+        &input,
+        "--scales",
+        "1,2.5,10",
+        "--no-normalize",
+        "--f64",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&out).unwrap();
+    let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+    assert_eq!(npy.shape(), &[3, 3, 50]);
+    let v: Vec<f64> = npy.into_vec().unwrap();
+    assert_eq!(v.len(), 450);
+}
+
+/// Runs `driveby cwt` on `csv` with `extra` options; asserts exit code 2, a
+/// one-line message containing `needle`, and an empty output folder.
+fn rejects(csv: &str, extra: &[&str], needle: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let input_dir = tempfile::tempdir().unwrap();
+    let input = write_csv(input_dir.path(), "in.csv", csv);
+    let out = dir.path().join("out.npy");
+    let mut args = vec!["cwt", "--input", &input, "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let o = driveby(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(needle), "{args:?}: '{err}' lacks '{needle}'");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "output written despite error"
+    );
+}
+
+#[test]
+fn bad_input_is_one_line_exit_2_no_output() {
+    let good = signal_csv(64);
+    let s = ["--scales", "1,4"];
+    rejects(
+        "a,b\n1,2\n3,NaN\n",
+        &s,
+        "in.csv:3: column 2 'b': NaN is not a finite number",
+    );
+    rejects("a,b\n1,2\n3,inf\n", &s, "not a finite number");
+    rejects("a,b\n", &s, "empty signal");
+    rejects("a,b\n1,2\n1,3\n", &s, "column 'a' is constant");
+    rejects(
+        "a,b\n1,2\n3,x\n",
+        &s,
+        "in.csv:3: column 2 'b': 'x' is not a number",
+    );
+    rejects(
+        "a,b\n1,2\n3,4,5\n",
+        &s,
+        "in.csv:3: expected 2 fields, found 3",
+    );
+    rejects(&good, &["--scales", "1,-2"], "--scales");
+    rejects(&good, &["--scales", "0,2"], "--scales");
+    rejects(&good, &["--scales", "1,abc"], "--scales");
+    rejects(&good, &["--scales", "0.05"], "too small");
+    rejects(
+        &good,
+        &["--freqs", "1:60:4", "--fs", "100"],
+        "above the Nyquist frequency",
+    );
+    rejects(&good, &["--freqs", "1:20:4"], "needs --fs");
+    rejects(
+        &good,
+        &["--freqs", "1:20", "--fs", "100"],
+        "FMIN:FMAX:COUNT",
+    );
+    rejects(
+        &good,
+        &["--scales", "2", "--column", "middle"],
+        "unknown column 'middle'",
+    );
+    rejects(
+        &good,
+        &["--scales", "2", "--backend", "gpu"],
+        "GPU backend not built yet",
+    );
+    rejects(&good, &["--scales", "2", "--backend", "tpu"], "--backend");
+    rejects(&good, &["--scales", "2", "--fs=-1"], "--fs");
+}
+
+#[test]
+fn constant_signal_is_fine_without_normalisation() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_csv(dir.path(), "in.csv", "a\n1\n1\n1\n");
+    let out = dir.path().join("c.npy");
+    let o = driveby(&[
+        "cwt",
+        "--input",
+        &input,
+        "--scales",
+        "1",
+        "--no-normalize",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn bench_cwt_json() {
+    let o = driveby(&[
+        "bench",
+        "cwt",
+        "--signals",
+        "2",
+        "--samples",
+        "128",
+        "--scales",
+        "4",
+        "--min-time",
+        "0.01",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["coefficients_per_second"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["coefficients"], 2 * 128 * 4);
+    let o = driveby(&["bench", "cwt", "--backend", "gpu", "--min-time", "0.01"]);
+    assert_eq!(o.status.code(), Some(2));
+}
