@@ -126,7 +126,7 @@ impl CpuBackend {
     ) -> Result<()> {
         let n = plan.len();
         let ns = plan.num_scales();
-        if signals.len() % n != 0 {
+        if !signals.len().is_multiple_of(n) {
             return Err(Error::Input(format!(
                 "{} input samples is not a whole number of signals of {n} samples",
                 signals.len()
@@ -484,9 +484,60 @@ unsafe fn spectrum_product_avx2<T: Real>(x: &[T], k: &[T], t: &[T], z: &mut [Com
         let zf = std::slice::from_raw_parts_mut(z.as_mut_ptr() as *mut Complex<f32>, z.len());
         let done = pairs_avx2_f32(cast(x), cast(k), cast(t), zf);
         spectrum_product_impl::<T, true>(x, k, t, z, done);
+    } else if TypeId::of::<T>() == TypeId::of::<f64>() {
+        // SAFETY: T is f64 (checked above), so these are the same slices.
+        let cast = |v: &[T]| std::slice::from_raw_parts(v.as_ptr() as *const f64, v.len());
+        let zf = std::slice::from_raw_parts_mut(z.as_mut_ptr() as *mut Complex<f64>, z.len());
+        let done = pairs_avx2_f64(cast(x), cast(k), cast(t), zf);
+        spectrum_product_impl::<T, true>(x, k, t, z, done);
     } else {
         spectrum_product_impl::<T, true>(x, k, t, z, 0);
     }
+}
+
+/// As [`pairs_avx2_f32`] for f64, four bins at a time.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn pairs_avx2_f64(x: &[f64], k: &[f64], t: &[f64], z: &mut [Complex<f64>]) -> usize {
+    use std::arch::x86_64::*;
+    let h = z.len();
+    let np = (h - 1) / 2;
+    let [xlr, xli, xrr, xri, _] = split_paired(x, np);
+    let [klr, kli, krr, kri, _] = split_paired(k, np);
+    let (tr, ti) = t.split_at(np);
+    let zp = z.as_mut_ptr() as *mut f64;
+    let mut j = 0;
+    while j + 4 <= np {
+        let ld = |v: &[f64]| _mm256_loadu_pd(v.as_ptr().add(j));
+        let (xlr, xli, xrr, xri) = (ld(xlr), ld(xli), ld(xrr), ld(xri));
+        let (klr, kli, krr, kri) = (ld(klr), ld(kli), ld(krr), ld(kri));
+        let (tr, ti) = (ld(tr), ld(ti));
+        let ar = _mm256_fmsub_pd(xlr, klr, _mm256_mul_pd(xli, kli));
+        let ai = _mm256_fmadd_pd(xlr, kli, _mm256_mul_pd(xli, klr));
+        let br = _mm256_fmsub_pd(xrr, krr, _mm256_mul_pd(xri, kri));
+        let bi = _mm256_fmadd_pd(xrr, kri, _mm256_mul_pd(xri, krr));
+        let sr = _mm256_add_pd(ar, br);
+        let si = _mm256_sub_pd(ai, bi);
+        let er = _mm256_sub_pd(ar, br);
+        let ei = _mm256_add_pd(ai, bi);
+        let dr = _mm256_fmsub_pd(tr, er, _mm256_mul_pd(ti, ei));
+        let di = _mm256_fmadd_pd(tr, ei, _mm256_mul_pd(ti, er));
+        let (re, im) = (_mm256_add_pd(sr, dr), _mm256_add_pd(si, di));
+        let lo = _mm256_unpacklo_pd(re, im); // r0 i0 | r2 i2
+        let hi = _mm256_unpackhi_pd(re, im); // r1 i1 | r3 i3
+        let dst = zp.add(2 * (j + 1));
+        _mm256_storeu_pd(dst, _mm256_permute2f128_pd(lo, hi, 0x20));
+        _mm256_storeu_pd(dst.add(4), _mm256_permute2f128_pd(lo, hi, 0x31));
+        let re = _mm256_permute4x64_pd(_mm256_sub_pd(sr, dr), 0x1B);
+        let im = _mm256_permute4x64_pd(_mm256_sub_pd(di, si), 0x1B);
+        let lo = _mm256_unpacklo_pd(re, im);
+        let hi = _mm256_unpackhi_pd(re, im);
+        let dst = zp.add(2 * (h - (j + 4)));
+        _mm256_storeu_pd(dst, _mm256_permute2f128_pd(lo, hi, 0x20));
+        _mm256_storeu_pd(dst.add(4), _mm256_permute2f128_pd(lo, hi, 0x31));
+        j += 4;
+    }
+    j
 }
 
 /// The pair loop of [`spectrum_product_impl`] for f32, eight bins at a time
@@ -595,7 +646,7 @@ fn spectrum_product_impl<T: Real, const FMA: bool>(
     let y0 = xs[0] * ks[0];
     let yh = xs[1] * ks[1];
     z[0] = Complex::new(y0 + yh, y0 - yh);
-    if h % 2 == 0 {
+    if h.is_multiple_of(2) {
         // k = h/2: Z = 2·conj(Y[h/2]).
         let two = T::one() + T::one();
         let yr = xs[2] * ks[2] - xs[3] * ks[3];

@@ -160,7 +160,7 @@ pub fn bench_scales(count: usize) -> Result<Vec<f64>> {
 /// backend; returns `[batch × scales × N]`.
 pub fn cwt_f64(signals: &[f64], len: usize, scales: &[f64], normalize: bool) -> Result<Vec<f64>> {
     let plan = CwtPlan::new(len, scales)?;
-    if signals.len() % len != 0 {
+    if !signals.len().is_multiple_of(len) {
         return Err(Error::Input(format!(
             "{} samples is not a whole number of signals of length {len}",
             signals.len()

@@ -396,11 +396,14 @@ impl CwtPlan {
     }
 }
 
+/// Cache key of a plan: signal length and the scales' bit patterns.
+type PlanKey = (usize, Vec<u64>);
+
 /// Caches [`CwtPlan`]s by (signal length, exact scale bit patterns); asking
 /// twice for the same transform returns the same `Arc`.
 #[derive(Default)]
 pub struct CwtPlanner {
-    cache: Mutex<HashMap<(usize, Vec<u64>), Arc<CwtPlan>>>,
+    cache: Mutex<HashMap<PlanKey, Arc<CwtPlan>>>,
 }
 
 impl CwtPlanner {
@@ -454,7 +457,7 @@ pub mod cost {
         let mut r = m;
         let mut p = 1.0;
         for (f, cost) in [(2, 0.0), (3, 0.08), (5, 0.2), (7, 0.3)] {
-            while r % f == 0 {
+            while r.is_multiple_of(f) {
                 r /= f;
                 p += cost;
             }
