@@ -162,25 +162,34 @@ impl CpuBackend {
         } else {
             1
         };
+        // Tile signals so that each kernel spectrum, once loaded, serves
+        // several signals while it is in L1 — as long as enough items remain.
+        let tile = tile_size(batch, groups.len(), threads);
         let mut work: Vec<Work<'_, T>> = Vec::with_capacity(items * split);
-        for sig in 0..batch {
+        for sig0 in (0..batch).step_by(tile) {
+            let signals = sig0..(sig0 + tile).min(batch);
             for (gi, g) in groups.iter().enumerate() {
                 let m = g.members.len();
                 let per = m.div_ceil(split.min(m));
                 for start in (0..m).step_by(per) {
                     let members = start..(start + per).min(m);
-                    let rows = g.members[members.clone()]
-                        .iter()
-                        .map(|&i| take(sig, i))
-                        .collect();
+                    // Rows in [member][signal] order.
+                    let mut rows = Vec::with_capacity(members.len() * signals.len());
+                    for &i in &g.members[members.clone()] {
+                        for sig in signals.clone() {
+                            rows.push(take(sig, i));
+                        }
+                    }
                     work.push(Work::Fft {
-                        signal: sig,
+                        signals: signals.clone(),
                         group: gi,
                         members,
                         rows,
                     });
                 }
             }
+        }
+        for sig in 0..batch {
             for &i in plan.direct_scales() {
                 work.push(Work::Direct {
                     signal: sig,
@@ -198,7 +207,7 @@ impl CpuBackend {
             let bufs = T::buffers(&mut guard);
             match w {
                 Work::Fft {
-                    signal,
+                    signals: sigs,
                     group,
                     members,
                     mut rows,
@@ -207,8 +216,8 @@ impl CpuBackend {
                     tables,
                     simd,
                     bufs,
-                    &signals[signal * n..(signal + 1) * n],
-                    gains[signal],
+                    &signals[sigs.start * n..sigs.end * n],
+                    &gains[sigs],
                     group,
                     members,
                     &mut rows,
@@ -267,9 +276,10 @@ impl CwtBackend for CpuBackend {
 
 /// One unit of parallel work.
 enum Work<'a, T> {
-    /// Scales `members` (positions in the group's member list) of one FFT group for one signal.
+    /// Scales `members` (positions in the group's member list) of one FFT
+    /// group for a tile of signals; `rows` in [member][signal] order.
     Fft {
-        signal: usize,
+        signals: Range<usize>,
         group: usize,
         members: Range<usize>,
         rows: Vec<&'a mut [T]>,
@@ -327,6 +337,19 @@ fn load_block<T: Real>(block: &mut [T], x: &[T], start: isize, gain: T) {
     }
 }
 
+/// Signals per FFT work item: 4 when that still leaves at least 8 items per
+/// thread, else 1.
+fn tile_size(batch: usize, groups: usize, threads: usize) -> usize {
+    const TILE: usize = 4;
+    if batch.div_ceil(TILE) * groups >= 8 * threads {
+        TILE
+    } else {
+        1
+    }
+}
+
+/// One FFT work item: `x` holds the tile's signals (`gains.len()` of them,
+/// `N` samples each).
 #[allow(clippy::too_many_arguments)]
 fn fft_item<T: Real>(
     plan: &CwtPlan,
@@ -334,7 +357,7 @@ fn fft_item<T: Real>(
     simd: Simd,
     bufs: &mut Buffers<T>,
     x: &[T],
-    gain: T,
+    gains: &[T],
     gi: usize,
     members: Range<usize>,
     rows: &mut [&mut [T]],
@@ -344,39 +367,46 @@ fn fft_item<T: Real>(
     let n = plan.len();
     let m = g.size;
     let h = m / 2;
+    let nsig = gains.len();
     let zero = Complex::new(T::zero(), T::zero());
+    let plen = paired_len(m);
     bufs.block.resize(m, T::zero());
     bufs.spectra.resize(h + 1, zero);
-    let plen = paired_len(m);
-    bufs.split.resize(g.blocks * plen, T::zero());
+    bufs.split.resize(nsig * g.blocks * plen, T::zero());
     bufs.product.resize(h, zero);
     bufs.output.resize(h, zero);
     bufs.fft.resize(gt.scratch_len, zero);
-    // Forward transforms, stored in the paired layout.
-    for (blk, split) in bufs.split.chunks_exact_mut(plen).enumerate() {
+    // Forward transforms, stored in the paired layout, [signal][block].
+    for (sb, split) in bufs.split.chunks_exact_mut(plen).enumerate() {
+        let (s, blk) = (sb / g.blocks, sb % g.blocks);
         let start = (blk * g.block_outputs) as isize - g.lead as isize;
-        load_block(&mut bufs.block, x, start, gain);
+        load_block(&mut bufs.block, &x[s * n..(s + 1) * n], start, gains[s]);
         gt.forward
             .process_with_scratch(&mut bufs.block, &mut bufs.spectra, &mut bufs.fft)
             .map_err(|e| Error::Backend(format!("FFT of size {m}: {e}")))?;
         to_paired(&bufs.spectra, split);
     }
-    for (pos, row) in members.zip(rows.iter_mut()) {
+    for (pos, member_rows) in members.zip(rows.chunks_mut(nsig)) {
         let kspec = &gt.spectra[pos * plen..(pos + 1) * plen];
-        for (blk, split) in bufs.split.chunks_exact(plen).enumerate() {
-            spectrum_product(simd, split, kspec, &gt.twiddles, &mut bufs.product);
-            gt.inverse.process_outofplace_with_scratch(
-                &mut bufs.product,
-                &mut bufs.output,
-                &mut bufs.fft,
-            );
-            // SAFETY: `Complex<T>` is `#[repr(C)] { re, im }`, so `h` complex
-            // values are `2h = M` reals `y[2m] = z[m].re, y[2m+1] = z[m].im`.
-            let y: &[T] =
-                unsafe { std::slice::from_raw_parts(bufs.output.as_ptr() as *const T, m) };
-            let b0 = blk * g.block_outputs;
-            let count = g.block_outputs.min(n - b0);
-            row[b0..b0 + count].copy_from_slice(&y[..count]);
+        for (row, sig_split) in member_rows
+            .iter_mut()
+            .zip(bufs.split.chunks_exact(g.blocks * plen))
+        {
+            for (blk, split) in sig_split.chunks_exact(plen).enumerate() {
+                spectrum_product(simd, split, kspec, &gt.twiddles, &mut bufs.product);
+                gt.inverse.process_outofplace_with_scratch(
+                    &mut bufs.product,
+                    &mut bufs.output,
+                    &mut bufs.fft,
+                );
+                // SAFETY: `Complex<T>` is `#[repr(C)] { re, im }`, so `h` complex
+                // values are `2h = M` reals `y[2m] = z[m].re, y[2m+1] = z[m].im`.
+                let y: &[T] =
+                    unsafe { std::slice::from_raw_parts(bufs.output.as_ptr() as *const T, m) };
+                let b0 = blk * g.block_outputs;
+                let count = g.block_outputs.min(n - b0);
+                row[b0..b0 + count].copy_from_slice(&y[..count]);
+            }
         }
     }
     Ok(())
@@ -734,6 +764,30 @@ mod tests {
             for (a, b) in row.iter().zip(&want) {
                 assert!((a - b).abs() < 1e-10 * 50.0);
             }
+        }
+    }
+
+    #[test]
+    fn tiled_batch_equals_single_signals() {
+        let (batch, n) = (64, 1024);
+        let scales = crate::cwt::bench_scales(12).unwrap();
+        let plan = CwtPlan::new(n, &scales).unwrap();
+        assert!(tile_size(batch, plan.groups().len(), rayon::current_num_threads()) > 1);
+        let x: Vec<f32> = (0..batch * n)
+            .map(|i| ((i * 7919) % 1013) as f32 / 1013.0 - 0.5)
+            .collect();
+        let mut be = CpuBackend::new();
+        let mut all = vec![0.0f32; batch * scales.len() * n];
+        be.transform_f32(&plan, &x, true, &mut all).unwrap();
+        let mut one = vec![0.0f32; scales.len() * n];
+        for s in 0..batch {
+            be.transform_f32(&plan, &x[s * n..(s + 1) * n], true, &mut one)
+                .unwrap();
+            assert_eq!(
+                &all[s * one.len()..(s + 1) * one.len()],
+                &one[..],
+                "signal {s}"
+            );
         }
     }
 
