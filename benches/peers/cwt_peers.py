@@ -71,34 +71,37 @@ def main():
                 check=True, capture_output=True, text=True).stdout
             return json.loads(out)
 
-        d32 = driveby([])
-        rates["driveby f32 (reused output)"] = d32["coefficients_per_second"]
-        rates["driveby f32 (fresh output)"] = d32["fresh_output_coefficients_per_second"]
+        runs = []  # driveby f32 is timed three times: first, between the peers, last
+        d = driveby([])
+        runs.append(d["coefficients_per_second"])
+        rates["driveby f32 fresh output"] = d["fresh_output_coefficients_per_second"]
         for method in ["fft", "conv"]:
             for name, x in [("f32", x32), ("f64", x64)]:
                 med, _ = timed(lambda: pywt.cwt(x, sc, "morl", method=method, axis=-1),
                                args.min_time)
                 rates[f"pywt {method} {name}"] = coefs / med
+            if method == "fft":
+                runs.append(driveby(["--skip-fresh"])["coefficients_per_second"])
         if ssq_cwt is not None:
-            sc32 = sc.astype(np.float32)  # ssqueezepy wants ascending scales
+            sc32 = sc.astype(np.float32)[::-1].copy()  # ssqueezepy wants ascending scales
             try:
-                med, _ = timed(lambda: ssq_cwt(x32, "morlet", scales=sc32[::-1].copy(), astensor=False),
+                med, _ = timed(lambda: ssq_cwt(x32, "morlet", scales=sc32, astensor=False),
                                args.min_time)
                 rates["ssqueezepy f32"] = coefs / med
             except Exception as e:
                 print(f"# ssqueezepy failed: {type(e).__name__}: {e}")
-        d64 = driveby(["--f64"])
-        rates["driveby f64 (reused output)"] = d64["coefficients_per_second"]
-        # driveby once more at the end, so load changes during the run show up.
-        d32b = driveby([])
-        rates["driveby f32 (reused output, again)"] = d32b["coefficients_per_second"]
+        rates["driveby f64 reused output"] = driveby(["--f64", "--skip-fresh"])["coefficients_per_second"]
+        runs.append(driveby(["--skip-fresh"])["coefficients_per_second"])
+        for i, r in enumerate(runs):
+            rates[f"driveby f32 reused output, run {i + 1}"] = r
         base = rates["pywt fft f32"]
         print(f"\n## {b} signals x {n} samples x {s} scales = {coefs / 1e6:.2f} M coefficients")
         print(f"{'':38s} {'M coef/s':>10s} {'x pywt fft f32':>15s}")
         for k, v in rates.items():
             print(f"{k:38s} {v / 1e6:10.1f} {v / base:15.2f}")
-        best = max(rates["driveby f32 (reused output)"], rates["driveby f32 (reused output, again)"])
-        print(f"driveby f32 reused / pywt fft f32 = {best / base:.1f}x (best of two driveby runs)")
+        med = sorted(runs)[1]
+        print(f"driveby f32 reused / pywt fft f32: median of 3 runs {med / base:.1f}x "
+              f"(min {min(runs) / base:.1f}x, max {max(runs) / base:.1f}x)")
         if args.json:
             print(json.dumps({"case": [b, n, s], "coefficients_per_second": rates}))
         sys.stdout.flush()

@@ -441,9 +441,9 @@ pub mod cost {
     use super::FftGroup;
 
     /// Direct correlation: time per multiply–add.
-    pub const DIRECT_PER_MAC: f64 = 0.045;
+    pub const DIRECT_PER_MAC: f64 = 0.03;
     /// Direct correlation: time per output (padding, stores).
-    pub const DIRECT_PER_OUTPUT: f64 = 0.3;
+    pub const DIRECT_PER_OUTPUT: f64 = 0.2;
     /// Real FFT: time per `M·log2 M`.
     pub const FFT_PER_NLOGN: f64 = 0.11;
     /// Per real sample of a block: complex multiply, copy in or out.
