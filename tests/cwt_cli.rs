@@ -55,6 +55,8 @@ fn writes_npy_scales_and_json() {
         "0.5:20:8",
         "--fs",
         "100",
+        "--backend",
+        "cpu",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -180,11 +182,6 @@ fn bad_input_is_one_line_exit_2_no_output() {
         &["--scales", "2", "--column", "middle"],
         "unknown column 'middle'",
     );
-    rejects(
-        &good,
-        &["--scales", "2", "--backend", "gpu"],
-        "GPU backend not built yet",
-    );
     rejects(&good, &["--scales", "2", "--backend", "tpu"], "--backend");
     rejects(&good, &["--scales", "2", "--fs=-1"], "--fs");
 }
@@ -201,6 +198,8 @@ fn constant_signal_is_fine_without_normalisation() {
         "--scales",
         "1",
         "--no-normalize",
+        "--backend",
+        "cpu",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -220,12 +219,13 @@ fn bench_cwt_json() {
         "4",
         "--min-time",
         "0.01",
+        "--backend",
+        "cpu",
         "--json",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v["coefficients_per_second"].as_f64().unwrap() > 0.0);
     assert_eq!(v["coefficients"], 2 * 128 * 4);
-    let o = driveby(&["bench", "cwt", "--backend", "gpu", "--min-time", "0.01"]);
-    assert_eq!(o.status.code(), Some(2));
+    assert!(v["backend"].as_str().unwrap().starts_with("cpu"));
 }

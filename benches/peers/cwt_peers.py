@@ -9,7 +9,8 @@ Peers: pywt.cwt(X, scales, 'morl') with method 'conv' and 'fft' on float32
 and float64 input, and ssqueezepy.cwt (its own 'morlet'; same number of scales
 and samples, so the same number of coefficients) when it is installed.
 Throughput = signals × scales × samples / median seconds. driveby is timed by
-`driveby bench cwt --json` (reused output, and fresh output) between the peers.
+`driveby bench cwt --backend cpu --json` (reused and fresh output), three
+times: first, between the peers and last (the machine may be shared).
 """
 import argparse
 import json
@@ -67,7 +68,8 @@ def main():
         def driveby(extra):
             out = subprocess.run(
                 [args.driveby, "bench", "cwt", "--signals", str(b), "--samples", str(n),
-                 "--scales", str(s), "--min-time", str(args.min_time), "--json"] + extra,
+                 "--scales", str(s), "--min-time", str(args.min_time), "--backend", "cpu",
+                 "--json"] + extra,
                 check=True, capture_output=True, text=True).stdout
             return json.loads(out)
 

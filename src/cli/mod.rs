@@ -27,7 +27,7 @@ enum Command {
     /// Natural frequencies of a bridge model (Hz).
     Modes(modes::Args),
     /// Simulate one vehicle crossing and write its responses as CSV.
-    Simulate(simulate::Args),
+    Simulate(Box<simulate::Args>),
     /// Morlet continuous wavelet transform of CSV columns to .npy.
     Cwt(cwt::Args),
     /// Throughput benchmarks.
@@ -42,7 +42,7 @@ enum Command {
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Modes(a) => modes::run(a),
-        Command::Simulate(a) => simulate::run(a),
+        Command::Simulate(a) => simulate::run(*a),
         Command::Cwt(a) => cwt::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Devices(a) => devices::run(a),
