@@ -50,6 +50,14 @@ pub struct CwtArgs {
     /// Skip the fresh-output timing (for profiling the reused-output case).
     #[arg(long)]
     skip_fresh: bool,
+    /// GPU only: transform, difference against signal 0 and reduce on the
+    /// device, reading back only the peaks (the study path), instead of
+    /// reading every coefficient back.
+    #[arg(long)]
+    maps: bool,
+    /// GPU only: timed repetitions (the best is reported).
+    #[arg(long, default_value_t = 3)]
+    repeats: usize,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -60,6 +68,59 @@ pub fn run(args: Args) -> Result<()> {
     match args.what {
         BenchWhat::Cwt(a) => bench_cwt(a),
     }
+}
+
+/// `--backend gpu`: upload, compute and readback timed apart on the adapter.
+fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
+    use crate::cwt::gpu::{bench::run_gpu_bench, bench::GpuBenchMode, GpuBackend};
+    if a.f64 {
+        return Err(Error::invalid(
+            "--f64",
+            "true",
+            "the GPU backend computes in f32 only",
+        ));
+    }
+    if a.repeats == 0 {
+        return Err(Error::invalid("--repeats", 0, "must be at least 1"));
+    }
+    let mut backend = GpuBackend::new()?;
+    let mode = if a.maps {
+        GpuBenchMode::Maps
+    } else {
+        GpuBenchMode::Transform
+    };
+    let r = run_gpu_bench(
+        &mut backend,
+        a.signals,
+        a.samples,
+        a.scales,
+        mode,
+        a.repeats,
+    )?;
+    if a.json {
+        let text = serde_json::to_string(&r)
+            .map_err(|e| Error::Backend(format!("cannot encode JSON: {e}")))?;
+        println!("{text}");
+    } else {
+        eprintln!("driveby: GPU adapter: {}", r.adapter);
+        println!(
+            "cwt gpu {:?}: {} x {} x {} = {} coefficients in {:.4} s: {:.3e} coefficients/s \
+             (upload {:.4} s, compute {:.4} s = {:.3e}/s, readback {:.4} s, {} chunk(s))",
+            r.mode,
+            r.signals,
+            r.samples,
+            r.scales,
+            r.coefficients,
+            r.seconds,
+            r.coefficients_per_second,
+            r.upload_s,
+            r.compute_s,
+            r.compute_coefficients_per_second,
+            r.readback_s,
+            r.chunks
+        );
+    }
+    Ok(())
 }
 
 /// Median and best of repeated timings (seconds).
@@ -103,6 +164,9 @@ fn bench_cwt(a: CwtArgs) -> Result<()> {
         }
     }
     crate::error::positive("--min-time", a.min_time, "s")?;
+    if a.backend == BackendKind::Gpu {
+        return bench_cwt_gpu(&a);
+    }
     let scales = bench_scales(a.scales)?;
     let mut backend = select_backend(a.backend)?;
     let t0 = Instant::now();

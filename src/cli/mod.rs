@@ -22,8 +22,6 @@ pub struct Cli {
     command: Command,
 }
 
-// Parsed once per process: the size difference between variants is irrelevant.
-#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Natural frequencies of a bridge model (Hz).
