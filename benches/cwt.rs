@@ -1,7 +1,7 @@
 //! Criterion benchmarks of the CPU Morlet CWT (issue 3): throughput in
 //! coefficients (signals × scales × samples) for the two reference cases,
 //! scales from log-spaced 0.5–20 Hz at fs = 100 Hz. Run with
-//! `cargo bench --bench cwt`; see docs/benchmarks-cwt.md for figures.
+//! `cargo bench --bench cwt`; see BENCHMARKS.md for figures.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use driveby::cwt::{bench_scales, CpuBackend, CwtBackend, CwtPlanner};

@@ -363,3 +363,48 @@ fn device_loss_falls_back_to_cpu_without_losing_results() {
         assert!((g.peak.value - c.peak.value).abs() <= 1e-4 * c.peak.value.max(1e-6));
     }
 }
+
+/// The GPU through the shared `CwtBackend` trait (what `driveby cwt --backend
+/// gpu` runs) against PyWavelets itself: the committed `pywt.cwt(x, scales,
+/// 'morl')` float64 fixtures, raw and normalised, within 1e-4 of each row's
+/// maximum (f32 arithmetic on the device).
+#[test]
+fn gpu_matches_pywavelets_fixtures() {
+    use driveby::cwt::{CwtBackend, CwtPlanner};
+    let Some(mut gpu) = gpu_or_skip("gpu_matches_pywavelets_fixtures") else {
+        return;
+    };
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cwt");
+    let load = |name: &str| -> (Vec<usize>, Vec<f64>) {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+        let shape = npy.shape().iter().map(|&s| s as usize).collect();
+        (shape, npy.into_vec().unwrap())
+    };
+    let mut worst = 0.0f64;
+    for case in ["bench", "odd", "prime", "short", "one"] {
+        for (suffix, normalize) in [("coef", false), ("norm", true)] {
+            if !dir.join(format!("{case}.{suffix}.npy")).exists() {
+                continue;
+            }
+            let (xs, x) = load(&format!("{case}.x.npy"));
+            let (_, scales) = load(&format!("{case}.scales.npy"));
+            let (_, want) = load(&format!("{case}.{suffix}.npy"));
+            let n = xs[1];
+            let plan = CwtPlanner::new().plan(n, &scales).unwrap();
+            let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
+            let mut out = vec![0.0f32; want.len()];
+            gpu.transform_f32(&plan, &x32, normalize, &mut out).unwrap();
+            for (r, row) in want.chunks(n).enumerate() {
+                let peak = row.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let err = row.iter().enumerate().fold(0.0f64, |m, (b, &w)| {
+                    m.max((out[r * n + b] as f64 - w).abs())
+                });
+                let rel = if peak > 0.0 { err / peak } else { err };
+                assert!(rel < 1e-4, "{case}.{suffix} row {r}: {rel:e}");
+                worst = worst.max(rel);
+            }
+        }
+    }
+    eprintln!("GPU vs PyWavelets fixtures: worst row-relative error {worst:.2e}");
+}
