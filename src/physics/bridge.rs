@@ -108,29 +108,6 @@ impl BridgeModel {
         (e, beam::shape_functions(xi, l))
     }
 
-    /// Writes the modal shape vector u = Φᵀ N(x) into `out[..stride]` and
-    /// returns true, or zeroes it and returns false when `x` is off the bridge.
-    #[inline(always)]
-    pub fn modal_shape(&self, x: f64, out: &mut [f64]) -> bool {
-        let s = self.stride;
-        let out = &mut out[..s];
-        match self.shape_rows(x) {
-            None => {
-                out.fill(0.0);
-                false
-            }
-            Some((nv, rows)) => {
-                let (r0, rest) = rows.split_at(s);
-                let (r1, rest) = rest.split_at(s);
-                let (r2, r3) = rest.split_at(s);
-                for j in 0..s {
-                    out[j] = nv[0] * r0[j] + nv[1] * r1[j] + nv[2] * r2[j] + nv[3] * r3[j];
-                }
-                true
-            }
-        }
-    }
-
     /// `N(x)ᵀ Φ y` for a modal vector `y` (length ≥ n_modes): the physical
     /// deflection (or acceleration) at `x` (m) of modal coordinates `y`; 0 off the bridge.
     #[inline]

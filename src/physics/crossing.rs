@@ -193,56 +193,50 @@ pub fn simulate_with(
     let road0: Vec<f64> = start[..na].iter().map(|a| a.r).collect();
     let v0 = static_state_on_road(vehicle, &road0);
     let total_steps = (n_pre + n_out - 1) * m;
-    match kind {
-        SolverKind::Modal => {
-            let solver = ModalSolver::new(bridge, vehicle, dt, v0, &start);
-            Ok(drive(
-                solver,
-                bridge,
-                vehicle,
-                spec,
-                dt,
-                t0,
-                m,
-                n_pre,
-                n_out,
-                total_steps,
-                &axle_at,
-            ))
-        }
-        SolverKind::Dense => {
-            let solver = DenseSolver::new(bridge, vehicle, dt, v0, &start);
-            Ok(drive(
-                solver,
-                bridge,
-                vehicle,
-                spec,
-                dt,
-                t0,
-                m,
-                n_pre,
-                n_out,
-                total_steps,
-                &axle_at,
-            ))
-        }
-    }
+    // One virtual call per step is noise next to the step itself.
+    let solver: Box<dyn CoupledSolver + '_> = match kind {
+        SolverKind::Modal => Box::new(ModalSolver::new(bridge, vehicle, dt, v0, &start)),
+        SolverKind::Dense => Box::new(DenseSolver::new(bridge, vehicle, dt, v0, &start)),
+    };
+    let steps = Steps {
+        dt,
+        t0,
+        m,
+        n_pre,
+        n_out,
+        total: total_steps,
+    };
+    Ok(drive(solver, bridge, vehicle, spec, &steps, &axle_at))
 }
 
-#[allow(clippy::too_many_arguments)]
-fn drive<S: CoupledSolver>(
-    mut solver: S,
-    bridge: &BridgeModel,
-    vehicle: &Vehicle,
-    spec: &CrossingSpec,
+/// The time grid of a crossing: step `dt` (s) from `t0` (s), `m` steps per
+/// output sample, `n_pre` samples' worth of approach, `n_out` samples kept.
+#[derive(Clone, Copy)]
+struct Steps {
     dt: f64,
     t0: f64,
     m: usize,
     n_pre: usize,
     n_out: usize,
-    total_steps: usize,
+    total: usize,
+}
+
+fn drive(
+    mut solver: Box<dyn CoupledSolver + '_>,
+    bridge: &BridgeModel,
+    vehicle: &Vehicle,
+    spec: &CrossingSpec,
+    grid: &Steps,
     axle_at: &dyn Fn(f64) -> [AxleInput; MAX_AXLES],
 ) -> Crossing {
+    let Steps {
+        dt,
+        t0,
+        m,
+        n_pre,
+        n_out,
+        total: total_steps,
+    } = *grid;
     let na = vehicle.axles.len();
     let mid = bridge.span() / 2.0;
     let mut out = Crossing {
@@ -258,7 +252,7 @@ fn drive<S: CoupledSolver>(
         liftoff: Vec::new(),
     };
     let mut first_lift: [Option<f64>; MAX_AXLES] = [None; MAX_AXLES];
-    let record = |out: &mut Crossing, solver: &S, t: f64| {
+    let record = |out: &mut Crossing, solver: &dyn CoupledSolver, t: f64| {
         let o = solver.observe();
         let (d, a) = solver.bridge_response(mid);
         out.t.push(t);
@@ -272,7 +266,7 @@ fn drive<S: CoupledSolver>(
         }
     };
     if n_pre == 0 {
-        record(&mut out, &solver, 0.0);
+        record(&mut out, solver.as_ref(), 0.0);
     }
     for step in 1..=total_steps {
         let t = t0 + step as f64 * dt;
@@ -295,7 +289,7 @@ fn drive<S: CoupledSolver>(
             let k = step / m;
             if k >= n_pre {
                 let tk = (k - n_pre) as f64 / spec.fs;
-                record(&mut out, &solver, tk);
+                record(&mut out, solver.as_ref(), tk);
             }
         }
     }
@@ -314,8 +308,7 @@ fn drive<S: CoupledSolver>(
 /// A vehicle parked with its front axle at `x_front` (m): the loads are
 /// applied at t = 0 to the bridge at rest and the coupled system is
 /// integrated for `duration` (s) with step `dt` (s). Returns the final
-/// midspan deflection (m) and vehicle observation; used for the static
-/// deflection oracle.
+/// midspan deflection (m); used for the static-deflection oracle.
 pub fn parked(
     bridge: &BridgeModel,
     vehicle: &Vehicle,

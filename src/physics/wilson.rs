@@ -311,7 +311,12 @@ impl<'a> ModalSolver<'a> {
         };
         for (i, a) in veh.axles.iter().enumerate() {
             let inp = start[i];
-            s.bridge_active |= bridge.modal_shape(inp.x, &mut s.u_cur[i * np..(i + 1) * np]);
+            s.bridge_active |= shape::<false>(
+                bridge,
+                inp.x,
+                &mut s.u_cur[i * np..(i + 1) * np],
+                &mut s.zero_cur[i],
+            );
             s.vs.road_force[i] = a.k * inp.r + a.c * inp.rdot;
             s.bridge_force[i] = a.static_load + s.vs.road_force[i];
         }
@@ -511,7 +516,7 @@ impl<'a> ModalSolver<'a> {
     }
 }
 
-/// Modal shape of an axle at `x` into `out` (see [`BridgeModel::modal_shape`]);
+/// Modal shape u = Φᵀ N(x) of an axle at `x` (m) into `out` (stride long), true when on the bridge;
 /// `zero` tracks whether `out` already holds zeros, so an axle off the bridge costs nothing.
 ///
 /// The hot kernels below come in a scalar and an AVX2+FMA form that perform
