@@ -242,6 +242,11 @@ pub fn run(args: Args) -> Result<()> {
     let n = data.columns[0].len();
     let plan = CwtPlanner::new().plan(n, &scales)?;
     let mut backend = select_backend(kind)?;
+    let name = backend.name();
+    if name.starts_with("gpu") {
+        // Every command that used a GPU names the adapter.
+        eprintln!("driveby cwt: backend {name}");
+    }
     let shape = [data.columns.len(), scales.len(), n];
     let total = shape.iter().product::<usize>();
     if args.f64 {
