@@ -6,6 +6,13 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    // Mesa's Vulkan drivers probe for a Wayland display when a device is
+    // opened and print "error: XDG_RUNTIME_DIR is invalid or not set" on a
+    // headless machine. driveby never draws to a window: give the probe a
+    // directory so it fails quietly. Done first, before any thread exists.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
     let cli = driveby::cli::Cli::parse();
     match driveby::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
