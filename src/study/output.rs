@@ -103,23 +103,13 @@ pub fn row(study: &Study, r: &ScenarioResult, channel: usize) -> Vec<(String, St
     v.push(("reference_liftoff".into(), lift(&r.reference_lift)));
     if study.montecarlo.is_some() {
         if let Some((_, m)) = r.montecarlo.get(channel) {
-            let mc: [(&str, f64); 12] = [
-                ("mc_runs", m.runs as f64),
-                ("h0_mean", m.h0_mean),
-                ("h0_std", m.h0_std),
-                ("h1_mean", m.h1_mean),
-                ("h1_std", m.h1_std),
-                ("threshold", m.threshold),
-                ("pfa_target", m.pfa_target),
-                ("pfa", m.pfa),
-                ("pd", m.pd),
-                ("auc", m.auc),
-                ("mc_location_median_m", m.location_median_m),
-                (
-                    "mc_location_abs_error_median_m",
-                    m.location_abs_error_median_m,
-                ),
-            ];
+            let mut mc: Vec<(&str, f64)> = m.detection_columns().to_vec();
+            mc[0].0 = "mc_runs";
+            mc.push(("mc_location_median_m", m.location_median_m));
+            mc.push((
+                "mc_location_abs_error_median_m",
+                m.location_abs_error_median_m,
+            ));
             for (k, x) in mc {
                 v.push((k.into(), fmt(x)));
             }
@@ -271,8 +261,7 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
         let mut rows = Vec::new();
         let mut json = Vec::new();
         for r in results {
-            for (c, (ch, m)) in r.montecarlo.iter().enumerate() {
-                let _ = c;
+            for (ch, m) in r.montecarlo.iter() {
                 let mut rw: Vec<(String, String)> = vec![("id".into(), r.id.clone())];
                 if study.has_cases {
                     rw.push(("case".into(), r.case.clone()));
@@ -281,18 +270,7 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
                     rw.push((k.clone(), x.clone()));
                 }
                 rw.push(("channel".into(), ch.clone()));
-                for (k, x) in [
-                    ("runs", m.runs as f64),
-                    ("h0_mean", m.h0_mean),
-                    ("h0_std", m.h0_std),
-                    ("h1_mean", m.h1_mean),
-                    ("h1_std", m.h1_std),
-                    ("threshold", m.threshold),
-                    ("pfa_target", m.pfa_target),
-                    ("pfa", m.pfa),
-                    ("pd", m.pd),
-                    ("auc", m.auc),
-                ] {
+                for (k, x) in m.detection_columns() {
                     rw.push((k.into(), fmt(x)));
                 }
                 rows.push(rw);

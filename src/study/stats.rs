@@ -40,6 +40,25 @@ pub struct McStats {
     pub location_abs_error_median_m: f64,
 }
 
+impl McStats {
+    /// The detection statistics as `(column, value)` pairs, in CSV column
+    /// order (`runs` first), shared by `summary.csv` and `montecarlo.csv`.
+    pub fn detection_columns(&self) -> [(&'static str, f64); 10] {
+        [
+            ("runs", self.runs as f64),
+            ("h0_mean", self.h0_mean),
+            ("h0_std", self.h0_std),
+            ("h1_mean", self.h1_mean),
+            ("h1_std", self.h1_std),
+            ("threshold", self.threshold),
+            ("pfa_target", self.pfa_target),
+            ("pfa", self.pfa),
+            ("pd", self.pd),
+            ("auc", self.auc),
+        ]
+    }
+}
+
 fn mean_std(x: &[f64]) -> (f64, f64) {
     let n = x.len() as f64;
     let m = x.iter().sum::<f64>() / n;
