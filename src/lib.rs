@@ -8,6 +8,7 @@
 //! maps. The model is restated in `MODEL.md` of the project's shared notes.
 
 pub mod cli;
+pub mod csv;
 pub mod cwt;
 pub mod error;
 pub mod io;

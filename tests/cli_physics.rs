@@ -115,7 +115,200 @@ fn simulate_writes_the_documented_csv() {
         .unwrap();
     assert!(out.status.success());
     let head = std::fs::read_to_string(&sm).unwrap();
-    assert!(head.starts_with("t,x_front,mid_disp,mid_acc,axle1_acc,axle1_force\n"));
+    assert!(head
+        .starts_with("t,x_front,mid_disp,mid_acc,axle1_acc,axle1_force,road1_m,road1_rate_m_s\n"));
+}
+
+/// Reads a simulate CSV: header and rows.
+fn read_csv(p: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
+    let i = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    rows.iter().map(|r| r[i]).collect()
+}
+
+fn simulate_to(p: &std::path::Path, args: &[&str]) -> std::process::Output {
+    let out = driveby()
+        .arg("simulate")
+        .args(args)
+        .arg("--out")
+        .arg(p)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// `simulate --road A --seed 7` at 2 and 5 m/s: the road columns give the
+/// same r(x) on the bridge. With fs = 50·c the samples fall on the same
+/// positions (0.02 m apart); they agree to the rounding of x = c·t (1e-15 m
+/// of position, far below 1e-12 m of elevation).
+#[test]
+fn same_seed_same_road_at_two_speeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
+    simulate_to(
+        &a,
+        &["--road", "A", "--seed", "7", "--speed", "2", "--fs", "100"],
+    );
+    simulate_to(
+        &b,
+        &["--road", "A", "--seed", "7", "--speed", "5", "--fs", "250"],
+    );
+    let (ha, ra) = read_csv(&a);
+    let (hb, rb) = read_csv(&b);
+    for name in ["road1_m", "road2_m"] {
+        let (xa, xb) = (column(&ha, &ra, "x_front"), column(&hb, &rb, "x_front"));
+        let (pa, pb) = (column(&ha, &ra, name), column(&hb, &rb, name));
+        assert_eq!(xa.len(), xb.len());
+        let mut on_bridge = 0;
+        for k in 0..xa.len() {
+            assert!((xa[k] - xb[k]).abs() < 1e-12, "positions differ at {k}");
+            assert!(
+                (pa[k] - pb[k]).abs() < 1e-12,
+                "{name} at x = {}: {} vs {}",
+                xa[k],
+                pa[k],
+                pb[k]
+            );
+            on_bridge += usize::from(xa[k] <= 15.0);
+        }
+        assert!(on_bridge > 700);
+        let rms = (pa.iter().map(|v| v * v).sum::<f64>() / pa.len() as f64).sqrt();
+        assert!(rms > 1e-4, "{name} looks smooth: rms {rms}");
+    }
+    // The rates differ by the speed ratio: ṙ = c·r'(x).
+    let (qa, qb) = (
+        column(&ha, &ra, "road1_rate_m_s"),
+        column(&hb, &rb, "road1_rate_m_s"),
+    );
+    for k in 0..qa.len() {
+        assert!((qa[k] * 2.5 - qb[k]).abs() < 1e-9 * (1.0 + qb[k].abs()));
+    }
+}
+
+/// `--road-file`: a profile written from the class-A road's own columns is
+/// driven over again; a file that does not cover the travel is refused with
+/// the file and the missing range named, and no output is written.
+#[test]
+fn road_file_drives_the_same_road() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.csv");
+    simulate_to(
+        &a,
+        &[
+            "--road",
+            "A",
+            "--seed",
+            "3",
+            "--speed",
+            "2",
+            "--fs",
+            "1000",
+            "--approach",
+            "0",
+        ],
+    );
+    let (h, rows) = read_csv(&a);
+    let (x, r) = (column(&h, &rows, "x_front"), column(&h, &rows, "road1_m"));
+    // The rear axle 4.75 m behind saw x − 4.75: together they cover [-4.75, 19.75].
+    let (xr, rr) = (column(&h, &rows, "x_front"), column(&h, &rows, "road2_m"));
+    let mut prof = String::from("x_m,r_m\n");
+    let mut pts: Vec<(f64, f64)> = xr
+        .iter()
+        .zip(&rr)
+        .map(|(x, r)| (x - 4.75, *r))
+        .filter(|(x, _)| *x < 0.0)
+        .collect();
+    pts.extend(x.iter().copied().zip(r.iter().copied()));
+    for (x, r) in &pts {
+        prof += &format!("{x},{r:e}\n");
+    }
+    let file = dir.path().join("profile.csv");
+    std::fs::write(&file, prof).unwrap();
+    let b = dir.path().join("b.csv");
+    simulate_to(
+        &b,
+        &[
+            "--road-file",
+            file.to_str().unwrap(),
+            "--speed",
+            "2",
+            "--fs",
+            "1000",
+            "--approach",
+            "0",
+        ],
+    );
+    let (hb, rb) = read_csv(&b);
+    let rf = column(&hb, &rb, "road1_m");
+    assert_eq!(rf.len(), r.len());
+    for k in 0..r.len() {
+        // The file's nodes are the samples: equal to the printed digits.
+        assert!((rf[k] - r[k]).abs() < 1e-15, "road at {}", x[k]);
+    }
+    // The responses agree closely: only the interpolant between 2 mm nodes
+    // differs (measured 7.5e-5; the bound leaves 13x).
+    let (aa, ab) = (
+        column(&h, &rows, "axle1_acc"),
+        column(&hb, &rb, "axle1_acc"),
+    );
+    let num: f64 = aa.iter().zip(&ab).map(|(p, q)| (p - q).powi(2)).sum();
+    let den: f64 = aa.iter().map(|p| p * p).sum();
+    eprintln!(
+        "road file vs class A: axle 1 acceleration relative L2 {:.2e}",
+        (num / den).sqrt()
+    );
+    assert!(
+        (num / den).sqrt() < 1e-3,
+        "axle 1 acceleration differs by {}",
+        (num / den).sqrt()
+    );
+
+    // The default approach on a rough road (max(10 m, 6 s × 2 m/s) = 12 m) is not covered.
+    let c = dir.path().join("c.csv");
+    let out = driveby()
+        .args(["simulate", "--road-file", file.to_str().unwrap(), "--out"])
+        .arg(&c)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("profile.csv") && err.contains("missing [-16.750, -4.750)"),
+        "{err}"
+    );
+    assert!(!c.exists());
+    // A class and a file at once is refused.
+    let out = driveby()
+        .args([
+            "simulate",
+            "--road",
+            "B",
+            "--road-file",
+            file.to_str().unwrap(),
+            "--out",
+        ])
+        .arg(&c)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("road-file"));
 }
 
 #[test]

@@ -65,8 +65,7 @@ fn writes_npy_scales_and_json() {
     assert_eq!(shape, vec![2, 8, 300]);
     // Same as the library on the same (f32) input.
     let csv = std::fs::read_to_string(&input).unwrap();
-    let cols =
-        driveby::cli::cwt::parse_csv(&csv, "in.csv", &["rear".into(), "front".into()]).unwrap();
+    let cols = driveby::csv::parse_csv(&csv, "in.csv", &["rear".into(), "front".into()]).unwrap();
     let freqs = driveby::cwt::log_frequencies(0.5, 20.0, 8).unwrap();
     let scales = driveby::cwt::scales_for_frequencies(&freqs, 100.0);
     let x: Vec<f64> = cols

@@ -3,29 +3,44 @@
 //! property tests of the fast paths against the naive §8 transform.
 //!
 //! Error measure: for every (signal, scale) row, `max |got − ref| / max |ref|`
-//! over the row's samples; the largest over all rows must stay below 1e-9
-//! (f64 path) or 1e-5 (f32 path, against the float64 reference).
+//! over the row's samples; the largest over all rows must stay below the
+//! bounds below, each set within about 10x of the achieved figure (printed by
+//! the tests), so that a real loss of accuracy fails.
+//!
+//! The fixture set is explicit ([`common::CASES`]): a missing fixture file,
+//! or one in the directory that the list does not name, fails the test.
 
-use std::path::PathBuf;
+mod common;
 
 use driveby::cwt::kernel::naive_cwt_row;
 use driveby::cwt::{CpuBackend, CwtBackend, CwtPlan, CwtPlanner};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn fixture(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/cwt")
-        .join(name)
-}
+use common::{check_fixture_set, fixture, load, Case, CASES};
 
-/// Reads an f64 `.npy` fixture: (shape, values).
-fn load(name: &str) -> (Vec<usize>, Vec<f64>) {
-    let bytes = std::fs::read(fixture(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
-    let shape = npy.shape().iter().map(|&s| s as usize).collect();
-    (shape, npy.into_vec().unwrap())
-}
+/// f64 against PyWavelets (float64): achieved 3.0e-14 (the `bench` case,
+/// 2053 samples; 2.6e-15 … 3.0e-14 over the cases). Both sides are float64
+/// sums of up to thousands of terms in different orders (FFT blocks here,
+/// direct convolution in PyWavelets), so a few hundred ulps (eps = 2.2e-16)
+/// of the row maximum is expected; 1e-12 leaves ~30x for FMA/SIMD and
+/// summation-order differences between machines (the AVX2+FMA or the plain
+/// variant of the hot loops runs, chosen at run time).
+const F64_VS_PYWT: f64 = 1e-12;
+/// The f32 path against a float64 reference (PyWavelets, or the naive
+/// transform): achieved 3.3e-7 against PyWavelets and 3.9e-7 against the
+/// naive transform on the random cases, i.e. f32 input rounding plus f32 FFT
+/// round-off, about 3 eps (1.2e-7) of the row maximum. 3e-6 is ~8x of that.
+const F32_VS_F64: f64 = 3e-6;
+/// The f64 fast paths (FFT blocks, direct correlation) against the naive
+/// float64 transform on the random cases: achieved 4.1e-13 (n up to 9000,
+/// kernels up to 4000 taps: FFT round-off of the largest blocks); 4e-12 is
+/// ~10x, room for the plain vs AVX2+FMA variants.
+const F64_FAST_VS_NAIVE: f64 = 4e-12;
+/// `normalize = true` against dividing by the population std beforehand,
+/// per coefficient relative to max(|ref|, 1): achieved 4.1e-16 (the same
+/// transform, the division done in another place: ~1 ulp); 4e-15 is ~10x.
+const NORMALISATION: f64 = 4e-15;
 
 /// Largest row-relative error of `got` against `want`, rows of `n` samples.
 fn row_error(want: &[f64], got: impl Fn(usize) -> f64, n: usize) -> f64 {
@@ -45,16 +60,15 @@ fn row_error(want: &[f64], got: impl Fn(usize) -> f64, n: usize) -> f64 {
     worst
 }
 
-/// (f64 error, f32 error) of one fixture case, raw or normalised.
-fn case_errors(name: &str, normalize: bool) -> (f64, f64) {
+/// (f64 error, f32 error) of one fixture case, raw or normalised
+/// (`suffix` "coef" or "norm").
+fn case_errors(case: Case, suffix: &str, normalize: bool) -> (f64, f64) {
+    let name = case.name;
     let (xs, x) = load(&format!("{name}.x.npy"));
     let (_, scales) = load(&format!("{name}.scales.npy"));
-    let (cs, want) = load(&format!(
-        "{name}.{}.npy",
-        if normalize { "norm" } else { "coef" }
-    ));
+    let (cs, want) = load(&format!("{name}.{suffix}.npy"));
     let (batch, n) = (xs[0], xs[1]);
-    assert_eq!(cs, vec![batch, scales.len(), n]);
+    assert_eq!(cs, vec![batch, scales.len(), n], "{name}.{suffix}: shape");
     let plan = CwtPlanner::new().plan(n, &scales).unwrap();
     let mut be = CpuBackend::new();
     let mut out = vec![0.0f64; want.len()];
@@ -73,15 +87,21 @@ fn case_errors(name: &str, normalize: bool) -> (f64, f64) {
 
 #[test]
 fn matches_pywavelets_fixtures() {
+    // Every listed file present, nothing unlisted: no case is skipped.
+    check_fixture_set();
     let mut worst = (0.0f64, 0.0f64);
-    for name in ["short", "prime", "odd", "bench", "one"] {
-        for normalize in [false, true] {
-            if normalize && name == "one" {
-                continue; // a single sample is constant
-            }
-            let (e64, e32) = case_errors(name, normalize);
-            assert!(e64 <= 1e-9, "{name} f64: {e64:e}");
-            assert!(e32 <= 1e-5, "{name} f32: {e32:e}");
+    for case in CASES {
+        for (suffix, normalize) in case.variants() {
+            let (e64, e32) = case_errors(case, suffix, normalize);
+            let name = case.name;
+            assert!(
+                e64 <= F64_VS_PYWT,
+                "{name}.{suffix} f64: {e64:e} > {F64_VS_PYWT:e}"
+            );
+            assert!(
+                e32 <= F32_VS_F64,
+                "{name}.{suffix} f32: {e32:e} > {F32_VS_F64:e}"
+            );
             worst = (worst.0.max(e64), worst.1.max(e32));
         }
     }
@@ -90,10 +110,14 @@ fn matches_pywavelets_fixtures() {
 
 #[test]
 fn too_small_scales_follow_pywavelets() {
-    let text = std::fs::read_to_string(fixture("too_small.json")).unwrap();
+    let path = fixture("too_small.json");
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("fixture {} missing or unreadable: {e}", path.display()));
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     let scales = v["scale"].as_array().unwrap();
     let accepted = v["accepted"].as_array().unwrap();
+    assert!(!scales.is_empty(), "too_small.json: no scales");
+    assert_eq!(scales.len(), accepted.len(), "too_small.json: lengths");
     for (a, ok) in scales.iter().zip(accepted) {
         let a = a.as_f64().unwrap();
         let r = CwtPlan::new(8, &[a]);
@@ -110,6 +134,7 @@ fn too_small_scales_follow_pywavelets() {
 fn fast_paths_match_naive_on_random_cases() {
     let mut rng = ChaCha8Rng::seed_from_u64(0x00c0_ffee);
     let mut be = CpuBackend::new();
+    let mut worst = (0.0f64, 0.0f64);
     for case in 0..60 {
         let n = match case % 4 {
             0 => rng.random_range(1..40),
@@ -140,10 +165,15 @@ fn fast_paths_match_naive_on_random_cases() {
         let e64 = row_error(&want, |i| out[i], n);
         let e32 = row_error(&want, |i| out32[i] as f64, n);
         assert!(
-            e64 <= 1e-10 && e32 <= 1e-5,
+            e64 <= F64_FAST_VS_NAIVE && e32 <= F32_VS_F64,
             "case {case}: n {n}, scales {scales:?}: f64 {e64:e}, f32 {e32:e}; plan {plan:?}"
         );
+        worst = (worst.0.max(e64), worst.1.max(e32));
     }
+    println!(
+        "fast paths vs naive: worst f64 {:.2e}, f32 {:.2e}",
+        worst.0, worst.1
+    );
 }
 
 #[test]
@@ -158,9 +188,16 @@ fn normalisation_divides_by_population_std() {
     let scales = [1.0, 6.5, 40.0];
     let a = driveby::cwt::cwt_f64(&x, n, &scales, true).unwrap();
     let b = driveby::cwt::cwt_f64(&xn, n, &scales, false).unwrap();
+    let mut worst = 0.0f64;
     for (p, q) in a.iter().zip(&b) {
-        assert!((p - q).abs() <= 1e-12 * q.abs().max(1.0));
+        let rel = (p - q).abs() / q.abs().max(1.0);
+        worst = worst.max(rel);
+        assert!(
+            rel <= NORMALISATION,
+            "{p} vs {q}: {rel:e} > {NORMALISATION:e}"
+        );
     }
+    println!("normalisation: worst {worst:.2e}");
 }
 
 #[test]

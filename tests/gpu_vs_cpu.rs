@@ -1,9 +1,13 @@
 //! Golden tests GPU ↔ CPU for the Morlet CWT and the difference maps.
 //!
 //! Every test gets its backend from [`gpu_or_skip`]: with no adapter it
-//! fails under `CI=true` and otherwise prints a loud SKIPPED line to stderr.
-//! On a software adapter (lavapipe) the data are small and a low chunk
-//! limit forces the chunked paths.
+//! fails under CI (see [`is_ci`]: `CI` set to anything but `false` or `0`)
+//! and otherwise prints a loud SKIPPED line to stderr. Every test ends by
+//! asserting that no chunk silently fell back to the CPU (the device-loss
+//! test, that one did). On a software adapter (lavapipe) the data are small
+//! and a low chunk limit forces the chunked paths.
+
+mod common;
 
 use std::io::Write;
 use std::sync::Arc;
@@ -19,9 +23,24 @@ const REL_L2: f64 = 1e-4;
 /// Max-abs bound per map, relative to the map's largest reference value.
 const MAX_ABS: f64 = 1e-4;
 
-/// The adapter rule, in one place: a backend on the preferred adapter, or
-/// `None` after a loud message when there is none — except under `CI=true`,
-/// where a missing adapter fails the test.
+/// The CI rule, in one place, as a pure function of the `CI` variable's
+/// value: set to anything but `false` or `0` (case-insensitive, surrounding
+/// whitespace ignored) is CI; unset or empty is not.
+fn is_ci(value: Option<&str>) -> bool {
+    match value.map(str::trim) {
+        None | Some("") => false,
+        Some(v) => !(v.eq_ignore_ascii_case("false") || v == "0"),
+    }
+}
+
+/// Whether this process runs under CI ([`is_ci`] of `$CI`).
+fn under_ci() -> bool {
+    is_ci(std::env::var("CI").ok().as_deref())
+}
+
+/// The adapter rule: a backend on the preferred adapter, or `None` after a
+/// loud message when there is none — except under CI ([`under_ci`]), where a
+/// missing adapter fails the test.
 fn gpu_or_skip(test: &str) -> Option<GpuBackend> {
     match GpuBackend::try_new() {
         Ok(Some(b)) => {
@@ -29,19 +48,49 @@ fn gpu_or_skip(test: &str) -> Option<GpuBackend> {
             Some(b)
         }
         Ok(None) => {
-            if std::env::var("CI").is_ok_and(|v| v == "true") {
-                panic!("{test}: no GPU adapter found and CI=true (install mesa-vulkan-drivers libvulkan1)");
+            if under_ci() {
+                panic!(
+                    "{test}: no GPU adapter found and CI is set (CI={:?}; install \
+                     mesa-vulkan-drivers libvulkan1)",
+                    std::env::var("CI").unwrap_or_default()
+                );
             }
             // Through the stderr handle, not eprintln!: libtest captures the
             // print macros of passing tests, and this line must be seen.
             let _ = writeln!(
                 std::io::stderr(),
-                "\n{bar}\nSKIPPED: no GPU adapter ({test}); set CI=true to make this a failure\n{bar}",
+                "\n{bar}\nSKIPPED: no GPU adapter ({test}); set CI=1 to make this a failure\n{bar}",
                 bar = "*".repeat(60)
             );
             None
         }
         Err(e) => panic!("{test}: GPU adapter found but unusable: {e}"),
+    }
+}
+
+/// The end of every GPU test: all its work ran on the device.
+fn assert_no_fallback(gpu: &GpuBackend, test: &str) {
+    assert!(
+        gpu.fallback_reason().is_none(),
+        "{test}: the backend fell back to the CPU: {:?}",
+        gpu.fallback_reason()
+    );
+}
+
+#[test]
+fn ci_rule() {
+    for (value, ci) in [
+        (None, false),
+        (Some(""), false),
+        (Some("true"), true),
+        (Some("1"), true),
+        (Some("yes"), true),
+        (Some("false"), false),
+        (Some("FALSE"), false),
+        (Some("0"), false),
+        (Some(" 0 "), false),
+    ] {
+        assert_eq!(is_ci(value), ci, "CI={value:?}");
     }
 }
 
@@ -196,7 +245,7 @@ fn transform_matches_cpu_with_chunking() {
             ));
         }
     }
-    assert!(gpu.fallback_reason().is_none());
+    assert_no_fallback(&gpu, "transform_matches_cpu_with_chunking");
 }
 
 #[test]
@@ -216,6 +265,7 @@ fn transform_without_normalisation_matches_cpu() {
     gpu.transform_kernels_f32(&kernels, n, &signals, false, &mut out)
         .unwrap();
     compare_maps(&out, &want, scales.len() * n).assert_within("transform, no normalisation");
+    assert_no_fallback(&gpu, "transform_without_normalisation_matches_cpu");
 }
 
 #[test]
@@ -265,6 +315,7 @@ fn device_maps_equal_cpu_maps_on_the_same_transforms() {
         maps::diff_reduce(&zeros, &zeros, shape, 3..5, None).unwrap()
     );
     eprintln!("device maps on identical transforms: bit-identical to the CPU");
+    assert_no_fallback(&gpu, "device_maps_equal_cpu_maps_on_the_same_transforms");
 }
 
 #[test]
@@ -320,6 +371,7 @@ fn maps_from_signals_match_cpu() {
             "{label}: reductions without maps differ from with maps"
         );
     }
+    assert_no_fallback(&gpu, "maps_from_signals_match_cpu");
 }
 
 #[test]
@@ -362,6 +414,13 @@ fn device_loss_falls_back_to_cpu_without_losing_results() {
     for (g, c) in got.iter().zip(&cpu) {
         assert!((g.peak.value - c.peak.value).abs() <= 1e-4 * c.peak.value.max(1e-6));
     }
+    // Still on the CPU at the end, for the reason the loss gave.
+    let reason = gpu.fallback_reason();
+    assert!(
+        reason.is_some(),
+        "the backend left the CPU fallback after the device loss"
+    );
+    eprintln!("device loss: fell back to the CPU ({})", reason.unwrap());
 }
 
 /// The GPU through the shared `CwtBackend` trait (what `driveby cwt --backend
@@ -371,25 +430,18 @@ fn device_loss_falls_back_to_cpu_without_losing_results() {
 #[test]
 fn gpu_matches_pywavelets_fixtures() {
     use driveby::cwt::{CwtBackend, CwtPlanner};
+    // Every listed fixture present and nothing unlisted, with or without a GPU.
+    common::check_fixture_set();
     let Some(mut gpu) = gpu_or_skip("gpu_matches_pywavelets_fixtures") else {
         return;
     };
-    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cwt");
-    let load = |name: &str| -> (Vec<usize>, Vec<f64>) {
-        let bytes = std::fs::read(dir.join(name)).unwrap();
-        let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
-        let shape = npy.shape().iter().map(|&s| s as usize).collect();
-        (shape, npy.into_vec().unwrap())
-    };
     let mut worst = 0.0f64;
-    for case in ["bench", "odd", "prime", "short", "one"] {
-        for (suffix, normalize) in [("coef", false), ("norm", true)] {
-            if !dir.join(format!("{case}.{suffix}.npy")).exists() {
-                continue;
-            }
-            let (xs, x) = load(&format!("{case}.x.npy"));
-            let (_, scales) = load(&format!("{case}.scales.npy"));
-            let (_, want) = load(&format!("{case}.{suffix}.npy"));
+    for case in common::CASES {
+        let (xs, x) = common::load(&format!("{}.x.npy", case.name));
+        let (_, scales) = common::load(&format!("{}.scales.npy", case.name));
+        for (suffix, normalize) in case.variants() {
+            let name = format!("{}.{suffix}", case.name);
+            let (_, want) = common::load(&format!("{name}.npy"));
             let n = xs[1];
             let plan = CwtPlanner::new().plan(n, &scales).unwrap();
             let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
@@ -401,10 +453,11 @@ fn gpu_matches_pywavelets_fixtures() {
                     m.max((out[r * n + b] as f64 - w).abs())
                 });
                 let rel = if peak > 0.0 { err / peak } else { err };
-                assert!(rel < 1e-4, "{case}.{suffix} row {r}: {rel:e}");
+                assert!(rel < 1e-4, "{name} row {r}: {rel:e}");
                 worst = worst.max(rel);
             }
         }
     }
     eprintln!("GPU vs PyWavelets fixtures: worst row-relative error {worst:.2e}");
+    assert_no_fallback(&gpu, "gpu_matches_pywavelets_fixtures");
 }

@@ -114,7 +114,9 @@ fn parked_vehicle_settles_to_static_deflection() {
     }
     .build("--")
     .unwrap();
-    let w = driveby::physics::crossing::parked(&bridge, &sm, l / 2.0, 40.0, 1e-3).unwrap();
+    let w = driveby::physics::crossing::parked(&bridge, &sm, l / 2.0, 40.0, 1e-3)
+        .unwrap()
+        .mid_disp;
     let p = sm.weight();
     let want = -p * l.powi(3) / (48.0 * ej);
     assert!(
@@ -124,7 +126,9 @@ fn parked_vehicle_settles_to_static_deflection() {
 
     let hc = VehicleSpec::default().build("--").unwrap();
     let d = 2.375;
-    let w = driveby::physics::crossing::parked(&bridge, &hc, l / 2.0 + d, 40.0, 1e-3).unwrap();
+    let w = driveby::physics::crossing::parked(&bridge, &hc, l / 2.0 + d, 40.0, 1e-3)
+        .unwrap()
+        .mid_disp;
     let a = l / 2.0 - d;
     let per = |pi: f64| pi * a * (3.0 * l * l - 4.0 * a * a) / (48.0 * ej);
     let want = -(per(hc.axles[0].static_load) + per(hc.axles[1].static_load));
@@ -417,8 +421,9 @@ fn quarter_car_frequencies() {
     let bridge = BridgeModel::new(&spec);
     let mut damped = v.clone();
     damped.axles[0].c = 2e4;
-    let w =
-        driveby::physics::crossing::parked(&bridge, &damped, spec.span / 2.0, 40.0, 1e-3).unwrap();
+    let w = driveby::physics::crossing::parked(&bridge, &damped, spec.span / 2.0, 40.0, 1e-3)
+        .unwrap()
+        .mid_disp;
     let want = -v.weight() * spec.span.powi(3) / (48.0 * spec.ej);
     assert!((w - want).abs() / want.abs() < 1e-3, "{w} vs {want}");
 }

@@ -2,12 +2,13 @@
 
 use std::io::Write;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use super::bridge_args::BridgeArgs;
 use crate::error::{Error, Result};
 use crate::physics::bridge::BridgeModel;
 use crate::physics::crossing::{self, Crossing, CrossingSpec};
-use crate::physics::road::{RoadClass, RoadSpec};
+use crate::physics::road::{RoadClass, RoadFile, RoadSpec};
 use crate::physics::vehicle::{VehicleKind, VehicleSpec};
 
 /// Options of `driveby simulate`.
@@ -55,6 +56,10 @@ pub struct Args {
     /// Seed of the road profile.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Road profile from a CSV file with columns x_m, r_m (x from the bridge
+    /// entry, m; r upwards, m) instead of a class; it must cover the whole travel.
+    #[arg(long = "road-file", value_name = "PROFILE.csv")]
+    road_file: Option<PathBuf>,
     /// Approach before the bridge (m); default 0 on smooth roads, max(10 m, 6 s × speed) on rough ones.
     #[arg(long)]
     approach: Option<f64>,
@@ -102,6 +107,12 @@ pub fn run(args: Args) -> Result<()> {
         road: RoadSpec {
             class: parse_road(&args.road, "--road")?,
             seed: args.seed,
+            file: args
+                .road_file
+                .as_deref()
+                .map(RoadFile::load)
+                .transpose()?
+                .map(Arc::new),
             ..Default::default()
         },
     };
@@ -140,7 +151,9 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// Writes a crossing as CSV: `t,x_front,mid_disp,mid_acc,axle1_acc[,axle2_acc],axle1_force[,axle2_force]`.
+/// Writes a crossing as CSV: `t,x_front,mid_disp,mid_acc,axle1_acc[,axle2_acc],
+/// axle1_force[,axle2_force],road1_m,road1_rate_m_s[,road2_m,road2_rate_m_s]`;
+/// the road columns are what the solver consumed under each axle.
 pub fn write_csv(w: &mut dyn Write, c: &Crossing) -> std::io::Result<()> {
     let na = c.axle_acc.len();
     let mut header = String::from("t,x_front,mid_disp,mid_acc");
@@ -149,6 +162,9 @@ pub fn write_csv(w: &mut dyn Write, c: &Crossing) -> std::io::Result<()> {
     }
     for i in 1..=na {
         header += &format!(",axle{i}_force");
+    }
+    for i in 1..=na {
+        header += &format!(",road{i}_m,road{i}_rate_m_s");
     }
     writeln!(w, "{header}")?;
     for k in 0..c.t.len() {
@@ -162,6 +178,9 @@ pub fn write_csv(w: &mut dyn Write, c: &Crossing) -> std::io::Result<()> {
         }
         for f in &c.contact_force {
             write!(w, ",{:e}", f[k])?;
+        }
+        for (r, rd) in c.road.iter().zip(&c.road_rate) {
+            write!(w, ",{:e},{:e}", r[k], rd[k])?;
         }
         writeln!(w)?;
     }

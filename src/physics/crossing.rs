@@ -5,7 +5,9 @@
 use super::bridge::BridgeModel;
 use super::road::{RoadProfile, RoadSpec};
 use super::vehicle::{static_state_on_road, Vehicle, MAX_AXLES};
-use super::wilson::{AxleInput, CoupledSolver, DenseSolver, ModalSolver, StepInput, THETA};
+use super::wilson::{
+    AxleInput, CoupledSolver, DenseSolver, ModalSolver, Observation, StepInput, THETA,
+};
 use crate::error::{non_negative, positive, Error, Result};
 
 /// Default output rate (Hz), as in the paper.
@@ -28,7 +30,7 @@ pub struct CrossingSpec {
     /// Output sampling rate (Hz).
     pub fs: f64,
     /// Approach length before the bridge (m); `None`: 0 on a smooth road,
-    /// max(10 m, 6 s × speed) on a rough one.
+    /// max(10 m, 6 s × speed) on a rough one (a class or a road file).
     pub approach: Option<f64>,
     /// The road.
     pub road: RoadSpec,
@@ -81,7 +83,7 @@ impl CrossingSpec {
 
     /// The approach length actually used (m).
     pub fn approach_length(&self) -> f64 {
-        self.approach.unwrap_or(if self.road.class.is_some() {
+        self.approach.unwrap_or(if self.road.is_rough() {
             (DEFAULT_APPROACH_TIME * self.speed).max(MIN_DEFAULT_APPROACH)
         } else {
             0.0
@@ -127,6 +129,13 @@ pub struct Crossing {
     pub axle_acc: Vec<Vec<f64>>,
     /// Per axle: interaction force on the bridge (or ground), F_i − P_i (N, upwards).
     pub contact_force: Vec<Vec<f64>>,
+    /// Per axle: road elevation r_i the solver consumed at each sample (m).
+    pub road: Vec<Vec<f64>>,
+    /// Per axle: road rate ṙ_i = c·r'(x_i) the solver consumed (m/s).
+    pub road_rate: Vec<Vec<f64>>,
+    /// Per vehicle DOF: its acceleration (m/s² or rad/s²), e.g. bounce and
+    /// pitch of a half-car, sprung and unsprung mass of a quarter-car.
+    pub dof_acc: Vec<Vec<f64>>,
     /// Per axle: smallest total wheel load P_i − F_i over the whole run, approach included (N).
     pub min_wheel_load: Vec<f64>,
     /// Wheels that lifted off, if any.
@@ -164,17 +173,20 @@ pub fn simulate_with(
     }
     let c = spec.speed;
     let (m, dt) = spec.substeps();
-    let period = 1.0 / spec.fs;
-    let n_pre = (spec.approach_length() / c / period).ceil() as usize;
+    let n_pre = (spec.approach_length() / c * spec.fs).ceil() as usize;
     let t_end = (bridge.span() + vehicle.wheelbase()) / c;
     let n_out = (t_end * spec.fs + 1e-9).floor() as usize + 1;
-    let t0 = -(n_pre as f64) * period;
+    let steps = Steps {
+        dt,
+        fs: spec.fs,
+        m,
+        n_pre,
+        n_out,
+    };
     let wb = vehicle.wheelbase();
-    let road = RoadProfile::generate(
-        &spec.road,
-        c * t0 - wb - 1.0,
-        bridge.span() + c * period + 1.0,
-    );
+    let road = RoadProfile::new(&spec.road);
+    // Every axle, from the start of the approach to the last sample.
+    road.require(c * steps.time(0) - wb, c * steps.time(steps.total()))?;
     let na = vehicle.axles.len();
     let axle_at = |t: f64| -> [AxleInput; MAX_AXLES] {
         let mut out = [AxleInput::default(); MAX_AXLES];
@@ -189,36 +201,47 @@ pub fn simulate_with(
         }
         out
     };
-    let start = axle_at(t0);
+    let start = axle_at(steps.time(0));
     let road0: Vec<f64> = start[..na].iter().map(|a| a.r).collect();
     let v0 = static_state_on_road(vehicle, &road0);
-    let total_steps = (n_pre + n_out - 1) * m;
     // One virtual call per step is noise next to the step itself.
     let solver: Box<dyn CoupledSolver + '_> = match kind {
         SolverKind::Modal => Box::new(ModalSolver::new(bridge, vehicle, dt, v0, &start)),
         SolverKind::Dense => Box::new(DenseSolver::new(bridge, vehicle, dt, v0, &start)),
     };
-    let steps = Steps {
-        dt,
-        t0,
-        m,
-        n_pre,
-        n_out,
-        total: total_steps,
-    };
     Ok(drive(solver, bridge, vehicle, spec, &steps, &axle_at))
 }
 
-/// The time grid of a crossing: step `dt` (s) from `t0` (s), `m` steps per
-/// output sample, `n_pre` samples' worth of approach, `n_out` samples kept.
+/// The interaction force on the bridge (or ground) at axle `i`, F_i − P_i
+/// (N, upwards), from the solver's suspension force F_i.
+fn contact_force(vehicle: &Vehicle, o: &Observation, i: usize) -> f64 {
+    o.suspension_force[i] - vehicle.axles[i].static_load
+}
+
+/// The time grid of a crossing: `m` steps of `dt` (s) per output sample at
+/// `fs` (Hz), `n_pre` samples' worth of approach, `n_out` samples kept.
 #[derive(Clone, Copy)]
 struct Steps {
     dt: f64,
-    t0: f64,
+    fs: f64,
     m: usize,
     n_pre: usize,
     n_out: usize,
-    total: usize,
+}
+
+impl Steps {
+    /// Integration steps in all.
+    fn total(&self) -> usize {
+        (self.n_pre + self.n_out - 1) * self.m
+    }
+
+    /// Time (s, 0 when the front axle enters) after `step` steps. Output
+    /// samples fall exactly on k/fs, so the road the solver consumes there
+    /// is the road at the recorded positions, bit for bit.
+    fn time(&self, step: usize) -> f64 {
+        let (k, j) = (step / self.m, step % self.m);
+        (k as f64 - self.n_pre as f64) / self.fs + j as f64 * self.dt
+    }
 }
 
 fn drive(
@@ -231,13 +254,13 @@ fn drive(
 ) -> Crossing {
     let Steps {
         dt,
-        t0,
         m,
         n_pre,
         n_out,
-        total: total_steps,
+        ..
     } = *grid;
     let na = vehicle.axles.len();
+    let nv = vehicle.n_dof;
     let mid = bridge.span() / 2.0;
     let mut out = Crossing {
         fs: spec.fs,
@@ -248,11 +271,14 @@ fn drive(
         mid_acc: Vec::with_capacity(n_out),
         axle_acc: vec![Vec::with_capacity(n_out); na],
         contact_force: vec![Vec::with_capacity(n_out); na],
+        road: vec![Vec::with_capacity(n_out); na],
+        road_rate: vec![Vec::with_capacity(n_out); na],
+        dof_acc: vec![Vec::with_capacity(n_out); nv],
         min_wheel_load: vec![f64::INFINITY; na],
         liftoff: Vec::new(),
     };
     let mut first_lift: [Option<f64>; MAX_AXLES] = [None; MAX_AXLES];
-    let record = |out: &mut Crossing, solver: &dyn CoupledSolver, t: f64| {
+    let record = |out: &mut Crossing, solver: &dyn CoupledSolver, t: f64, at: &[AxleInput]| {
         let o = solver.observe();
         let (d, a) = solver.bridge_response(mid);
         out.t.push(t);
@@ -260,24 +286,29 @@ fn drive(
         out.mid_disp.push(d);
         out.mid_acc.push(a);
         for (i, ax) in vehicle.axles.iter().enumerate() {
-            let acc: f64 = (0..vehicle.n_dof).map(|k| ax.e[k] * o.vdd[k]).sum();
+            let acc: f64 = (0..nv).map(|k| ax.e[k] * o.vdd[k]).sum();
             out.axle_acc[i].push(acc);
-            out.contact_force[i].push(o.suspension_force[i] - ax.static_load);
+            out.contact_force[i].push(contact_force(vehicle, &o, i));
+            out.road[i].push(at[i].r);
+            out.road_rate[i].push(at[i].rdot);
+        }
+        for k in 0..nv {
+            out.dof_acc[k].push(o.vdd[k]);
         }
     };
     if n_pre == 0 {
-        record(&mut out, solver.as_ref(), 0.0);
+        record(&mut out, solver.as_ref(), 0.0, &axle_at(0.0));
     }
-    for step in 1..=total_steps {
-        let t = t0 + step as f64 * dt;
+    for step in 1..=grid.total() {
+        let t = grid.time(step);
         let input = StepInput {
             next: axle_at(t),
             tau: axle_at(t - dt + THETA * dt),
         };
         solver.step(&input);
         let o = solver.observe();
-        for (i, ax) in vehicle.axles.iter().enumerate() {
-            let load = ax.static_load - o.suspension_force[i];
+        for i in 0..na {
+            let load = -contact_force(vehicle, &o, i);
             if load < out.min_wheel_load[i] {
                 out.min_wheel_load[i] = load;
             }
@@ -285,12 +316,8 @@ fn drive(
                 first_lift[i] = Some(t);
             }
         }
-        if step.is_multiple_of(m) {
-            let k = step / m;
-            if k >= n_pre {
-                let tk = (k - n_pre) as f64 / spec.fs;
-                record(&mut out, solver.as_ref(), tk);
-            }
+        if step.is_multiple_of(m) && step / m >= n_pre {
+            record(&mut out, solver.as_ref(), t, &input.next);
         }
     }
     for (i, fl) in first_lift.iter().enumerate().take(na) {
@@ -305,17 +332,25 @@ fn drive(
     out
 }
 
+/// The state a parked vehicle settled to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parked {
+    /// Bridge midspan deflection (m, upwards).
+    pub mid_disp: f64,
+    /// Per axle: interaction force on the bridge, F_i − P_i (N, upwards).
+    pub contact_force: Vec<f64>,
+}
+
 /// A vehicle parked with its front axle at `x_front` (m): the loads are
 /// applied at t = 0 to the bridge at rest and the coupled system is
-/// integrated for `duration` (s) with step `dt` (s). Returns the final
-/// midspan deflection (m); used for the static-deflection oracle.
+/// integrated for `duration` (s) with step `dt` (s), for the static oracles.
 pub fn parked(
     bridge: &BridgeModel,
     vehicle: &Vehicle,
     x_front: f64,
     duration: f64,
     dt: f64,
-) -> Result<f64> {
+) -> Result<Parked> {
     positive("duration", duration, "s")?;
     positive("dt", dt, "s")?;
     let mut at = [AxleInput::default(); MAX_AXLES];
@@ -328,5 +363,11 @@ pub fn parked(
     for _ in 0..steps {
         solver.step(&input);
     }
-    Ok(solver.bridge_response(bridge.span() / 2.0).0)
+    let o = solver.observe();
+    Ok(Parked {
+        mid_disp: solver.bridge_response(bridge.span() / 2.0).0,
+        contact_force: (0..vehicle.axles.len())
+            .map(|i| contact_force(vehicle, &o, i))
+            .collect(),
+    })
 }

@@ -1,10 +1,22 @@
-//! Road profiles: smooth, or ISO 8608 classes A–H synthesised from a seed
-//! (MODEL.md §5). A profile is a sum of cosines
-//! `r(x) = Σ_k A_k cos(2π n_k x + φ_k)` on harmonics `n_k = k/L_p` of a
-//! periodic length `L_p`, evaluated on a fine grid by one inverse real FFT
-//! (with its exact slope), then read by cubic Hermite interpolation.
-//! `A_k² / 2` is the integral of `G_d(n)` over the harmonic's band, so the
-//! profile's variance equals the closed form `∫ G_d dn` exactly.
+//! Road profiles: smooth, ISO 8608 classes A–H synthesised from a seed
+//! (MODEL.md §5), or samples read from a file.
+//!
+//! A synthetic road is a function of (class, seed, n_min, n_max) and the
+//! position x alone, with x = 0 at the bridge entry: a sum of cosines
+//! `r(x) = Σ_k A_k cos(2π n_k x + φ_k)` on the harmonics `n_k = k/L_p` of one
+//! fixed period `L_p = max(2/n_min, 200 m)`, anchored at x = 0 and repeating
+//! over long approaches. Speed, approach, vehicle and record length do not
+//! enter, so one seed is one road. It is evaluated over one period on a fine
+//! grid by an inverse real FFT (with its exact slope), then read by cubic
+//! Hermite interpolation. `A_k² / 2` is the integral of `G_d(n)` over the
+//! harmonic's band, so the profile's variance equals the closed form `∫ G_d dn`.
+//!
+//! A road from file (`x_m, r_m`, any increasing spacing) is read by a C¹
+//! cubic Hermite interpolant; reading it outside its samples is an error
+//! ([`RoadProfile::require`]) and yields NaN, never a frozen value.
+
+use std::path::Path;
+use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -72,10 +84,121 @@ impl RoadClass {
     }
 }
 
+/// Shortest period of a synthetic road (m).
+pub const MIN_PERIOD: f64 = 200.0;
+/// Largest grid of one synthetic period (points): bounds memory to ~40 MB.
+pub const MAX_GRID: usize = 1 << 20;
+/// Largest number of samples in a road file.
+pub const MAX_FILE_POINTS: usize = 10_000_000;
+/// Largest road elevation accepted from a file (m).
+pub const MAX_FILE_ELEVATION: f64 = 10.0;
+
+/// A road profile given as samples `(x_m, r_m)`, x relative to the bridge
+/// entry (m), strictly increasing; r upwards (m).
+#[derive(Clone, PartialEq)]
+pub struct RoadFile {
+    /// Where it came from, for messages.
+    pub name: String,
+    /// SHA-256 of the samples (x and r as little-endian f64), so hashes of
+    /// studies change when the file's content does.
+    pub sha256: String,
+    x: Vec<f64>,
+    r: Vec<f64>,
+}
+
+impl std::fmt::Debug for RoadFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "RoadFile {{ name: {:?}, points: {}, sha256: {} }}",
+            self.name,
+            self.x.len(),
+            self.sha256
+        )
+    }
+}
+
+impl RoadFile {
+    /// Reads a CSV with columns `x_m, r_m` (other columns ignored).
+    pub fn load(path: &Path) -> Result<Self> {
+        let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+        // ~40 bytes a row at most for MAX_FILE_POINTS rows.
+        if meta.len() > 40 * MAX_FILE_POINTS as u64 {
+            return Err(Error::Input(format!(
+                "{}: {} bytes is larger than a road file may be ({} rows at most)",
+                path.display(),
+                meta.len(),
+                MAX_FILE_POINTS
+            )));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let name = path.display().to_string();
+        let t = crate::csv::parse_csv(&text, &name, &["x_m".into(), "r_m".into()])?;
+        let mut cols = t.columns.into_iter();
+        let x = cols.next().unwrap_or_default();
+        let r = cols.next().unwrap_or_default();
+        Self::from_samples(&name, x, r)
+    }
+
+    /// Checks and keeps samples: at least 2, x strictly increasing and
+    /// finite, |r| ≤ [`MAX_FILE_ELEVATION`].
+    pub fn from_samples(name: &str, x: Vec<f64>, r: Vec<f64>) -> Result<Self> {
+        use sha2::Digest;
+        if x.len() != r.len() {
+            return Err(Error::Input(format!(
+                "{name}: {} positions but {} elevations",
+                x.len(),
+                r.len()
+            )));
+        }
+        if x.len() < 2 || x.len() > MAX_FILE_POINTS {
+            return Err(Error::Input(format!(
+                "{name}: {} samples; a road file needs 2 to {MAX_FILE_POINTS}",
+                x.len()
+            )));
+        }
+        for (i, w) in x.windows(2).enumerate() {
+            if !w[0].is_finite() || !w[1].is_finite() || w[1] <= w[0] {
+                return Err(Error::Input(format!(
+                    "{name}: x_m must increase strictly: row {} has {} after {}",
+                    i + 2,
+                    w[1],
+                    w[0]
+                )));
+            }
+        }
+        if let Some((i, v)) = r
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(v.is_finite() && v.abs() <= MAX_FILE_ELEVATION))
+        {
+            return Err(Error::Input(format!(
+                "{name}: r_m = {v} on row {} (must be a finite elevation within ±{MAX_FILE_ELEVATION} m)",
+                i + 1
+            )));
+        }
+        let mut h = sha2::Sha256::new();
+        for v in x.iter().chain(&r) {
+            h.update(v.to_le_bytes());
+        }
+        Ok(RoadFile {
+            name: name.into(),
+            sha256: format!("{:x}", h.finalize()),
+            x,
+            r,
+        })
+    }
+
+    /// First and last position (m).
+    pub fn range(&self) -> (f64, f64) {
+        (self.x[0], self.x[self.x.len() - 1])
+    }
+}
+
 /// The road under the vehicle.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RoadSpec {
-    /// ISO class, or `None` for a smooth road.
+    /// ISO class, or `None` for a smooth road (or a road from file).
     pub class: Option<RoadClass>,
     /// Seed of the random phases.
     pub seed: u64,
@@ -83,6 +206,8 @@ pub struct RoadSpec {
     pub n_min: f64,
     /// Highest spatial frequency (cycle/m).
     pub n_max: f64,
+    /// A profile from file instead of a class.
+    pub file: Option<Arc<RoadFile>>,
 }
 
 impl Default for RoadSpec {
@@ -92,12 +217,14 @@ impl Default for RoadSpec {
             seed: 0,
             n_min: DEFAULT_N_MIN,
             n_max: DEFAULT_N_MAX,
+            file: None,
         }
     }
 }
 
 impl RoadSpec {
-    /// Checks the frequency band.
+    /// Checks the frequency band and the grid size it implies; `prefix`
+    /// names the fields (`--` on the CLI).
     pub fn validate(&self, prefix: &str) -> Result<()> {
         positive(&format!("{prefix}n-min"), self.n_min, "cycle/m")?;
         positive(&format!("{prefix}n-max"), self.n_max, "cycle/m")?;
@@ -108,7 +235,37 @@ impl RoadSpec {
                 format!("must be in ({}, 100] cycle/m", self.n_min),
             ));
         }
+        if self.class.is_some() && grid_points(self.period(), self.n_max) > MAX_GRID {
+            return Err(Error::invalid(
+                format!("{prefix}n-min"),
+                self.n_min,
+                format!(
+                    "with n-max = {} cycle/m must be >= {:.3e} cycle/m (the road's period 2/n-min, \
+                     sampled 8 times per shortest wavelength, may hold at most {MAX_GRID} points)",
+                    self.n_max,
+                    16.0 * self.n_max / MAX_GRID as f64
+                ),
+            ));
+        }
+        if let (Some(c), Some(f)) = (self.class, &self.file) {
+            return Err(Error::invalid(
+                format!("{prefix}road-file"),
+                &f.name,
+                format!("cannot be combined with road class {}", c.letter()),
+            ));
+        }
         Ok(())
+    }
+
+    /// Whether the road is anything but smooth.
+    pub fn is_rough(&self) -> bool {
+        self.class.is_some() || self.file.is_some()
+    }
+
+    /// Period L_p of a synthetic road (m): max(2/n_min, 200 m), so the
+    /// harmonic spacing 1/L_p is at most n_min/2.
+    pub fn period(&self) -> f64 {
+        (2.0 / self.n_min).max(MIN_PERIOD)
     }
 
     /// Displacement PSD G_d(n) (m³) of the class at spatial frequency n (cycle/m).
@@ -124,44 +281,87 @@ impl RoadSpec {
     }
 }
 
+/// Grid points of one period: at least 8 per shortest wavelength, a power of two.
+fn grid_points(period: f64, n_max: f64) -> usize {
+    let want = (8.0 * n_max * period).ceil();
+    if want > (1u64 << 40) as f64 {
+        return usize::MAX;
+    }
+    (want as usize).next_power_of_two()
+}
+
 /// ∫_a^b G0 (n/n0)^-2 dn = G0 n0² (1/a − 1/b) (m²).
 fn band_integral(g0: f64, a: f64, b: f64) -> f64 {
     g0 * N0 * N0 * (1.0 / a - 1.0 / b)
 }
 
-/// A sampled profile, read with [`RoadProfile::eval`].
+/// The cubic Hermite polynomial `c0 + c1 t + c2 t² + c3 t³`, t ∈ [0, 1], on
+/// a cell of width h with end values r0, r1 and end slopes d0, d1 (per metre).
+fn hermite(r0: f64, r1: f64, d0: f64, d1: f64, h: f64) -> [f64; 4] {
+    let (d0, d1) = (d0 * h, d1 * h);
+    [
+        r0,
+        d0,
+        3.0 * (r1 - r0) - 2.0 * d0 - d1,
+        2.0 * (r0 - r1) + d0 + d1,
+    ]
+}
+
+/// Value and derivative (per unit t) of a Hermite cell at t.
+#[inline]
+fn cell_eval(c: &[f64; 4], t: f64) -> (f64, f64) {
+    let [c0, c1, c2, c3] = *c;
+    (
+        c0 + t * (c1 + t * (c2 + t * c3)),
+        c1 + t * (2.0 * c2 + t * 3.0 * c3),
+    )
+}
+
+#[derive(Debug, Clone)]
+enum Shape {
+    Smooth,
+    /// One period on a uniform grid from x = 0: samples, spacing (m), cells.
+    Periodic {
+        r: Vec<f64>,
+        dx: f64,
+        cells: Vec<[f64; 4]>,
+    },
+    /// Samples from file: positions (m) and one cell per interval.
+    Sampled {
+        x: Vec<f64>,
+        cells: Vec<[f64; 4]>,
+        name: String,
+    },
+}
+
+/// A profile ready to be read with [`RoadProfile::eval`].
 #[derive(Debug, Clone)]
 pub struct RoadProfile {
-    x0: f64,
-    dx: f64,
-    r: Vec<f64>,
-    /// Per grid cell, the cubic Hermite polynomial `c0 + c1 t + c2 t² + c3 t³`, t ∈ [0, 1].
-    cells: Vec<[f64; 4]>,
+    shape: Shape,
 }
 
 impl RoadProfile {
     /// A smooth road: r = 0 everywhere.
     pub fn smooth() -> Self {
         RoadProfile {
-            x0: 0.0,
-            dx: 1.0,
-            r: Vec::new(),
-            cells: Vec::new(),
+            shape: Shape::Smooth,
         }
     }
 
-    /// Synthesises the profile for positions `[x_from, x_to]` (m, bridge
-    /// entry at 0). Smooth roads cost nothing.
-    pub fn generate(spec: &RoadSpec, x_from: f64, x_to: f64) -> Self {
-        let Some(class) = spec.class else {
-            return Self::smooth();
-        };
-        let needed = (x_to - x_from).max(1.0);
-        // Period: a multiple of 200 m; harmonic spacing 1/L_p ≤ n_min/2.
-        let base = (2.0 / spec.n_min).max(200.0);
-        let lp = base * (needed / base).ceil();
-        // Grid: at least 8 points per shortest wavelength, a power of two.
-        let npts = ((8.0 * spec.n_max * lp).ceil() as usize).next_power_of_two();
+    /// The profile of a (validated) spec. Smooth roads cost nothing.
+    pub fn new(spec: &RoadSpec) -> Self {
+        if let Some(f) = &spec.file {
+            return Self::from_file(f);
+        }
+        match spec.class {
+            None => Self::smooth(),
+            Some(class) => Self::synthesise(spec, class),
+        }
+    }
+
+    fn synthesise(spec: &RoadSpec, class: RoadClass) -> Self {
+        let lp = spec.period();
+        let npts = grid_points(lp, spec.n_max).min(MAX_GRID);
         let dx = lp / npts as f64;
         let dn = 1.0 / lp;
         let k_min = (spec.n_min / dn).round().max(1.0) as usize;
@@ -192,48 +392,108 @@ impl RoadProfile {
             .expect("sizes from the plan");
         c2r.process(&mut spec_d, &mut dr)
             .expect("sizes from the plan");
-        // Keep only the part that is used (plus one cell either side).
-        let used = (((x_to - x_from) / dx).ceil() as usize + 3).min(npts);
-        r.truncate(used);
-        dr.truncate(used);
-        let cells = r
-            .windows(2)
-            .zip(dr.windows(2))
-            .map(|(rw, dw)| {
-                let (r0, r1, d0, d1) = (rw[0], rw[1], dw[0] * dx, dw[1] * dx);
-                [
-                    r0,
-                    d0,
-                    3.0 * (r1 - r0) - 2.0 * d0 - d1,
-                    2.0 * (r0 - r1) + d0 + d1,
-                ]
+        let cells = (0..npts)
+            .map(|m| {
+                let m1 = (m + 1) % npts;
+                hermite(r[m], r[m1], dr[m], dr[m1], dx)
             })
             .collect();
         RoadProfile {
-            x0: x_from - dx,
-            dx,
-            r,
-            cells,
+            shape: Shape::Periodic { r, dx, cells },
         }
     }
 
-    /// Elevation r(x) (m) and slope r'(x) (–) at position x (m).
+    fn from_file(f: &RoadFile) -> Self {
+        let (x, r) = (&f.x, &f.r);
+        let n = x.len();
+        let h: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+        let del: Vec<f64> = r
+            .windows(2)
+            .zip(&h)
+            .map(|(w, h)| (w[1] - w[0]) / h)
+            .collect();
+        // Slopes: the derivative of the parabola through three neighbours
+        // (central difference on a uniform grid), one-sided at the ends.
+        let d: Vec<f64> = (0..n)
+            .map(|i| {
+                if i == 0 {
+                    del[0]
+                } else if i == n - 1 {
+                    del[n - 2]
+                } else {
+                    (h[i - 1] * del[i] + h[i] * del[i - 1]) / (h[i - 1] + h[i])
+                }
+            })
+            .collect();
+        let cells = (0..n - 1)
+            .map(|i| hermite(r[i], r[i + 1], d[i], d[i + 1], h[i]))
+            .collect();
+        RoadProfile {
+            shape: Shape::Sampled {
+                x: x.clone(),
+                cells,
+                name: f.name.clone(),
+            },
+        }
+    }
+
+    /// Checks that the profile covers positions `[lo, hi]` (m); synthetic
+    /// and smooth roads cover every position. The error names the file,
+    /// its range and the missing range.
+    pub fn require(&self, lo: f64, hi: f64) -> Result<()> {
+        let Shape::Sampled { x, name, .. } = &self.shape else {
+            return Ok(());
+        };
+        let (a, b) = (x[0], x[x.len() - 1]);
+        if lo >= a && hi <= b {
+            return Ok(());
+        }
+        let mut missing = Vec::new();
+        if lo < a {
+            missing.push(format!("[{lo:.3}, {a:.3}) m"));
+        }
+        if hi > b {
+            missing.push(format!("({b:.3}, {hi:.3}] m"));
+        }
+        Err(Error::Input(format!(
+            "{name}: the road profile covers x = {a:.3}..{b:.3} m, but the axles travel over \
+             {lo:.3}..{hi:.3} m (x = 0 at the bridge entry); missing {}",
+            missing.join(" and ")
+        )))
+    }
+
+    /// Elevation r(x) (m) and slope r'(x) (–) at position x (m, bridge entry
+    /// at 0). NaN outside a file's samples.
     #[inline]
     pub fn eval(&self, x: f64) -> (f64, f64) {
-        if self.cells.is_empty() {
-            return (0.0, 0.0);
+        match &self.shape {
+            Shape::Smooth => (0.0, 0.0),
+            Shape::Periodic { dx, cells, .. } => {
+                let s = x / dx;
+                let f = s.floor();
+                let m = (f as i64).rem_euclid(cells.len() as i64) as usize;
+                let (v, d) = cell_eval(&cells[m], s - f);
+                (v, d / dx)
+            }
+            Shape::Sampled { x: xs, cells, .. } => {
+                let n = xs.len();
+                if !(x >= xs[0] && x <= xs[n - 1]) {
+                    return (f64::NAN, f64::NAN);
+                }
+                let i = xs.partition_point(|&v| v <= x).clamp(1, n - 1) - 1;
+                let h = xs[i + 1] - xs[i];
+                let (v, d) = cell_eval(&cells[i], (x - xs[i]) / h);
+                (v, d / h)
+            }
         }
-        let s = ((x - self.x0) / self.dx).max(0.0);
-        let m = (s as usize).min(self.cells.len() - 1);
-        let t = (s - m as f64).min(1.0);
-        let [c0, c1, c2, c3] = self.cells[m];
-        let val = c0 + t * (c1 + t * (c2 + t * c3));
-        let der = (c1 + t * (2.0 * c2 + t * 3.0 * c3)) / self.dx;
-        (val, der)
     }
 
-    /// The grid samples (m) and their spacing (m), for spectral checks.
-    pub fn samples(&self) -> (&[f64], f64) {
-        (&self.r, self.dx)
+    /// One period's grid samples (m) and their spacing (m) of a synthetic
+    /// road, from x = 0; `None` for other roads.
+    pub fn samples(&self) -> Option<(&[f64], f64)> {
+        match &self.shape {
+            Shape::Periodic { r, dx, .. } => Some((r, *dx)),
+            _ => None,
+        }
     }
 }

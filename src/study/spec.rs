@@ -19,14 +19,15 @@
 //! allowed (see `docs/studies.md`).
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::physics::beam::{BeamSpec, Damage, Preset};
 use crate::physics::crossing::CrossingSpec;
-use crate::physics::road::{RoadClass, RoadSpec};
+use crate::physics::road::{RoadClass, RoadFile, RoadSpec};
 use crate::physics::vehicle::{VehicleKind, VehicleSpec};
 
 /// Highest number of scenarios a study may expand to.
@@ -96,6 +97,50 @@ pub struct Params {
     pub n_min: Option<f64>,
     /// Highest road spatial frequency (cycle/m), default 10.
     pub n_max: Option<f64>,
+    /// Road profile from a CSV file (`x_m, r_m`), relative to the study
+    /// file's folder; replaces the class.
+    pub road_file: Option<String>,
+}
+
+/// Road files named by a study, read once each and resolved against the
+/// study file's folder.
+pub struct RoadFiles {
+    base: PathBuf,
+    cache: std::cell::RefCell<BTreeMap<PathBuf, Arc<RoadFile>>>,
+}
+
+impl RoadFiles {
+    /// Resolves relative names against `base`.
+    pub fn new(base: &Path) -> Self {
+        RoadFiles {
+            base: base.to_path_buf(),
+            cache: Default::default(),
+        }
+    }
+
+    /// The file `name` (read on first use); errors name the study key.
+    fn get(&self, name: &str, key: &str) -> Result<Arc<RoadFile>> {
+        if name.trim().is_empty() {
+            return Err(Error::invalid(
+                key,
+                "\"\"",
+                "must name a CSV file with columns x_m, r_m",
+            ));
+        }
+        let path = self.base.join(name);
+        if let Some(f) = self.cache.borrow().get(&path) {
+            return Ok(f.clone());
+        }
+        let f = Arc::new(RoadFile::load(&path).map_err(|e| match e {
+            Error::Io { path, source } => {
+                Error::Input(format!("{key}: {}: {source}", path.display()))
+            }
+            Error::Input(m) => Error::Input(format!("{key}: {m}")),
+            other => other,
+        })?);
+        self.cache.borrow_mut().insert(path, f.clone());
+        Ok(f)
+    }
 }
 
 /// A position on the span: metres, or a fraction of the span written `"aL/b"`.
@@ -491,7 +536,11 @@ impl Params {
 
     /// Resolves the defaults into physics specs. `name_of` maps a key to the
     /// name used in errors (e.g. `base.speed` or `sweep.speed`).
-    pub fn resolve(&self, name_of: &dyn Fn(&str) -> String) -> Result<CrossingSetup> {
+    pub fn resolve(
+        &self,
+        name_of: &dyn Fn(&str) -> String,
+        roads: &RoadFiles,
+    ) -> Result<CrossingSetup> {
         let preset_name = self.bridge.clone().unwrap_or_else(|| "15".into());
         let preset = Preset::parse(&preset_name, &name_of("bridge"))?;
         let mut beam = if preset == Preset::Custom {
@@ -621,6 +670,9 @@ impl Params {
         }
         if let Some(v) = self.n_max {
             road.n_max = v;
+        }
+        if let Some(f) = &self.road_file {
+            road.file = Some(roads.get(f, &name_of("road-file"))?);
         }
         let crossing = CrossingSpec {
             speed: self.speed.unwrap_or(2.0),
@@ -793,11 +845,22 @@ impl Study {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "study".into());
-        Study::parse(&text, &stem)
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        Study::parse_in(&text, &stem, dir)
     }
 
-    /// Parses and validates study text; `default_name` is used when the file has no `name`.
+    /// Parses and validates study text; `default_name` is used when the file
+    /// has no `name`; road files are relative to the current folder.
     pub fn parse(text: &str, default_name: &str) -> Result<Study> {
+        Study::parse_in(text, default_name, Path::new("."))
+    }
+
+    /// As [`Study::parse`], with road files relative to `dir`.
+    pub fn parse_in(text: &str, default_name: &str, dir: &Path) -> Result<Study> {
+        let roads = RoadFiles::new(dir);
         use sha2::Digest;
         let file: StudyFile = toml::from_str(text).map_err(|e| input_err("study file", e))?;
         let hash = format!("{:x}", sha2::Sha256::digest(text.as_bytes()));
@@ -1077,7 +1140,7 @@ impl Study {
                     }
                 };
                 let params = Params::from_table(&table, "scenario")?;
-                let test = params.resolve(&name_of)?;
+                let test = params.resolve(&name_of, &roads)?;
                 let mut rtable = table.clone();
                 for (k, v) in &reference_table {
                     rtable.insert(k.clone(), v.clone());
@@ -1090,12 +1153,19 @@ impl Study {
                         name_of(k)
                     }
                 };
-                let reference = rparams.resolve(&ref_name_of)?;
+                let reference = rparams.resolve(&ref_name_of, &roads)?;
                 if montecarlo.is_some() && test.crossing.road.class.is_none() {
+                    let (key, value) = match &params.road_file {
+                        Some(f) => ("road-file", f.clone()),
+                        None => (
+                            "road",
+                            params.road.clone().unwrap_or_else(|| "smooth".into()),
+                        ),
+                    };
                     return Err(Error::invalid(
-                        name_of("road"),
-                        params.road.clone().unwrap_or_else(|| "smooth".into()),
-                        "a [montecarlo] block needs a road class A..H (realisations of a smooth road are all the same)",
+                        name_of(key),
+                        value,
+                        "a [montecarlo] block needs a road class A..H (realisations of a smooth road, or of a road from file, are all the same)",
                     ));
                 }
                 scenarios.push(Scenario {
@@ -1264,6 +1334,7 @@ pub fn param_keys() -> BTreeMap<&'static str, &'static str> {
         ("road-seed", "integer"),
         ("n-min", "cycle/m"),
         ("n-max", "cycle/m"),
+        ("road-file", "CSV x_m,r_m"),
     ]
     .into_iter()
     .collect()

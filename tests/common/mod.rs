@@ -1,0 +1,137 @@
+//! The PyWavelets fixtures of `tests/fixtures/cwt` (written by
+//! `scripts/make_cwt_fixtures.py`), shared by `cwt_golden.rs` and
+//! `gpu_vs_cpu.rs`.
+//!
+//! The list of cases is explicit: a listed file that is missing fails the
+//! test that asks for the set (naming the file), and so does a file in the
+//! directory that is not listed, so that a new or renamed fixture cannot be
+//! skipped or ignored without a test failing.
+
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+
+/// One fixture case of `scripts/make_cwt_fixtures.py`: `NAME.x.npy`,
+/// `NAME.scales.npy`, `NAME.coef.npy` and, when `norm`, `NAME.norm.npy`.
+#[derive(Debug, Clone, Copy)]
+pub struct Case {
+    pub name: &'static str,
+    /// Whether the case has a normalised reference (`NAME.norm.npy`); the
+    /// script writes none for a single sample, which is constant.
+    pub norm: bool,
+}
+
+/// Every case the script writes, in its order.
+pub const CASES: [Case; 5] = [
+    Case {
+        name: "short",
+        norm: true,
+    },
+    Case {
+        name: "prime",
+        norm: true,
+    },
+    Case {
+        name: "odd",
+        norm: true,
+    },
+    Case {
+        name: "bench",
+        norm: true,
+    },
+    Case {
+        name: "one",
+        norm: false,
+    },
+];
+
+/// The fixture files that are not per-case arrays.
+const OTHER_FILES: [&str; 2] = ["meta.json", "too_small.json"];
+
+impl Case {
+    /// The reference variants of this case: `(suffix, normalize)`.
+    pub fn variants(self) -> impl Iterator<Item = (&'static str, bool)> {
+        [("coef", false), ("norm", true)]
+            .into_iter()
+            .filter(move |&(_, normalize)| !normalize || self.norm)
+    }
+
+    /// The files this case consists of.
+    pub fn files(self) -> Vec<String> {
+        let mut files = vec![
+            format!("{}.x.npy", self.name),
+            format!("{}.scales.npy", self.name),
+        ];
+        files.extend(
+            self.variants()
+                .map(|(s, _)| format!("{}.{s}.npy", self.name)),
+        );
+        files
+    }
+}
+
+pub fn fixture_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cwt")
+}
+
+pub fn fixture(name: &str) -> PathBuf {
+    fixture_dir().join(name)
+}
+
+/// Panics unless `tests/fixtures/cwt` holds exactly the listed files: names
+/// every missing one and every one not in [`CASES`] / the other known files.
+pub fn check_fixture_set() {
+    let dir = fixture_dir();
+    let expected: BTreeSet<String> = CASES
+        .iter()
+        .flat_map(|c| c.files())
+        .chain(OTHER_FILES.iter().map(|s| s.to_string()))
+        .collect();
+    let present: BTreeSet<String> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|entry| {
+            let entry = entry.unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+            entry.file_name().to_string_lossy().into_owned()
+        })
+        .collect();
+    // The script's own case list (`"NAME": (n, count, scales),` lines of its
+    // `cases` dict) must be the same, so that a case added there fails here
+    // even before its files are regenerated.
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scripts/make_cwt_fixtures.py");
+    let text =
+        std::fs::read_to_string(&script).unwrap_or_else(|e| panic!("{}: {e}", script.display()));
+    let in_script: BTreeSet<&str> = text
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix('"')?.split_once("\": ("))
+        .map(|(name, _)| name)
+        .collect();
+    let listed: BTreeSet<&str> = CASES.iter().map(|c| c.name).collect();
+    assert_eq!(
+        in_script,
+        listed,
+        "the cases of {} differ from CASES in tests/common/mod.rs",
+        script.display()
+    );
+    let missing: Vec<&String> = expected.difference(&present).collect();
+    let unlisted: Vec<&String> = present.difference(&expected).collect();
+    assert!(
+        missing.is_empty() && unlisted.is_empty(),
+        "{}: missing fixture files {missing:?}; files not in the test's list {unlisted:?} \
+         (regenerate with scripts/make_cwt_fixtures.py, or add the case to CASES in \
+         tests/common/mod.rs)",
+        dir.display()
+    );
+}
+
+/// Reads an f64 `.npy` fixture: (shape, values). Panics naming the file when
+/// it is missing or unreadable.
+pub fn load(name: &str) -> (Vec<usize>, Vec<f64>) {
+    let path = fixture(name);
+    let bytes = std::fs::read(&path)
+        .unwrap_or_else(|e| panic!("fixture {} missing or unreadable: {e}", path.display()));
+    let npy = npyz::NpyFile::new(&bytes[..]).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let shape = npy.shape().iter().map(|&s| s as usize).collect();
+    (
+        shape,
+        npy.into_vec().unwrap_or_else(|e| panic!("{name}: {e}")),
+    )
+}
