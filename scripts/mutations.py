@@ -1,0 +1,219 @@
+#!/usr/bin/env python3
+"""Deliberate physics mutations that the oracle tests must catch.
+
+Each mutation below is applied on its own to a scratch copy of the working
+tree (tracked and untracked-but-not-ignored files), the physics test binaries
+are rebuilt and run, and the tests that fail are listed. A mutation that no
+test catches is a hole in the oracles: the script then exits 1.
+
+Every site a mutation touches is named (file, exact text, expected count); a
+site that no longer matches makes the script stop, so it cannot silently test
+nothing after a refactor.
+
+It rebuilds once per mutation (incrementally, in its own target folder), so
+it stays out of `.ci/run`. Usage:
+
+    python3 scripts/mutations.py            # all mutations
+    python3 scripts/mutations.py rdot-sign  # one, by name
+    python3 scripts/mutations.py --list
+
+Environment: MUTANTS_DIR (scratch copy, default $TMPDIR/driveby-mutants).
+"""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+# The test binaries that hold the physics oracles.
+TESTS = [
+    "physics_oracles",
+    "oracles_beam",
+    "oracles_vehicle",
+    "road_psd",
+    "road_consumed",
+    "cli_physics",
+]
+
+# name -> (what it breaks, [(file, old, new, count)])
+MUTATIONS = {
+    "damage-half-severity": (
+        "Type 1 damage applied at half its severity (element stiffness)",
+        [("src/physics/beam.rs", "spec.ej * (1.0 - s)", "spec.ej * (1.0 - 0.5 * s)", 1)],
+    ),
+    "rayleigh-from-damaged": (
+        "Rayleigh alpha, beta from the damaged beam instead of the healthy one",
+        [
+            (
+                "src/physics/bridge.rs",
+                "let (w_healthy, _) = beam::modes(&healthy);",
+                "let (w_healthy, _) = beam::modes(&beam::assemble(spec, true));",
+                1,
+            )
+        ],
+    ),
+    "force-sign": (
+        "sign of the reported interaction force F - P",
+        [
+            (
+                "src/physics/crossing.rs",
+                "o.suspension_force[i] - vehicle.axles[i].static_load",
+                "vehicle.axles[i].static_load - o.suspension_force[i]",
+                1,
+            )
+        ],
+    ),
+    "rdot-sign": (
+        "sign of the road rate r-dot in the suspension damper force "
+        "(modal and dense solvers, initial acceleration, observed forces)",
+        [
+            ("src/physics/wilson.rs", "a.c * (-inp.rdot)", "a.c * (inp.rdot)", 1),
+            ("src/physics/wilson.rs", "a.k * inp.r + a.c * inp.rdot", "a.k * inp.r - a.c * inp.rdot", 2),
+            ("src/physics/wilson.rs", "(evd - wqd - axles[i].rdot)", "(evd - wqd + axles[i].rdot)", 1),
+            (
+                "src/physics/wilson.rs",
+                "a.k * input.next[i].r + a.c * input.next[i].rdot",
+                "a.k * input.next[i].r - a.c * input.next[i].rdot",
+                1,
+            ),
+            ("src/physics/wilson.rs", "(evd - wqd - self.cur[i].rdot)", "(evd - wqd + self.cur[i].rdot)", 1),
+        ],
+    ),
+    "iso-class-ratio": (
+        "ISO 8608 class ratio 4 -> 2 in gd_n0",
+        [("src/physics/road.rs", "16e-6 * 4f64.powi(self as i32)", "16e-6 * 2f64.powi(self as i32)", 1)],
+    ),
+    "halfcar-load-split": (
+        "half-car static load split between the axles swapped",
+        [
+            (
+                "src/physics/vehicle.rs",
+                "let p = [m * G * d[1] / wb, m * G * d[0] / wb];",
+                "let p = [m * G * d[0] / wb, m * G * d[1] / wb];",
+                1,
+            )
+        ],
+    ),
+}
+
+
+def copy_tree(dst):
+    """Copies tracked and untracked-but-not-ignored files into dst (keeping dst/target)."""
+    files = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+    ).stdout.split(b"\0")
+    for f in files:
+        if not f:
+            continue
+        rel = f.decode()
+        src = os.path.join(ROOT, rel)
+        if not os.path.isfile(src):
+            continue
+        out = os.path.join(dst, rel)
+        os.makedirs(os.path.dirname(out), exist_ok=True)
+        with open(src, "rb") as a:
+            data = a.read()
+        if os.path.exists(out):
+            with open(out, "rb") as b:
+                if b.read() == data:
+                    continue
+        with open(out, "wb") as b:
+            b.write(data)
+
+
+def run_tests(dst):
+    """Builds and runs the physics tests; returns (build ok, failed test names, log)."""
+    cmd = ["cargo", "test", "--no-fail-fast", "--quiet"]
+    for t in TESTS:
+        cmd += ["--test", t]
+    p = subprocess.run(cmd, cwd=dst, capture_output=True, text=True)
+    log = p.stdout + p.stderr
+    failed = sorted(set(re.findall(r"^test (\S+) \.\.\. FAILED", log, re.M)))
+    # Failures listed in the summary block ("failures:\n    name").
+    for block in re.findall(r"^failures:\n((?:    \S+\n)+)", log, re.M):
+        failed = sorted(set(failed) | {l.strip() for l in block.splitlines() if l.strip()})
+    built = "error[E" not in log and "could not compile" not in log
+    return built, failed, log
+
+
+def apply(dst, sites):
+    saved = {}
+    for path, old, new, count in sites:
+        full = os.path.join(dst, path)
+        text = saved.get(path)
+        if text is None:
+            with open(full) as f:
+                text = f.read()
+            saved[path] = text
+        with open(full) as f:
+            cur = f.read()
+        n = cur.count(old)
+        if n != count:
+            raise SystemExit(f"mutation site changed: {path}: {old!r} found {n} times, expected {count}")
+        with open(full, "w") as f:
+            f.write(cur.replace(old, new))
+    return saved
+
+
+def restore(dst, saved):
+    for path, text in saved.items():
+        with open(os.path.join(dst, path), "w") as f:
+            f.write(text)
+
+
+def main(argv):
+    if "--list" in argv:
+        for k, (what, sites) in MUTATIONS.items():
+            print(f"{k}: {what}")
+            for path, old, new, count in sites:
+                print(f"    {path} ({count}x): {old}  ->  {new}")
+        return 0
+    names = [a for a in argv if not a.startswith("-")] or list(MUTATIONS)
+    for n in names:
+        if n not in MUTATIONS:
+            raise SystemExit(f"unknown mutation {n!r}; --list shows them")
+    dst = os.environ.get("MUTANTS_DIR", os.path.join(tempfile.gettempdir(), "driveby-mutants"))
+    os.makedirs(dst, exist_ok=True)
+    copy_tree(dst)
+    print(f"scratch copy: {dst}", flush=True)
+    t0 = time.time()
+    built, failed, log = run_tests(dst)
+    if not built or failed:
+        print(log[-4000:])
+        raise SystemExit(f"baseline is not green (failed: {failed}); fix it first")
+    print(f"baseline: green ({time.time() - t0:.0f} s)", flush=True)
+    survivors = []
+    for n in names:
+        what, sites = MUTATIONS[n]
+        saved = apply(dst, sites)
+        try:
+            t0 = time.time()
+            built, failed, log = run_tests(dst)
+        finally:
+            restore(dst, saved)
+        if not built:
+            print(log[-3000:])
+            raise SystemExit(f"{n}: the mutant does not compile; the mutation is malformed")
+        status = "caught" if failed else "SURVIVED"
+        print(f"{n}: {status} ({time.time() - t0:.0f} s) -- {what}", flush=True)
+        for t in failed:
+            print(f"    fails: {t}")
+        if not failed:
+            survivors.append(n)
+    if survivors:
+        print(f"survivors: {', '.join(survivors)}")
+        return 1
+    print("every mutation is caught")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
