@@ -91,8 +91,8 @@ fn consumed_road_is_the_profile_under_each_axle() {
             if i == 1 {
                 let lag = (ax.offset / speed * cs.fs).round() as usize;
                 if ((lag as f64) / cs.fs * speed - ax.offset).abs() < 1e-9 {
-                    for k in lag..n {
-                        assert!((r[k] - out.road[0][k - lag]).abs() < 1e-12);
+                    for (now, then) in r[lag..].iter().zip(&out.road[0]) {
+                        assert!((now - then).abs() < 1e-12);
                     }
                 }
             }

@@ -30,7 +30,9 @@ pub struct CrossingSpec {
     /// Output sampling rate (Hz).
     pub fs: f64,
     /// Approach length before the bridge (m); `None`: 0 on a smooth road,
-    /// max(10 m, 6 s × speed) on a rough one (a class or a road file).
+    /// max(10 m, 6 s × speed) on a rough one (a class or a road file). The
+    /// start is rounded up to a whole output sample, t0 = −⌈approach·fs/c⌉/fs,
+    /// so the distance driven before the bridge may exceed it by < c/fs.
     pub approach: Option<f64>,
     /// The road.
     pub road: RoadSpec,
