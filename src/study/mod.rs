@@ -1,15 +1,22 @@
-//! Studies: study files, runner, indicators, outputs and pictures.
+//! Studies: a study file run as stages, each in its own module.
 //!
-//! Data flow: [`spec::Study`] (a validated, expanded study file) →
-//! [`runner::run`] (crossings in parallel, signals batched through a CWT
-//! backend by [`transform`]) → [`indicators`] (peaks, band peaks, location)
-//! → [`output`] (npy, CSV, JSON manifest, resume) and [`plot`] (PNG maps,
-//! heatmaps, histograms), with [`stats`] for the Monte-Carlo statistics.
+//! [`spec::Study`] (a validated, expanded study file) → [`jobs`] (scenario ×
+//! run, seeds) → [`simulate`] (crossings in parallel, bridge models cached)
+//! → [`reduce`] (signals batched through a CWT backend by [`transform`];
+//! ΔW, [`indicators`], Monte-Carlo accumulation and [`stats`]) → [`sink`]
+//! (per-scenario maps, `result.json`, resume) and [`output`] (summary,
+//! heatmaps, Monte-Carlo tables, manifest), with [`plot`] for PNG pictures.
+//! [`runner`] only wires them; [`results`] holds the plain result types.
 
 pub mod indicators;
+pub mod jobs;
 pub mod output;
 pub mod plot;
+pub mod reduce;
+pub mod results;
 pub mod runner;
+pub mod simulate;
+pub mod sink;
 pub mod spec;
 pub mod stats;
 pub mod transform;

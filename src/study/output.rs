@@ -7,7 +7,7 @@ use std::io::Write;
 use std::path::Path;
 
 use super::plot;
-use super::runner::{RunReport, ScenarioResult};
+use super::results::{LiftInfo, RunReport, ScenarioResult};
 use super::spec::Study;
 use crate::error::{Error, Result};
 
@@ -92,7 +92,7 @@ pub fn row(study: &Study, r: &ScenarioResult, channel: usize) -> Vec<(String, St
     v.push(("band_hi_hz".into(), fmt(r.band_hz[1])));
     v.push(("dt_s".into(), fmt(r.dt_s)));
     v.push(("min_wheel_load_n".into(), fmt(r.test_lift.min_wheel_load_n)));
-    let lift = |l: &super::runner::LiftInfo| {
+    let lift = |l: &LiftInfo| {
         l.liftoff
             .iter()
             .map(|(a, t)| format!("axle{a}@{t:.3}s"))

@@ -1,0 +1,94 @@
+//! What a study produces, as plain data shared by every stage: the run
+//! report, lift-off facts and the finished result of one scenario (stored as
+//! `result.json`). A leaf module: it imports no other stage.
+
+use serde::{Deserialize, Serialize};
+
+use super::indicators::Indicators;
+use super::stats::McStats;
+
+/// What a run did.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunReport {
+    /// Scenarios computed in this run.
+    pub computed: Vec<String>,
+    /// Scenarios found finished on disk and reused.
+    pub reused: Vec<String>,
+    /// Crossings simulated in this run.
+    pub crossings: usize,
+    /// Wall time (s).
+    pub wall_s: f64,
+    /// Wall time spent simulating crossings (s).
+    pub vbi_s: f64,
+    /// Wall time spent in the transform (s).
+    pub transform_s: f64,
+    /// Wall time spent in ΔW, indicators and writing (s).
+    pub reduce_write_s: f64,
+    /// Backend name.
+    pub backend: String,
+    /// Adapter.
+    pub adapter: String,
+    /// Threads.
+    pub threads: usize,
+    /// True when the run stopped early (`stop_after`).
+    pub interrupted: bool,
+}
+
+/// Lift-off facts of one crossing.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct LiftInfo {
+    /// Smallest wheel load over all axles (N).
+    pub min_wheel_load_n: f64,
+    /// Axles that lifted off (1-based), with the first time (s).
+    pub liftoff: Vec<(usize, f64)>,
+}
+
+/// The finished result of one scenario, as stored in `result.json`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct ScenarioResult {
+    /// Scenario id (`s0000`).
+    pub id: String,
+    /// Human label.
+    pub label: String,
+    /// Scenario hash (inputs + program version).
+    pub hash: String,
+    /// Case label.
+    pub case: String,
+    /// Swept values.
+    pub swept: Vec<(String, String)>,
+    /// Per channel (in study order): the indicators (Monte-Carlo: of run 0).
+    pub indicators: Vec<(String, Indicators)>,
+    /// Per channel: Monte-Carlo statistics.
+    pub montecarlo: Vec<(String, McStats)>,
+    /// Damaged element of the tested bridge (m), if any.
+    pub element_m: Option<(f64, f64)>,
+    /// Samples per signal.
+    pub samples: usize,
+    /// Crossings simulated.
+    pub crossings: usize,
+    /// Lift-off in the tested crossing (Monte-Carlo: worst over runs).
+    pub test_lift: LiftInfo,
+    /// Lift-off in the reference crossing (Monte-Carlo: worst over runs).
+    pub reference_lift: LiftInfo,
+    /// Vehicle rigid-ground frequencies (Hz).
+    pub vehicle_hz: Vec<f64>,
+    /// Band used (Hz).
+    pub band_hz: [f64; 2],
+    /// Integration step used (s).
+    pub dt_s: f64,
+}
+
+impl LiftInfo {
+    /// Folds `b` into `self`, keeping the smaller wheel load (or `b`'s when
+    /// `first`) and every axle that lifted off, with its first time.
+    pub fn merge_worst(&mut self, b: &LiftInfo, first: bool) {
+        if first || b.min_wheel_load_n < self.min_wheel_load_n {
+            self.min_wheel_load_n = b.min_wheel_load_n;
+        }
+        for l in &b.liftoff {
+            if !self.liftoff.iter().any(|x| x.0 == l.0) {
+                self.liftoff.push(*l);
+            }
+        }
+    }
+}

@@ -1,0 +1,144 @@
+//! Sink: everything a study writes per scenario — the kept maps of run 0
+//! (`.npy`, `.png`), Monte-Carlo histograms and `runs.csv`, and `result.json`
+//! (written last: a scenario is finished when it exists) — and the resume
+//! state read back from those files. Study-wide tables and the manifest are
+//! in [`super::output`], pictures in [`super::plot`]. Every file is atomic.
+
+use std::path::Path;
+
+use super::output;
+use super::plot;
+use super::reduce::{JobMaps, ScenarioAcc};
+use super::results::ScenarioResult;
+use super::spec::{Scenario, Study};
+use crate::error::{Error, Result};
+
+/// Finished scenarios on disk whose `result.json` carries the expected hash:
+/// per scenario, its stored result, or `None` when it must be computed.
+pub fn finished(
+    study: &Study,
+    scenarios_dir: &Path,
+    hashes: &[String],
+) -> Vec<Option<ScenarioResult>> {
+    study
+        .scenarios
+        .iter()
+        .zip(hashes)
+        .map(|(s, h)| {
+            let p = scenarios_dir.join(&s.id).join("result.json");
+            let text = std::fs::read_to_string(&p).ok()?;
+            let r = serde_json::from_str::<ScenarioResult>(&text).ok()?;
+            (r.hash == *h).then_some(r)
+        })
+        .collect()
+}
+
+/// Writes the maps a study keeps of one run (`dw-<channel>`, and with
+/// `coefficient-maps` `w-reference-…`/`w-test-…`), as `.npy` and, with
+/// `pictures`, `.png`, into `dir`.
+pub fn write_maps(study: &Study, s: &Scenario, dir: &Path, maps: &JobMaps) -> Result<()> {
+    if maps.channels.is_empty() {
+        return Ok(());
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let (scales, n, ns) = (maps.scales, maps.n, maps.scales.len());
+    let fs = s.test.crossing.fs;
+    for m in &maps.channels {
+        let mut files: Vec<(&str, &[f32], bool)> = Vec::new();
+        if study.output.maps {
+            files.push(("dw", &m.dw, true));
+        }
+        if study.output.coefficient_maps {
+            files.push(("w-reference", m.w_reference, false));
+            files.push(("w-test", m.w_test, false));
+        }
+        for (kind, data, is_diff) in files {
+            let stem = format!("{}-{}", kind, m.channel.name());
+            let npy = dir.join(format!("{stem}.npy"));
+            crate::io::write_npy(&npy, &[ns, n], data)?;
+            output::readable(&npy)?;
+            if !study.output.pictures {
+                continue;
+            }
+            let what = if is_diff {
+                "|ΔW|"
+            } else if kind == "w-reference" {
+                "|W| reference"
+            } else {
+                "|W|"
+            };
+            let title = format!("{} {}: {} of {}", study.name, s.id, what, m.channel.name());
+            let ind = &m.indicators;
+            plot::map_png(
+                &dir.join(format!("{stem}.png")),
+                &plot::MapPicture {
+                    data,
+                    scales,
+                    n,
+                    fs,
+                    speed: s.test.crossing.speed,
+                    axle_offset: m.axle_offset,
+                    by_position: study.output.x_axis == "position",
+                    title: &title,
+                    subtitle: &s.label(),
+                    element: s.test.beam.damaged_element_range(),
+                    marker: if is_diff && s.test.beam.damage.is_some() {
+                        Some((ind.location_m, ind.band_peak_position_m - m.axle_offset))
+                    } else {
+                        None
+                    },
+                },
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes a finished scenario into `dir`: Monte-Carlo histograms and
+/// `runs.csv`, then `result.json`, which marks it finished.
+pub fn write_scenario(
+    study: &Study,
+    s: &Scenario,
+    dir: &Path,
+    acc: &ScenarioAcc,
+    res: &ScenarioResult,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    if let Some(plan) = &study.montecarlo {
+        for (c, ch) in study.channels.iter().enumerate() {
+            let st = &res.montecarlo[c].1;
+            if study.output.pictures {
+                plot::histogram_png(
+                    &dir.join(format!("histogram-{}.png", ch.name())),
+                    &acc.h0[c],
+                    &acc.h1[c],
+                    st.threshold,
+                    &format!("{} {}: {} {}", study.name, s.id, plan.indicator, ch.name()),
+                    &format!(
+                        "{}; PD {:.3} at PFA {}, AUC {:.3}",
+                        s.label(),
+                        st.pd,
+                        plan.false_alarm,
+                        st.auc
+                    ),
+                )?;
+            }
+        }
+        output::write_runs_csv(
+            &dir.join("runs.csv"),
+            study,
+            &acc.seeds,
+            &acc.h0,
+            &acc.h1,
+            &acc.loc,
+        )?;
+    }
+    let json =
+        serde_json::to_string_pretty(res).map_err(|e| Error::Input(format!("internal: {e}")))?;
+    let path = dir.join("result.json");
+    crate::io::write_atomic(&path, |w| {
+        use std::io::Write;
+        w.write_all(json.as_bytes())
+    })?;
+    output::readable(&path)
+}
