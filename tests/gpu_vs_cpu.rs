@@ -461,3 +461,110 @@ fn gpu_matches_pywavelets_fixtures() {
     eprintln!("GPU vs PyWavelets fixtures: worst row-relative error {worst:.2e}");
     assert_no_fallback(&gpu, "gpu_matches_pywavelets_fixtures");
 }
+
+/// A study through the GPU backend against the same study on the CPU: two
+/// scenarios (smooth and class A, 4 Monte-Carlo runs each, two channels,
+/// `maps = false`). Magnitudes agree within 1e-5 absolute (normalised
+/// coefficients reach |W| > 1, so this is within 1e-5 of each map's max |W|),
+/// peak times within one sample, onsets within one sample; Monte-Carlo
+/// statistics follow; and with `maps = false` the device reads back no more
+/// than 5 % of the coefficient bytes it computed.
+#[test]
+fn study_through_the_gpu_backend_matches_the_cpu() {
+    use driveby::study::runner::{run, RunOptions};
+    use driveby::study::spec::Study;
+    use driveby::study::transform::BackendChoice;
+    let Some(probe) = gpu_or_skip("study_through_the_gpu_backend_matches_the_cpu") else {
+        return;
+    };
+    drop(probe);
+    let text = r#"
+name = "gpu-study"
+[base]
+bridge = "15"
+speed = 10.0
+severity = 0.4
+[sweep]
+road = ["A", "B"]
+[montecarlo]
+runs = 4
+seed = 3
+snr-db = 40.0
+[transform]
+frequencies = { min = 0.5, max = 10.0, count = 24 }
+[output]
+channels = ["axle1", "midspan"]
+maps = false
+pictures = false
+"#;
+    let study = Study::parse(text, "gpu-study").unwrap();
+    let dirs = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let opts = |dir: &std::path::Path, backend| RunOptions {
+        out_dir: dir.to_path_buf(),
+        backend,
+        jobs: Some(2),
+        progress: false,
+        stop_after: None,
+        vbi_only: false,
+    };
+    let cpu = run(&study, &opts(dirs.0.path(), BackendChoice::Cpu)).unwrap();
+    let gpu = run(&study, &opts(dirs.1.path(), BackendChoice::Gpu)).unwrap();
+    assert!(gpu.backend.starts_with("gpu"), "{}", gpu.backend);
+    assert!(
+        gpu.backend_fallback.is_none(),
+        "the study fell back to the CPU: {:?}",
+        gpu.backend_fallback
+    );
+    assert_eq!(cpu.bytes_read_back, 0);
+    let share = gpu.bytes_read_back as f64 / gpu.coefficient_bytes as f64;
+    eprintln!(
+        "study on {}: {} of {} coefficient bytes read back ({:.2} %)",
+        gpu.adapter,
+        gpu.bytes_read_back,
+        gpu.coefficient_bytes,
+        100.0 * share
+    );
+    assert!(
+        gpu.bytes_read_back > 0 && share <= 0.05,
+        "read back {share}"
+    );
+    let table = |d: &std::path::Path| -> Vec<std::collections::HashMap<String, String>> {
+        let text = std::fs::read_to_string(d.join("summary.csv")).unwrap();
+        let mut lines = text.lines();
+        let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        lines
+            .map(|l| {
+                head.iter()
+                    .cloned()
+                    .zip(l.split(',').map(String::from))
+                    .collect()
+            })
+            .collect()
+    };
+    let (a, b) = (table(dirs.0.path()), table(dirs.1.path()));
+    assert_eq!(a.len(), 4);
+    let num = |r: &std::collections::HashMap<String, String>, k: &str| -> f64 {
+        r[k].parse().unwrap_or_else(|_| panic!("{k} = {:?}", r[k]))
+    };
+    let (mut worst_mag, mut worst_t) = (0.0f64, 0.0f64);
+    for (x, y) in a.iter().zip(&b) {
+        for k in ["peak_abs_diff", "band_peak_abs_diff", "h0_mean", "h1_mean"] {
+            let d = (num(x, k) - num(y, k)).abs();
+            worst_mag = worst_mag.max(d);
+            assert!(d <= 1e-5, "{} {k}: cpu {} gpu {}", x["id"], x[k], y[k]);
+        }
+        for k in ["peak_time_s", "band_peak_time_s", "onset_time_s"] {
+            let d = (num(x, k) - num(y, k)).abs();
+            worst_t = worst_t.max(d);
+            assert!(
+                d <= 0.01 + 1e-9,
+                "{} {k}: cpu {} gpu {}",
+                x["id"],
+                x[k],
+                y[k]
+            );
+        }
+        assert_eq!(x["peak_freq_hz"], y["peak_freq_hz"], "{} peak row", x["id"]);
+    }
+    eprintln!("study GPU vs CPU: magnitudes within {worst_mag:.2e}, times within {worst_t:.2e} s");
+}

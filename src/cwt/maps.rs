@@ -284,6 +284,112 @@ pub fn scale_band(scales: &[f64], fs: f64, f_lo: f64, f_hi: f64) -> Result<Range
     }
 }
 
+/// What to keep of one difference map besides its reductions.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Keep {
+    /// The whole ΔW map.
+    pub diff: bool,
+    /// Both coefficient maps (reference and other).
+    pub coefficients: bool,
+}
+
+/// A batch of difference maps to form from signals, for
+/// [`crate::cwt::CwtBackend::diff_maps_f32`]: `references` and `others` are
+/// `[signal × n]`; other `m` is compared with reference `reference_of[m]`.
+#[derive(Debug, Clone)]
+pub struct DiffRequest<'a> {
+    /// Reference signals (`[R × n]`).
+    pub references: &'a [f32],
+    /// Other signals (`[M × n]`).
+    pub others: &'a [f32],
+    /// Per other signal: the index of its reference.
+    pub reference_of: &'a [usize],
+    /// Divide each signal by its standard deviation first.
+    pub normalize: bool,
+    /// Rows of the band (scale indices).
+    pub band: Range<usize>,
+    /// Per other signal: what to keep.
+    pub keep: &'a [Keep],
+}
+
+impl DiffRequest<'_> {
+    /// Checks the shapes against signal length `n`; returns (R, M).
+    pub fn check(&self, n: usize, n_scales: usize) -> Result<(usize, usize)> {
+        let bad = |what: &str, v: usize| {
+            Error::invalid(what, v, format!("must be whole signals of {n} samples"))
+        };
+        if n == 0 || !self.references.len().is_multiple_of(n) {
+            return Err(bad("references length", self.references.len()));
+        }
+        if !self.others.len().is_multiple_of(n) {
+            return Err(bad("others length", self.others.len()));
+        }
+        let (r, m) = (self.references.len() / n, self.others.len() / n);
+        if self.reference_of.len() != m || self.keep.len() != m {
+            return Err(Error::invalid(
+                "reference_of / keep length",
+                format!("{} / {}", self.reference_of.len(), self.keep.len()),
+                format!("must be one per other signal ({m})"),
+            ));
+        }
+        if let Some(&bad) = self.reference_of.iter().find(|&&i| i >= r) {
+            return Err(Error::invalid(
+                "reference index",
+                bad,
+                format!("must be < {r} references"),
+            ));
+        }
+        MapShape { n_scales, n }.check_band(&self.band)?;
+        Ok((r, m))
+    }
+}
+
+/// One difference map of a [`DiffRequest`]: its reductions, the ΔW row of
+/// its band peak (what the location estimate reads), and what was kept.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiffMap {
+    /// Peaks over the map and within the band.
+    pub reductions: MapReductions,
+    /// ΔW along the band peak's row (`n` values).
+    pub band_row: Vec<f32>,
+    /// The whole ΔW map, when kept.
+    pub diff: Option<Vec<f32>>,
+    /// The reference's and the other's coefficient maps, when kept.
+    pub coefficients: Option<(Vec<f32>, Vec<f32>)>,
+}
+
+/// The CPU reduction of transforms already computed: `w_refs` (`[R][scale][n]`)
+/// and `w_others` (`[M][scale][n]`) of `shape`, paired by `req.reference_of`.
+pub fn reduce_transforms(
+    w_refs: &[f32],
+    w_others: &[f32],
+    shape: MapShape,
+    req: &DiffRequest,
+) -> Result<Vec<DiffMap>> {
+    let len = shape.len();
+    let n = shape.n;
+    let mut out = Vec::with_capacity(req.reference_of.len());
+    for (m, (&r, keep)) in req.reference_of.iter().zip(req.keep).enumerate() {
+        let wr = &w_refs[r * len..(r + 1) * len];
+        let wo = &w_others[m * len..(m + 1) * len];
+        let mut diff = keep.diff.then(|| vec![0.0f32; len]);
+        let reductions = diff_reduce(wr, wo, shape, req.band.clone(), diff.as_deref_mut())?[0];
+        let row = reductions.band_peak.scale_index;
+        let band_row = wo[row * n..(row + 1) * n]
+            .iter()
+            .zip(&wr[row * n..(row + 1) * n])
+            .map(|(&a, &b)| a - b)
+            .collect();
+        out.push(DiffMap {
+            reductions,
+            band_row,
+            diff,
+            coefficients: keep.coefficients.then(|| (wr.to_vec(), wo.to_vec())),
+        });
+    }
+    Ok(out)
+}
+
 fn check_map_len(len: usize, shape: MapShape) -> Result<()> {
     if len != shape.len() || len == 0 {
         return Err(Error::invalid(

@@ -70,6 +70,40 @@ pub trait CwtBackend: Send {
         normalize: bool,
         out: &mut [f64],
     ) -> Result<()>;
+
+    /// Difference maps ΔW = W(other) − W(reference) of a batch of signal
+    /// pairs and what a study keeps of them ([`maps::DiffMap`]: peaks, the
+    /// band peak's row, and the maps it asks for). The default transforms on
+    /// this backend and reduces on the CPU ([`maps::reduce_transforms`]); the
+    /// GPU backend reduces on the device and reads back only what is kept.
+    fn diff_maps_f32(
+        &mut self,
+        plan: &CwtPlan,
+        req: &maps::DiffRequest,
+    ) -> Result<Vec<maps::DiffMap>> {
+        let (n, ns) = (plan.len(), plan.num_scales());
+        let (r, m) = req.check(n, ns)?;
+        let mut wr = vec![0.0f32; r * ns * n];
+        self.transform_f32(plan, req.references, req.normalize, &mut wr)?;
+        let mut wo = vec![0.0f32; m * ns * n];
+        self.transform_f32(plan, req.others, req.normalize, &mut wo)?;
+        maps::reduce_transforms(&wr, &wo, maps::MapShape { n_scales: ns, n }, req)
+    }
+
+    /// Bytes read back from a device since the backend was made (0 on the CPU).
+    fn bytes_read_back(&self) -> u64 {
+        0
+    }
+
+    /// The device it runs on: the GPU adapter, or `cpu`.
+    fn adapter(&self) -> String {
+        "cpu".into()
+    }
+
+    /// Why the backend left its device for the CPU, if it did (device loss).
+    fn fell_back(&self) -> Option<String> {
+        None
+    }
 }
 
 /// Which backend to run: parsed from `--backend cpu|gpu|auto`.
@@ -77,9 +111,9 @@ pub trait CwtBackend: Send {
 pub enum BackendKind {
     /// The rayon CPU backend.
     Cpu,
-    /// The wgpu GPU backend.
+    /// The wgpu GPU backend, on whatever adapter wgpu offers (hardware or software).
     Gpu,
-    /// A GPU adapter when one exists (hardware or software), else the CPU.
+    /// A *hardware* GPU adapter when one exists, else the CPU (see [`select_backend`]).
     #[default]
     Auto,
 }
@@ -106,22 +140,29 @@ impl FromStr for BackendKind {
     }
 }
 
-/// The one place that turns a [`BackendKind`] into a backend.
+/// The one place that turns a [`BackendKind`] into a backend, for every
+/// command and for studies.
 ///
-/// `Gpu` needs an adapter (an error names the problem otherwise); `Auto` takes
-/// a GPU adapter when one exists — hardware or software, the backend's name
-/// says which — and the CPU otherwise.
+/// `Gpu` needs an adapter (an error names the problem otherwise) and takes
+/// any, software ones included. `Auto` takes a GPU only when wgpu's preferred
+/// adapter is *hardware*; with a software adapter (llvmpipe, lavapipe,
+/// WARP) or none it takes the CPU: a software adapter runs the shaders on
+/// the same cores as the CPU backend and is 100–1000× slower than it.
+/// Probing the adapter opens no device.
 pub fn select_backend(kind: BackendKind) -> Result<Box<dyn CwtBackend>> {
     match kind {
         BackendKind::Cpu => Ok(Box::new(CpuBackend::new())),
         BackendKind::Gpu => Ok(Box::new(gpu::GpuBackend::new()?)),
-        BackendKind::Auto => match gpu::GpuBackend::try_new() {
-            Ok(Some(g)) => Ok(Box::new(g)),
-            Ok(None) => Ok(Box::new(CpuBackend::new())),
-            Err(e) => {
-                eprintln!("driveby: warning: GPU adapter unusable ({e}); using the CPU");
-                Ok(Box::new(CpuBackend::new()))
-            }
+        BackendKind::Auto => match gpu::preferred_adapter() {
+            Some(a) if !a.software => match gpu::GpuBackend::try_new() {
+                Ok(Some(g)) => Ok(Box::new(g)),
+                Ok(None) => Ok(Box::new(CpuBackend::new())),
+                Err(e) => {
+                    eprintln!("driveby: warning: GPU adapter unusable ({e}); using the CPU");
+                    Ok(Box::new(CpuBackend::new()))
+                }
+            },
+            _ => Ok(Box::new(CpuBackend::new())),
         },
     }
 }

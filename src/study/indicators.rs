@@ -27,6 +27,7 @@ use std::ops::Range;
 use serde::{Deserialize, Serialize};
 
 use crate::cwt::kernel::scale_to_frequency;
+use crate::cwt::maps::{self, MapPeak, MapReductions};
 use crate::error::{Error, Result};
 
 /// Indicators of one ΔW map. Times in s from bridge entry, positions in m
@@ -108,40 +109,41 @@ pub fn band_rows(scales: &[f64], fs: f64, lo: f64, hi: f64, key: &str) -> Result
     }
 }
 
-/// Computes the [`Indicators`] of one map `[scales × n]`.
+/// Computes the [`Indicators`] of one map `[scales × n]`: its peaks by the
+/// rules of [`crate::cwt::maps`] (the one peak search), then
+/// [`from_reductions`].
 pub fn compute(map: &[f32], g: &MapGeometry) -> Indicators {
-    let n = g.n;
-    let ns = g.scales.len();
-    debug_assert_eq!(map.len(), n * ns);
-    let mut peak = (0.0f32, 0usize, 0usize);
-    let mut bpeak = (0.0f32, g.band.start, 0usize);
-    for s in 0..ns {
-        let row = &map[s * n..(s + 1) * n];
-        let in_band = g.band.contains(&s);
-        for (t, &v) in row.iter().enumerate() {
-            let a = v.abs();
-            if a > peak.0 {
-                peak = (a, s, t);
-            }
-            if in_band && a > bpeak.0 {
-                bpeak = (a, s, t);
-            }
-        }
-    }
-    let row = &map[bpeak.1 * n..(bpeak.1 + 1) * n];
-    let env = upper_envelope(row);
-    let onset = half_max_onset(&env, bpeak.2);
+    let (n, ns) = (g.n, g.scales.len());
+    let peak = maps::peak_abs(map, ns, n, 0..ns).unwrap_or(MapPeak::ZERO);
+    let band_peak = maps::peak_abs(map, ns, n, g.band.clone()).unwrap_or(MapPeak {
+        scale_index: g.band.start,
+        ..MapPeak::ZERO
+    });
+    let row = band_peak.scale_index;
+    from_reductions(
+        &MapReductions { peak, band_peak },
+        &map[row * n..(row + 1) * n],
+        g,
+    )
+}
+
+/// The [`Indicators`] of a map from its peaks and the row of its band peak
+/// (`n` values of ΔW): times and positions from the samples, the location
+/// from the half-maximum onset of that row's envelope.
+pub fn from_reductions(r: &MapReductions, band_row: &[f32], g: &MapGeometry) -> Indicators {
+    let env = upper_envelope(band_row);
+    let onset = half_max_onset(&env, r.band_peak.sample);
     let t_onset = onset / g.fs;
     let time = |k: usize| k as f64 / g.fs;
     Indicators {
-        peak_abs_diff: peak.0 as f64,
-        peak_time_s: time(peak.2),
-        peak_freq_hz: scale_to_frequency(g.scales[peak.1], g.fs),
-        peak_position_m: g.speed * time(peak.2),
-        band_peak_abs_diff: bpeak.0 as f64,
-        band_peak_time_s: time(bpeak.2),
-        band_peak_freq_hz: scale_to_frequency(g.scales[bpeak.1], g.fs),
-        band_peak_position_m: g.speed * time(bpeak.2),
+        peak_abs_diff: r.peak.value as f64,
+        peak_time_s: time(r.peak.sample),
+        peak_freq_hz: scale_to_frequency(g.scales[r.peak.scale_index], g.fs),
+        peak_position_m: g.speed * time(r.peak.sample),
+        band_peak_abs_diff: r.band_peak.value as f64,
+        band_peak_time_s: time(r.band_peak.sample),
+        band_peak_freq_hz: scale_to_frequency(g.scales[r.band_peak.scale_index], g.fs),
+        band_peak_position_m: g.speed * time(r.band_peak.sample),
         onset_time_s: t_onset,
         location_m: g.speed * t_onset - g.axle_offset,
     }

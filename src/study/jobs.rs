@@ -3,10 +3,28 @@
 //! run r of a Monte-Carlo scenario has reference road seed
 //! `derive_seed(master, r, 0)`, test road seed the same (paired) or
 //! `derive_seed(master, r, 1)` (independent), and the noise of crossing k
-//! (0 reference, 1 damaged, 2 healthy test) `derive_seed(master, r, 10 + k)`.
-//! Seeds depend on the run only, never on how the work is split.
+//! (0 reference, 1 damaged, 2 healthy test) `derive_seed(master, r, 10 + k)`,
+//! and its channel c [`channel_noise_seed`]. Seeds depend on the run only,
+//! never on how the work is split.
 
-use super::spec::{derive_seed, CrossingSetup, Pairing, Study};
+use super::spec::{CrossingSetup, Pairing, Study};
+
+/// Derives a 64-bit seed from a master seed and indices (SplitMix64 mixing).
+pub fn derive_seed(master: u64, a: u64, b: u64) -> u64 {
+    fn mix(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    // Road seeds stay below 2^53 so that they print exactly in JSON/CSV readers.
+    mix(mix(mix(master) ^ a) ^ b.wrapping_mul(0x9E37_79B9)) >> 11
+}
+
+/// Seed of the noise on channel `channel` of a crossing whose noise seed is `noise_seed`.
+pub fn channel_noise_seed(noise_seed: u64, channel: usize) -> u64 {
+    derive_seed(noise_seed, channel as u64, 7)
+}
 
 /// One unit of work: run `run` of scenario `scenario` (index into the study).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -94,5 +112,17 @@ pub fn crossing_jobs(study: &Study, job: Job) -> Vec<CrossingJob> {
                 },
             ]
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_are_distinct_and_stable() {
+        assert_ne!(derive_seed(1, 0, 0), derive_seed(1, 1, 0));
+        assert_ne!(derive_seed(1, 0, 0), derive_seed(1, 0, 1));
+        assert_eq!(derive_seed(7, 3, 2), derive_seed(7, 3, 2));
     }
 }

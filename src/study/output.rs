@@ -351,7 +351,7 @@ pub fn write_manifest(
             "master_seed": m.seed,
             "runs": m.runs,
             "pairing": m.pairing,
-            "rule": "run r: reference road seed = derive_seed(master, r, 0); test road seed = the same (paired) or derive_seed(master, r, 1) (independent); noise of crossing k (0 reference, 1 damaged, 2 healthy test) = derive_seed(master, r, 10 + k), per channel c derive_seed(that, c, 7); derive_seed is SplitMix64 mixing (src/study/spec.rs); every run's seeds are listed in scenarios/<id>/runs.csv",
+            "rule": "run r: reference road seed = derive_seed(master, r, 0); test road seed = the same (paired) or derive_seed(master, r, 1) (independent); noise of crossing k (0 reference, 1 damaged, 2 healthy test) = derive_seed(master, r, 10 + k), per channel c derive_seed(that, c, 7); derive_seed is SplitMix64 mixing (src/study/jobs.rs); every run's seeds are listed in scenarios/<id>/runs.csv",
         })
     });
     let rate = if report.wall_s > 0.0 {
@@ -377,6 +377,11 @@ pub fn write_manifest(
             "maps_indicators_writing": report.reduce_write_s,
         },
         "crossings_per_s": rate,
+        "device": {
+            "coefficient_bytes": report.coefficient_bytes,
+            "bytes_read_back": report.bytes_read_back,
+            "fallback": report.backend_fallback,
+        },
         "montecarlo": seeds,
         "reference_distribution": reference_text(study),
         "scenarios": scenarios,

@@ -12,6 +12,7 @@ use super::simulate::Simulated;
 use super::spec::{Channel, Scenario, Study};
 use super::stats::{self, McStats};
 use super::transform::Transformer;
+use crate::cwt::maps::{DiffMap, DiffRequest, Keep};
 use crate::error::Result;
 
 /// Band (Hz) of a scenario: the study's, or around the vehicle frequencies.
@@ -29,52 +30,170 @@ pub fn band_for(study: &Study, vehicle_hz: &[f64]) -> [f64; 2] {
     }
 }
 
-/// Coefficients of a chunk's crossings: per crossing, `[channel][scale][sample]`.
-pub struct Transformed {
-    coeffs: Vec<Vec<f32>>,
-    scales: Vec<Vec<f64>>,
+/// What to keep of the maps of run 0.
+fn keep_of(study: &Study, run: usize) -> Keep {
+    Keep {
+        diff: run == 0 && study.output.maps,
+        coefficients: run == 0 && study.output.coefficient_maps,
+    }
 }
 
-/// Transforms every crossing's signals, batched by (length, fs).
-pub fn transform_chunk(
+/// The difference maps of one channel of one job: (damaged test) −
+/// reference, and for Monte-Carlo runs (healthy test) − reference.
+pub struct ChannelMaps {
+    /// The channel.
+    pub channel: Channel,
+    /// Distance of the channel's axle behind the front axle (m).
+    pub axle_offset: f64,
+    /// Indicators of the test map.
+    pub indicators: Indicators,
+    /// The test map and what is kept of it.
+    pub test: DiffMap,
+    /// Indicators of the healthy test map (Monte-Carlo).
+    pub healthy: Option<Indicators>,
+}
+
+/// One job's reduction, per study channel; `scales` and `n` give the maps' shape.
+pub struct JobMaps {
+    /// Scales (samples) of the maps.
+    pub scales: Vec<f64>,
+    /// Samples per row.
+    pub n: usize,
+    /// Per channel.
+    pub channels: Vec<ChannelMaps>,
+}
+
+/// One batch for the backend: the pairs of a chunk that share (length, fs, band).
+struct Group {
+    n: usize,
+    fs: f64,
+    band: Range<usize>,
+    references: Vec<f32>,
+    others: Vec<f32>,
+    reference_of: Vec<usize>,
+    keep: Vec<Keep>,
+    /// Per other signal: (job in chunk, channel, 0 test / 1 healthy).
+    slots: Vec<(usize, usize, usize)>,
+}
+
+/// Transforms and reduces a chunk of jobs through the backend: every
+/// (test − reference) map, and (healthy − reference) for Monte-Carlo runs,
+/// batched by (length, fs, band). `jobs[ji]`'s crossings start at
+/// `ji · crossings_per_job` in `cjobs`/`sims`.
+pub fn reduce_chunk(
     transformer: &mut Transformer,
     study: &Study,
-    jobs: &[CrossingJob],
+    jobs: &[Job],
+    cjobs: &[CrossingJob],
     sims: &[Simulated],
-) -> Result<Transformed> {
-    let nch = study.channels.len();
-    let mut groups: Vec<((usize, u64), Vec<usize>)> = Vec::new();
-    for (i, (j, s)) in jobs.iter().zip(sims).enumerate() {
-        let key = (s.signals[0].len(), j.setup.crossing.fs.to_bits());
-        match groups.iter_mut().find(|g| g.0 == key) {
-            Some(g) => g.1.push(i),
-            None => groups.push((key, vec![i])),
-        }
-    }
-    let mut coeffs: Vec<Vec<f32>> = vec![Vec::new(); sims.len()];
-    let mut scales_of: Vec<Vec<f64>> = vec![Vec::new(); sims.len()];
-    for ((n, fsb), members) in &groups {
-        let fs = f64::from_bits(*fsb);
+) -> Result<Vec<JobMaps>> {
+    let per_job = cjobs.len() / jobs.len().max(1);
+    let mc = study.montecarlo.is_some();
+    let mut groups: Vec<Group> = Vec::new();
+    // Per job: its maps' scales, length and band rows.
+    let mut shells: Vec<(Vec<f64>, usize, Range<usize>)> = Vec::with_capacity(jobs.len());
+    for (ji, job) in jobs.iter().enumerate() {
+        let s = &study.scenarios[job.scenario];
+        let base = ji * per_job;
+        let fs = cjobs[base].setup.crossing.fs;
+        let n = sims[base].signals[0].len();
         let scales = study.scales(fs);
-        let ns = scales.len();
-        let mut input = Vec::with_capacity(members.len() * nch * n);
-        for &i in members {
-            for ch in &sims[i].signals {
-                input.extend_from_slice(ch);
+        let vehicle = s.test.vehicle.build("")?;
+        let band_hz = band_for(study, &vehicle.frequencies_hz());
+        let band = band_rows(&scales, fs, band_hz[0], band_hz[1], "transform.band-hz")?;
+        let g = match groups
+            .iter()
+            .position(|g| g.n == n && g.fs.to_bits() == fs.to_bits() && g.band == band)
+        {
+            Some(g) => g,
+            None => {
+                groups.push(Group {
+                    n,
+                    fs,
+                    band: band.clone(),
+                    references: Vec::new(),
+                    others: Vec::new(),
+                    reference_of: Vec::new(),
+                    keep: Vec::new(),
+                    slots: Vec::new(),
+                });
+                groups.len() - 1
+            }
+        };
+        let g = &mut groups[g];
+        for c in 0..study.channels.len() {
+            let r = g.references.len() / n;
+            g.references.extend_from_slice(&sims[base].signals[c]);
+            g.others.extend_from_slice(&sims[base + 1].signals[c]);
+            g.reference_of.push(r);
+            g.keep.push(keep_of(study, job.run));
+            g.slots.push((ji, c, 0));
+            if mc {
+                g.others.extend_from_slice(&sims[base + 2].signals[c]);
+                g.reference_of.push(r);
+                g.keep.push(Keep::default());
+                g.slots.push((ji, c, 1));
             }
         }
-        let mut outb = vec![0.0f32; members.len() * nch * ns * n];
-        transformer.transform(*n, &scales, &input, study.normalize, &mut outb)?;
-        let per = nch * ns * n;
-        for (m, &i) in members.iter().enumerate() {
-            coeffs[i] = outb[m * per..(m + 1) * per].to_vec();
-            scales_of[i] = scales.clone();
+        shells.push((scales, n, band));
+    }
+    let nch = study.channels.len();
+    let mut found: Vec<Vec<[Option<DiffMap>; 2]>> = (0..jobs.len())
+        .map(|_| (0..nch).map(|_| [None, None]).collect())
+        .collect();
+    for g in &groups {
+        let scales = study.scales(g.fs);
+        let req = DiffRequest {
+            references: &g.references,
+            others: &g.others,
+            reference_of: &g.reference_of,
+            normalize: study.normalize,
+            band: g.band.clone(),
+            keep: &g.keep,
+        };
+        let maps = transformer.diff_maps(g.n, &scales, &req)?;
+        for (&(ji, c, k), m) in g.slots.iter().zip(maps) {
+            found[ji][c][k] = Some(m);
         }
     }
-    Ok(Transformed {
-        coeffs,
-        scales: scales_of,
-    })
+    let mut out = Vec::with_capacity(jobs.len());
+    for ((job, (scales, n, band)), per_channel) in jobs.iter().zip(shells).zip(found) {
+        let s = &study.scenarios[job.scenario];
+        let fs = s.test.crossing.fs;
+        let vehicle = s.test.vehicle.build("")?;
+        let mut channels = Vec::with_capacity(nch);
+        for (ch, [test, healthy]) in study.channels.iter().zip(per_channel) {
+            let offset = match ch {
+                Channel::Axle2 => vehicle.wheelbase(),
+                _ => 0.0,
+            };
+            let geo = MapGeometry {
+                scales: &scales,
+                n,
+                fs,
+                speed: s.test.crossing.speed,
+                axle_offset: offset,
+                band: band.clone(),
+            };
+            let test = test.expect("every test map is reduced");
+            let indicators = indicators::from_reductions(&test.reductions, &test.band_row, &geo);
+            let healthy =
+                healthy.map(|h| indicators::from_reductions(&h.reductions, &h.band_row, &geo));
+            channels.push(ChannelMaps {
+                channel: *ch,
+                axle_offset: offset,
+                indicators,
+                test,
+                healthy,
+            });
+        }
+        out.push(JobMaps {
+            scales,
+            n,
+            channels,
+        });
+    }
+    Ok(out)
 }
 
 /// What a scenario has gathered so far.
@@ -105,32 +224,6 @@ pub struct ScenarioAcc {
     pub band_hz: [f64; 2],
 }
 
-/// One channel's difference map of a run whose maps are kept (run 0).
-pub struct ChannelMaps<'a> {
-    /// The channel.
-    pub channel: Channel,
-    /// ΔW = W_test − W_reference, `[scale][sample]`.
-    pub dw: Vec<f32>,
-    /// W of the reference crossing.
-    pub w_reference: &'a [f32],
-    /// W of the tested crossing.
-    pub w_test: &'a [f32],
-    /// Its indicators.
-    pub indicators: Indicators,
-    /// Distance of the channel's axle behind the front axle (m).
-    pub axle_offset: f64,
-}
-
-/// The reduction of one job: the maps to keep (run 0 only) and their scales.
-pub struct JobMaps<'a> {
-    /// Scales (samples) of the maps.
-    pub scales: &'a [f64],
-    /// Samples per row.
-    pub n: usize,
-    /// Per channel, for run 0; empty otherwise.
-    pub channels: Vec<ChannelMaps<'a>>,
-}
-
 /// The indicator a Monte-Carlo block tests.
 fn tested(study: &Study, i: &Indicators) -> f64 {
     match study.montecarlo.as_ref().map(|m| m.indicator.as_str()) {
@@ -139,29 +232,21 @@ fn tested(study: &Study, i: &Indicators) -> f64 {
     }
 }
 
-/// Reduces one job: its crossings start at `base` in the chunk's order.
-/// Creates the scenario's accumulator on its first run.
-pub fn reduce_job<'a>(
+/// Adds one job's reduction to its scenario's accumulator (created on the
+/// scenario's first run); its crossings start at `base`.
+pub fn accumulate(
     study: &Study,
     job: Job,
     base: usize,
     jobs: &[CrossingJob],
     sims: &[Simulated],
-    t: &'a Transformed,
+    maps: &JobMaps,
     acc: &mut Option<ScenarioAcc>,
-) -> Result<JobMaps<'a>> {
+) -> Result<()> {
     let s = &study.scenarios[job.scenario];
     let nch = study.channels.len();
-    let w_ref = &t.coeffs[base];
-    let w_test = &t.coeffs[base + 1];
-    let scales = &t.scales[base];
-    let n = sims[base].signals[0].len();
-    let ns = scales.len();
-    let fs = s.test.crossing.fs;
-    let vehicle = s.test.vehicle.build("")?;
-    let vhz = vehicle.frequencies_hz();
-    let band_hz = band_for(study, &vhz);
-    let band: Range<usize> = band_rows(scales, fs, band_hz[0], band_hz[1], "transform.band-hz")?;
+    let vehicle_hz = s.test.vehicle.build("")?.frequencies_hz();
+    let band_hz = band_for(study, &vehicle_hz);
     let acc = acc.get_or_insert_with(|| ScenarioAcc {
         h0: vec![Vec::new(); nch],
         h1: vec![Vec::new(); nch],
@@ -170,10 +255,10 @@ pub fn reduce_job<'a>(
         first: vec![None; nch],
         test_lift: LiftInfo::default(),
         reference_lift: LiftInfo::default(),
-        samples: n,
+        samples: maps.n,
         dt: sims[base + 1].dt,
         done_jobs: 0,
-        vehicle_hz: vhz.clone(),
+        vehicle_hz,
         band_hz,
     });
     let first = acc.done_jobs == 0;
@@ -183,50 +268,18 @@ pub fn reduce_job<'a>(
         jobs[base].road_seed.unwrap_or(0),
         jobs[base + 1].road_seed.unwrap_or(0),
     ));
-    let len = ns * n;
-    let mut kept = Vec::new();
-    for (c, ch) in study.channels.iter().enumerate() {
-        let offset = match ch {
-            Channel::Axle2 => vehicle.wheelbase(),
-            _ => 0.0,
-        };
-        let geo = MapGeometry {
-            scales,
-            n,
-            fs,
-            speed: s.test.crossing.speed,
-            axle_offset: offset,
-            band: band.clone(),
-        };
-        let wr = &w_ref[c * len..(c + 1) * len];
-        let wt = &w_test[c * len..(c + 1) * len];
-        let dw: Vec<f32> = wt.iter().zip(wr).map(|(&a, &b)| a - b).collect();
-        let ind = indicators::compute(&dw, &geo);
-        acc.h1[c].push(tested(study, &ind));
-        acc.loc[c].push(ind.location_m);
-        if study.montecarlo.is_some() {
-            let wh = &t.coeffs[base + 2][c * len..(c + 1) * len];
-            let d0: Vec<f32> = wh.iter().zip(wr).map(|(&a, &b)| a - b).collect();
-            acc.h0[c].push(tested(study, &indicators::compute(&d0, &geo)));
+    for (c, m) in maps.channels.iter().enumerate() {
+        acc.h1[c].push(tested(study, &m.indicators));
+        acc.loc[c].push(m.indicators.location_m);
+        if let Some(h) = &m.healthy {
+            acc.h0[c].push(tested(study, h));
         }
         if job.run == 0 {
-            acc.first[c] = Some(ind);
-            kept.push(ChannelMaps {
-                channel: *ch,
-                dw,
-                w_reference: wr,
-                w_test: wt,
-                indicators: ind,
-                axle_offset: offset,
-            });
+            acc.first[c] = Some(m.indicators);
         }
     }
     acc.done_jobs += 1;
-    Ok(JobMaps {
-        scales,
-        n,
-        channels: kept,
-    })
+    Ok(())
 }
 
 /// A scenario's result from its accumulator: run 0's indicators and, for

@@ -20,9 +20,16 @@ pub struct RunReport {
     pub wall_s: f64,
     /// Wall time spent simulating crossings (s).
     pub vbi_s: f64,
-    /// Wall time spent in the transform (s).
+    /// Wall time spent in the transform and the map reduction through the backend (s).
     pub transform_s: f64,
-    /// Wall time spent in ΔW, indicators and writing (s).
+    /// Bytes of the coefficient maps the transform produced (f32), on the
+    /// host or on the device.
+    pub coefficient_bytes: u64,
+    /// Bytes read back from the device (0 on the CPU).
+    pub bytes_read_back: u64,
+    /// Why the backend fell back from its device to the CPU mid-run, if it did.
+    pub backend_fallback: Option<String>,
+    /// Wall time spent accumulating indicators and writing (s).
     pub reduce_write_s: f64,
     /// Backend name.
     pub backend: String,

@@ -181,6 +181,7 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
     let mut accs: HashMap<usize, ScenarioAcc> = HashMap::new();
     let mut computed = Vec::new();
     let (mut vbi_s, mut transform_s, mut reduce_s) = (0.0, 0.0, 0.0);
+    let mut coefficient_bytes = 0u64;
     let mut crossings_done = 0usize;
     let chunk_jobs = (8 * threads).max(8);
     let mut interrupted = false;
@@ -202,25 +203,21 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
         }
 
         let t1 = Instant::now();
-        let transformed = reduce::transform_chunk(&mut transformer, study, &cjobs, &sims)?;
+        let reduced = reduce::reduce_chunk(&mut transformer, study, chunk, &cjobs, &sims)?;
         transform_s += t1.elapsed().as_secs_f64();
+        coefficient_bytes += reduced
+            .iter()
+            .map(|m| (per_job * study.channels.len() * m.scales.len() * m.n * 4) as u64)
+            .sum::<u64>();
 
         let t2 = Instant::now();
-        for (ji, &job) in chunk.iter().enumerate() {
+        for (ji, (&job, maps)) in chunk.iter().zip(&reduced).enumerate() {
             let s = &study.scenarios[job.scenario];
             let dir = sdir.join(&s.id);
             let mut acc = accs.remove(&job.scenario);
-            let maps = reduce::reduce_job(
-                study,
-                job,
-                ji * per_job,
-                &cjobs,
-                &sims,
-                &transformed,
-                &mut acc,
-            )?;
-            sink::write_maps(study, s, &dir, &maps)?;
-            let acc = acc.expect("created by reduce_job");
+            reduce::accumulate(study, job, ji * per_job, &cjobs, &sims, maps, &mut acc)?;
+            sink::write_maps(study, s, &dir, maps)?;
+            let acc = acc.expect("created by accumulate");
             if acc.done_jobs < runs {
                 accs.insert(job.scenario, acc);
                 continue;
@@ -255,6 +252,9 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
             wall_s: t_start.elapsed().as_secs_f64(),
             vbi_s,
             transform_s: 0.0,
+            coefficient_bytes: 0,
+            bytes_read_back: 0,
+            backend_fallback: None,
             reduce_write_s: 0.0,
             backend: "none (vbi-only)".into(),
             adapter: String::new(),
@@ -270,6 +270,9 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
         wall_s: t_start.elapsed().as_secs_f64(),
         vbi_s,
         transform_s,
+        coefficient_bytes,
+        bytes_read_back: transformer.bytes_read_back(),
+        backend_fallback: transformer.fell_back(),
         reduce_write_s: reduce_s,
         backend: transformer.name(),
         adapter: transformer.adapter().to_string(),

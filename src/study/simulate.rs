@@ -10,9 +10,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use super::jobs::channel_noise_seed;
 use super::jobs::CrossingJob;
 use super::results::LiftInfo;
-use super::spec::{derive_seed, Channel};
+use super::spec::Channel;
 use crate::error::{Error, Result};
 use crate::physics::beam::BeamSpec;
 use crate::physics::bridge::BridgeModel;
@@ -127,7 +128,7 @@ pub fn simulate_one(
         };
         let mut x: Vec<f64> = src.to_vec();
         if let (Some(snr), Some(seed)) = (snr_db, j.noise_seed) {
-            add_noise(&mut x, snr, derive_seed(seed, k as u64, 7));
+            add_noise(&mut x, snr, channel_noise_seed(seed, k));
         }
         signals.push(x.iter().map(|&v| v as f32).collect());
     }

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use super::output;
 use super::plot;
-use super::reduce::{JobMaps, ScenarioAcc};
+use super::reduce::{ChannelMaps, JobMaps, ScenarioAcc};
 use super::results::ScenarioResult;
 use super::spec::{Scenario, Study};
 use crate::error::{Error, Result};
@@ -37,20 +37,21 @@ pub fn finished(
 /// `coefficient-maps` `w-reference-…`/`w-test-…`), as `.npy` and, with
 /// `pictures`, `.png`, into `dir`.
 pub fn write_maps(study: &Study, s: &Scenario, dir: &Path, maps: &JobMaps) -> Result<()> {
-    if maps.channels.is_empty() {
+    let kept = |m: &&ChannelMaps| m.test.diff.is_some() || m.test.coefficients.is_some();
+    if !maps.channels.iter().any(|m| kept(&m)) {
         return Ok(());
     }
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let (scales, n, ns) = (maps.scales, maps.n, maps.scales.len());
+    let (scales, n, ns) = (&maps.scales[..], maps.n, maps.scales.len());
     let fs = s.test.crossing.fs;
-    for m in &maps.channels {
+    for m in maps.channels.iter().filter(kept) {
         let mut files: Vec<(&str, &[f32], bool)> = Vec::new();
-        if study.output.maps {
-            files.push(("dw", &m.dw, true));
+        if let Some(d) = &m.test.diff {
+            files.push(("dw", d, true));
         }
-        if study.output.coefficient_maps {
-            files.push(("w-reference", m.w_reference, false));
-            files.push(("w-test", m.w_test, false));
+        if let Some((wr, wt)) = &m.test.coefficients {
+            files.push(("w-reference", wr, false));
+            files.push(("w-test", wt, false));
         }
         for (kind, data, is_diff) in files {
             let stem = format!("{}-{}", kind, m.channel.name());

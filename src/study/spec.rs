@@ -825,18 +825,6 @@ fn print_value(v: &toml::Value) -> String {
     }
 }
 
-/// Derives a 64-bit seed from a master seed and indices (SplitMix64 mixing).
-pub fn derive_seed(master: u64, a: u64, b: u64) -> u64 {
-    fn mix(mut z: u64) -> u64 {
-        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    // Road seeds stay below 2^53 so that they print exactly in JSON/CSV readers.
-    mix(mix(mix(master) ^ a) ^ b.wrapping_mul(0x9E37_79B9)) >> 11
-}
-
 impl Study {
     /// Reads and validates a study file.
     pub fn load(path: &Path) -> Result<Study> {
@@ -1364,12 +1352,5 @@ mod tests {
         assert_eq!(s.scenarios.len(), 6);
         assert_eq!(s.scenarios[1].swept[1].1, "0.2");
         assert_eq!(s.scenarios[3].test.beam.span, 25.0);
-    }
-
-    #[test]
-    fn seeds_are_distinct_and_stable() {
-        assert_ne!(derive_seed(1, 0, 0), derive_seed(1, 1, 0));
-        assert_ne!(derive_seed(1, 0, 0), derive_seed(1, 0, 1));
-        assert_eq!(derive_seed(7, 3, 2), derive_seed(7, 3, 2));
     }
 }

@@ -3,13 +3,12 @@
 //! `--backend` ([`crate::cwt::CwtBackend`]), with plans cached per
 //! (length, scales) by a [`CwtPlanner`].
 //!
-//! `auto` in a study means: a *hardware* GPU adapter when one exists, else
-//! the CPU backend. (A software adapter such as llvmpipe is slower than the
-//! CPU backend on the same cores, so a study does not pick it by itself;
-//! `--backend gpu` still uses whatever adapter wgpu offers.)
+//! `auto` follows the one rule of [`crate::cwt::select_backend`]: a hardware
+//! GPU adapter when one exists, else the CPU backend; `--backend gpu` uses
+//! whatever adapter wgpu offers.
 
-use crate::cwt::gpu::GpuBackend;
-use crate::cwt::{select_backend, CpuBackend, CwtBackend, CwtPlanner};
+use crate::cwt::maps::{DiffMap, DiffRequest};
+use crate::cwt::{select_backend, CwtBackend, CwtPlanner};
 use crate::error::Result;
 
 /// Which backend the user asked for (`--backend auto|cpu|gpu`).
@@ -23,27 +22,10 @@ pub struct Transformer {
 }
 
 impl Transformer {
-    /// Selects a backend (see the module docs for `auto`).
+    /// Selects a backend by the one rule of [`select_backend`].
     pub fn new(choice: BackendChoice) -> Result<Self> {
-        let (backend, adapter): (Box<dyn CwtBackend>, String) = match choice {
-            BackendChoice::Cpu => (Box::new(CpuBackend::new()), "cpu".into()),
-            BackendChoice::Gpu => {
-                let g = GpuBackend::new()?;
-                let a = g.adapter().to_string();
-                (Box::new(g), a)
-            }
-            // Only a hardware adapter is opened: probing for it opens no device.
-            BackendChoice::Auto => match crate::cwt::gpu::preferred_adapter() {
-                Some(a) if !a.software => match GpuBackend::try_new() {
-                    Ok(Some(g)) => {
-                        let a = g.adapter().to_string();
-                        (Box::new(g), a)
-                    }
-                    _ => (select_backend(BackendChoice::Cpu)?, "cpu".into()),
-                },
-                _ => (select_backend(BackendChoice::Cpu)?, "cpu".into()),
-            },
-        };
+        let backend = select_backend(choice)?;
+        let adapter = backend.adapter();
         Ok(Transformer {
             backend,
             planner: CwtPlanner::new(),
@@ -74,5 +56,27 @@ impl Transformer {
     ) -> Result<()> {
         let plan = self.planner.plan(n, scales)?;
         self.backend.transform_f32(&plan, signals, normalize, out)
+    }
+
+    /// Difference maps of signal pairs of `n` samples at `scales` and what is
+    /// kept of them, through the backend ([`CwtBackend::diff_maps_f32`]).
+    pub fn diff_maps(
+        &mut self,
+        n: usize,
+        scales: &[f64],
+        req: &DiffRequest,
+    ) -> Result<Vec<DiffMap>> {
+        let plan = self.planner.plan(n, scales)?;
+        self.backend.diff_maps_f32(&plan, req)
+    }
+
+    /// Why the backend left the device for the CPU mid-run, if it did.
+    pub fn fell_back(&self) -> Option<String> {
+        self.backend.fell_back()
+    }
+
+    /// Bytes read back from the device so far (0 on the CPU).
+    pub fn bytes_read_back(&self) -> u64 {
+        self.backend.bytes_read_back()
     }
 }

@@ -56,6 +56,10 @@ pub struct GpuBackend {
     timings: GpuTimings,
     fallback: Option<String>,
     inject_loss_after: Option<usize>,
+    /// Bytes copied from the device to the host over the backend's life.
+    bytes_read: u64,
+    /// Where whole calls go after a device loss: the CPU backend, all threads.
+    cpu: Option<crate::cwt::CpuBackend>,
 }
 
 impl std::fmt::Debug for GpuBackend {
@@ -128,6 +132,8 @@ impl GpuBackend {
             timings: GpuTimings::default(),
             fallback: None,
             inject_loss_after: None,
+            bytes_read: 0,
+            cpu: None,
         }
     }
 
@@ -503,6 +509,7 @@ impl GpuBackend {
         }
         staging.unmap();
         self.ctx.check()?;
+        self.bytes_read += bytes;
         self.timings.readback_s += t.elapsed().as_secs_f64();
         Ok(())
     }
@@ -981,6 +988,36 @@ fn cpu_transform_chunk(
     }
 }
 
+impl GpuBackend {
+    /// The CPU backend that takes whole calls once the device is lost.
+    fn cpu(&mut self) -> &mut crate::cwt::CpuBackend {
+        self.cpu.get_or_insert_with(crate::cwt::CpuBackend::new)
+    }
+
+    /// ΔW rows `row` of pairs (reference `refs[m]`, other `others[m]`),
+    /// `[pair][n]`, by the host mirror of the device kernels (f64
+    /// accumulation, f32 result): the location estimate's input for maps
+    /// whose coefficients stay on the device.
+    fn mirror_diff_rows(
+        kernels: &DiffKernels,
+        refs: &[Vec<f64>],
+        others: &[Vec<f64>],
+        rows: &[usize],
+        n: usize,
+    ) -> Vec<Vec<f32>> {
+        use rayon::prelude::*;
+        (0..others.len())
+            .into_par_iter()
+            .map(|m| {
+                let (mut a, mut b) = (vec![0.0f32; n], vec![0.0f32; n]);
+                kernels.mirror_row(rows[m], &others[m], &mut a);
+                kernels.mirror_row(rows[m], &refs[m], &mut b);
+                a.iter().zip(&b).map(|(x, y)| x - y).collect()
+            })
+            .collect()
+    }
+}
+
 impl crate::cwt::CwtBackend for GpuBackend {
     /// "gpu: <adapter> (<api>, <type>[, software adapter])": names the adapter.
     fn name(&self) -> String {
@@ -994,9 +1031,114 @@ impl crate::cwt::CwtBackend for GpuBackend {
         normalize: bool,
         out: &mut [f32],
     ) -> Result<()> {
+        if self.fallback.is_some() {
+            return self.cpu().transform_f32(plan, signals, normalize, out);
+        }
         let filters: Vec<&[f64]> = (0..plan.num_scales()).map(|i| plan.kernel(i)).collect();
         let kernels = self.kernels_for_filters(plan.scales(), &filters)?;
         self.transform_kernels_f32(&kernels, plan.len(), signals, normalize, out)
+    }
+
+    /// On the device: every pair is transformed and reduced there
+    /// ([`GpuBackend::diff_reduce_signals`], references expanded pairwise);
+    /// whole ΔW maps come back only for the pairs that keep them, and the
+    /// band peak's row of the others is recomputed on the host from the
+    /// kernels' mirror (one row per signal), so `maps = false` reads back
+    /// peaks alone. Coefficient maps, when kept, are transformed again for
+    /// those pairs. After a device loss the whole call runs on the CPU backend.
+    fn diff_maps_f32(
+        &mut self,
+        plan: &crate::cwt::CwtPlan,
+        req: &maps::DiffRequest,
+    ) -> Result<Vec<maps::DiffMap>> {
+        let (n, ns) = (plan.len(), plan.num_scales());
+        let (_, m) = req.check(n, ns)?;
+        if self.fallback.is_some() {
+            return self.cpu().diff_maps_f32(plan, req);
+        }
+        let filters: Vec<&[f64]> = (0..ns).map(|i| plan.kernel(i)).collect();
+        let kernels = self.kernels_for_filters(plan.scales(), &filters)?;
+        let shape = MapShape { n_scales: ns, n };
+        let len = shape.len();
+        let mut out: Vec<Option<maps::DiffMap>> = vec![None; m];
+        for keep_diff in [false, true] {
+            let idx: Vec<usize> = (0..m).filter(|&i| req.keep[i].diff == keep_diff).collect();
+            if idx.is_empty() {
+                continue;
+            }
+            let mut refs = Vec::with_capacity(idx.len() * n);
+            let mut oth = Vec::with_capacity(idx.len() * n);
+            for &i in &idx {
+                let r = req.reference_of[i];
+                refs.extend_from_slice(&req.references[r * n..(r + 1) * n]);
+                oth.extend_from_slice(&req.others[i * n..(i + 1) * n]);
+            }
+            let mut maps_out = keep_diff.then(|| vec![0.0f32; idx.len() * len]);
+            let reds = self.diff_reduce_signals(
+                &kernels,
+                n,
+                &refs,
+                &oth,
+                req.normalize,
+                req.band.clone(),
+                maps_out.as_deref_mut(),
+            )?;
+            let rows: Vec<usize> = reds.iter().map(|r| r.band_peak.scale_index).collect();
+            let band_rows: Vec<Vec<f32>> = match &maps_out {
+                Some(all) => rows
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &row)| all[k * len + row * n..k * len + (row + 1) * n].to_vec())
+                    .collect(),
+                None => {
+                    let prep = |x: &[f32]| -> Result<Vec<Vec<f64>>> {
+                        (0..x.len() / n)
+                            .map(|i| prepare_signal(i, &x[i * n..(i + 1) * n], req.normalize))
+                            .collect()
+                    };
+                    Self::mirror_diff_rows(&kernels, &prep(&refs)?, &prep(&oth)?, &rows, n)
+                }
+            };
+            for (k, ((&i, red), band_row)) in idx.iter().zip(reds).zip(band_rows).enumerate() {
+                let coefficients = if req.keep[i].coefficients {
+                    let mut w = vec![0.0f32; 2 * len];
+                    let pair: Vec<f32> = refs[k * n..(k + 1) * n]
+                        .iter()
+                        .chain(&oth[k * n..(k + 1) * n])
+                        .copied()
+                        .collect();
+                    self.transform_f32(plan, &pair, req.normalize, &mut w)?;
+                    let wo = w.split_off(len);
+                    Some((w, wo))
+                } else {
+                    None
+                };
+                out[i] = Some(maps::DiffMap {
+                    reductions: red,
+                    band_row,
+                    diff: maps_out
+                        .as_ref()
+                        .map(|a| a[k * len..(k + 1) * len].to_vec()),
+                    coefficients,
+                });
+            }
+        }
+        Ok(out
+            .into_iter()
+            .map(|d| d.expect("every pair reduced"))
+            .collect())
+    }
+
+    fn bytes_read_back(&self) -> u64 {
+        self.bytes_read
+    }
+
+    fn adapter(&self) -> String {
+        self.ctx.adapter.to_string()
+    }
+
+    fn fell_back(&self) -> Option<String> {
+        self.fallback.clone()
     }
 
     /// WGSL has no portable f64: double precision runs on the CPU backend.
