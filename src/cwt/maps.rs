@@ -245,24 +245,25 @@ pub fn diff_reduce(
 }
 
 /// The half-open range of scale indices whose pseudo-frequency
-/// `0.8125·fs/a` (Hz) lies in `[f_lo, f_hi]` (Hz). `scales` are in samples
-/// and must be sorted (ascending or descending) so that the band is one
-/// contiguous block of rows. Errors when no scale falls in the band.
-pub fn scale_band(scales: &[f64], fs: f64, f_lo: f64, f_hi: f64) -> Result<Range<usize>> {
-    if !(f_lo.is_finite() && f_hi.is_finite() && f_lo > 0.0 && f_lo <= f_hi) {
+/// `0.8125·fs/a` (Hz) lies in `[f_lo, f_hi]` (Hz), the ends widened by 1e-12
+/// relative so that a band given by the grid's own end frequencies keeps
+/// them. The rows inside must be one contiguous block (sorted scales give
+/// that). `key` names the band in errors, which say what the transform's
+/// frequencies span when the band holds none of them. The one band rule of
+/// the crate: maps, studies and benches use it.
+pub fn scale_band(
+    scales: &[f64],
+    fs: f64,
+    f_lo: f64,
+    f_hi: f64,
+    key: &str,
+) -> Result<Range<usize>> {
+    // The high end may be +∞ (a moving force's band: the whole map).
+    if !(f_lo.is_finite() && !f_hi.is_nan() && f_lo >= 0.0 && f_lo <= f_hi) {
         return Err(Error::invalid(
-            "frequency band",
-            format!("{f_lo}..{f_hi}"),
-            "must be finite with 0 < low <= high (Hz)",
-        ));
-    }
-    let ascending = scales.windows(2).all(|w| w[0] <= w[1]);
-    let descending = scales.windows(2).all(|w| w[0] >= w[1]);
-    if !(ascending || descending) {
-        return Err(Error::invalid(
-            "scales",
-            "unsorted",
-            "must be sorted to select a frequency band",
+            key,
+            format!("[{f_lo}, {f_hi}] Hz"),
+            "must be 0 <= low <= high (Hz), low finite",
         ));
     }
     let inside: Vec<usize> = scales
@@ -270,17 +271,27 @@ pub fn scale_band(scales: &[f64], fs: f64, f_lo: f64, f_hi: f64) -> Result<Range
         .enumerate()
         .filter(|(_, &a)| {
             let f = scale_to_frequency(a, fs);
-            f >= f_lo && f <= f_hi
+            f >= f_lo * (1.0 - 1e-12) && f <= f_hi * (1.0 + 1e-12)
         })
         .map(|(i, _)| i)
         .collect();
     match (inside.first(), inside.last()) {
-        (Some(&lo), Some(&hi)) => Ok(lo..hi + 1),
-        _ => Err(Error::invalid(
-            "frequency band",
-            format!("{f_lo}..{f_hi} Hz"),
-            "contains none of the transform's pseudo-frequencies",
+        (Some(&a), Some(&b)) if b - a + 1 == inside.len() => Ok(a..b + 1),
+        (Some(_), Some(_)) => Err(Error::invalid(
+            key,
+            format!("[{f_lo}, {f_hi}] Hz"),
+            "the transform's frequencies must be sorted so that the band is contiguous",
         )),
+        _ => {
+            let freqs = scales.iter().map(|&a| scale_to_frequency(a, fs));
+            let fmin = freqs.clone().fold(f64::INFINITY, f64::min);
+            let fmax = freqs.fold(0.0, f64::max);
+            Err(Error::invalid(
+                key,
+                format!("[{f_lo:.3}, {f_hi:.3}] Hz"),
+                format!("contains none of the transform's frequencies ({fmin:.3}..{fmax:.3} Hz): widen transform.frequencies or set transform.band-hz"),
+            ))
+        }
     }
 }
 
@@ -476,9 +487,11 @@ mod tests {
         // fs = 100 Hz: scale a has pseudo-frequency 81.25 / a Hz.
         let scales = [4.0625, 8.125, 16.25, 32.5, 81.25];
         // 20, 10, 5, 2.5, 1 Hz.
-        assert_eq!(scale_band(&scales, 100.0, 2.0, 10.0).unwrap(), 1..4);
-        assert_eq!(scale_band(&scales, 100.0, 0.5, 1.5).unwrap(), 4..5);
-        assert!(scale_band(&scales, 100.0, 30.0, 40.0).is_err());
-        assert!(scale_band(&[1.0, 3.0, 2.0], 100.0, 1.0, 90.0).is_err());
+        assert_eq!(scale_band(&scales, 100.0, 2.0, 10.0, "b").unwrap(), 1..4);
+        assert_eq!(scale_band(&scales, 100.0, 0.5, 1.5, "b").unwrap(), 4..5);
+        assert!(scale_band(&scales, 100.0, 30.0, 40.0, "b").is_err());
+        // 81.25, 27.1 and 40.6 Hz: [35, 90] holds rows 0 and 2, not 1.
+        let e = scale_band(&[1.0, 3.0, 2.0], 100.0, 35.0, 90.0, "b").unwrap_err();
+        assert!(e.to_string().contains("contiguous"), "{e}");
     }
 }

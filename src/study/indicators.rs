@@ -28,7 +28,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::cwt::kernel::scale_to_frequency;
 use crate::cwt::maps::{self, MapPeak, MapReductions};
-use crate::error::{Error, Result};
 
 /// Indicators of one ΔW map. Times in s from bridge entry, positions in m
 /// from the left support, frequencies in Hz, |ΔW| dimensionless.
@@ -71,42 +70,6 @@ pub struct MapGeometry<'a> {
     pub axle_offset: f64,
     /// Rows of the band.
     pub band: Range<usize>,
-}
-
-/// Rows whose pseudo-frequency lies in `[lo, hi]` Hz; `key` names the band in errors.
-pub fn band_rows(scales: &[f64], fs: f64, lo: f64, hi: f64, key: &str) -> Result<Range<usize>> {
-    let inside: Vec<usize> = scales
-        .iter()
-        .enumerate()
-        .filter(|(_, &a)| {
-            let f = scale_to_frequency(a, fs);
-            f >= lo * (1.0 - 1e-12) && f <= hi * (1.0 + 1e-12)
-        })
-        .map(|(i, _)| i)
-        .collect();
-    match (inside.first(), inside.last()) {
-        (Some(&a), Some(&b)) if b - a + 1 == inside.len() => Ok(a..b + 1),
-        (Some(_), Some(_)) => Err(Error::invalid(
-            key,
-            format!("[{lo}, {hi}] Hz"),
-            "the transform's frequencies must be sorted so that the band is contiguous",
-        )),
-        _ => {
-            let fmin = scales
-                .iter()
-                .map(|&a| scale_to_frequency(a, fs))
-                .fold(f64::INFINITY, f64::min);
-            let fmax = scales
-                .iter()
-                .map(|&a| scale_to_frequency(a, fs))
-                .fold(0.0, f64::max);
-            Err(Error::invalid(
-                key,
-                format!("[{lo:.3}, {hi:.3}] Hz"),
-                format!("contains none of the transform's frequencies ({fmin:.3}..{fmax:.3} Hz): widen transform.frequencies or set transform.band-hz"),
-            ))
-        }
-    }
 }
 
 /// Computes the [`Indicators`] of one map `[scales × n]`: its peaks by the

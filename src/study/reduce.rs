@@ -5,13 +5,14 @@
 
 use std::ops::Range;
 
-use super::indicators::{self, band_rows, Indicators, MapGeometry};
+use super::indicators::{self, Indicators, MapGeometry};
 use super::jobs::{CrossingJob, Job};
 use super::results::{LiftInfo, ScenarioResult};
 use super::simulate::Simulated;
 use super::spec::{Channel, Scenario, Study};
 use super::stats::{self, McStats};
 use super::transform::Transformer;
+use crate::cwt::maps::scale_band;
 use crate::cwt::maps::{DiffMap, DiffRequest, Keep};
 use crate::error::Result;
 
@@ -100,7 +101,7 @@ pub fn reduce_chunk(
         let scales = study.scales(fs);
         let vehicle = s.test.vehicle.build("")?;
         let band_hz = band_for(study, &vehicle.frequencies_hz());
-        let band = band_rows(&scales, fs, band_hz[0], band_hz[1], "transform.band-hz")?;
+        let band = scale_band(&scales, fs, band_hz[0], band_hz[1], "transform.band-hz")?;
         let g = match groups
             .iter()
             .position(|g| g.n == n && g.fs.to_bits() == fs.to_bits() && g.band == band)

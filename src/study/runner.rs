@@ -19,7 +19,6 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use super::indicators::band_rows;
 use super::jobs::{self, CrossingJob};
 use super::output;
 use super::reduce::{self, ScenarioAcc};
@@ -28,6 +27,7 @@ use super::simulate::{self, BridgeCache};
 use super::sink;
 use super::spec::{Channel, Scenario, Study};
 use super::transform::{BackendChoice, Transformer};
+use crate::cwt::maps::scale_band;
 use crate::error::{Error, Result};
 
 /// How to run a study.
@@ -89,7 +89,7 @@ fn preflight(study: &Study) -> Result<()> {
         let v = s.test.vehicle.build("")?;
         let band = reduce::band_for(study, &v.frequencies_hz());
         let scales = study.scales(s.test.crossing.fs);
-        band_rows(
+        scale_band(
             &scales,
             s.test.crossing.fs,
             band[0],

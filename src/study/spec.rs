@@ -1032,7 +1032,7 @@ impl Study {
             }
             (f, None) => {
                 let freqs = match f {
-                    None => geomspace(0.5, 10.0, 64),
+                    None => crate::cwt::log_frequencies(0.5, 10.0, 64)?,
                     Some(FrequencySpec::List(l)) => l.clone(),
                     Some(FrequencySpec::Range { min, max, count }) => {
                         if !(*count >= 1 && *count <= 4096) {
@@ -1049,7 +1049,7 @@ impl Study {
                                 "must have 0 < min <= max (Hz)",
                             ));
                         }
-                        geomspace(*min, *max, *count as usize)
+                        crate::cwt::log_frequencies(*min, *max, *count as usize)?
                     }
                 };
                 if freqs.is_empty() {
@@ -1275,20 +1275,6 @@ fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
         false_alarm: mc.false_alarm,
         indicator: mc.indicator.clone(),
     })
-}
-
-/// `count` log-spaced values from `lo` to `hi` inclusive (numpy `geomspace`).
-pub fn geomspace(lo: f64, hi: f64, count: usize) -> Vec<f64> {
-    if count == 1 {
-        return vec![lo];
-    }
-    let (a, b) = (lo.ln(), hi.ln());
-    let mut v: Vec<f64> = (0..count)
-        .map(|i| (a + (b - a) * i as f64 / (count - 1) as f64).exp())
-        .collect();
-    v[0] = lo;
-    v[count - 1] = hi;
-    v
 }
 
 /// Keys of [`Params`], for documentation and checks.

@@ -9,7 +9,6 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::cwt::gpu::{AdapterSummary, DiffKernels, GpuBackend};
-use crate::cwt::kernel::frequency_to_scale;
 use crate::error::{Error, Result};
 
 /// What the benchmark does with each batch.
@@ -61,16 +60,11 @@ pub struct GpuBenchReport {
 /// down to `f_lo` (Hz) at `fs` (Hz): the benchmark grid of the issues
 /// (0.5–20 Hz at 100 Hz).
 pub fn log_frequency_scales(f_lo: f64, f_hi: f64, count: usize, fs: f64) -> Vec<f64> {
-    if count == 1 {
-        return vec![frequency_to_scale(f_hi, fs)];
+    // The one log-spaced grid of the crate, high to low.
+    match crate::cwt::log_frequencies(f_hi, f_lo, count.max(1)) {
+        Ok(f) => crate::cwt::scales_for_frequencies(&f, fs),
+        Err(_) => Vec::new(),
     }
-    (0..count)
-        .map(|i| {
-            let t = i as f64 / (count - 1) as f64;
-            let f = (f_hi.ln() + t * (f_lo.ln() - f_hi.ln())).exp();
-            frequency_to_scale(f, fs)
-        })
-        .collect()
 }
 
 /// Runs the benchmark: `repeats` batches of `signals` × `samples` random
