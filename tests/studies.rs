@@ -191,6 +191,8 @@ fn bad_study_files_name_the_key() {
         ("[output]\nheatmap = [{ x = \"speed\", y = \"span\" }]\n", &["output.heatmap.x", "speed"]),
         ("[reference]\ndampin = 0.03\n", &["reference", "dampin"]),
         ("[[case]]\nlabel = \"x\"\nstifness = 1.0\n", &["case", "stifness"]),
+        ("[sweep]\nspeed = [2.0, 5.0]\nbridge = [\"15\", \"25\"]\n[[output.heatmap]]\nx = \"speed\"\ny = \"bridge\"\nindicator = \"nope\"\n", &["output.heatmap.indicator", "nope", "location_error_m"]),
+        ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\nsnr-db = 30.0\nindicator = \"auc\"\n", &["montecarlo.indicator", "auc"]),
     ];
     for (text, needles) in cases {
         let e = error_of(text);

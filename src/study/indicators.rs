@@ -28,6 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cwt::kernel::scale_to_frequency;
 use crate::cwt::maps::{self, MapPeak, MapReductions};
+use crate::error::{Error, Result};
 
 /// Indicators of one ΔW map. Times in s from bridge entry, positions in m
 /// from the left support, frequencies in Hz, |ΔW| dimensionless.
@@ -53,6 +54,177 @@ pub struct Indicators {
     pub onset_time_s: f64,
     /// Damage-location estimate: the channel's axle position at the onset (m).
     pub location_m: f64,
+}
+
+/// Every indicator a study can report, map and test: one table of names
+/// (the `summary.csv` column and the study-file spelling), units and where
+/// the value comes from. Map indicators come from one ΔW map
+/// ([`Indicators`]); the two errors need the damaged element; the last three
+/// are Monte-Carlo statistics of a scenario.
+#[derive(Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(into = "&'static str")]
+pub enum Indicator {
+    /// max |ΔW| over the map (–).
+    PeakAbsDiff,
+    /// Time of that peak (s).
+    PeakTime,
+    /// Pseudo-frequency of that peak (Hz).
+    PeakFreq,
+    /// Front-axle position at that peak (m).
+    PeakPosition,
+    /// max |ΔW| within the band (–).
+    BandPeakAbsDiff,
+    /// Time of the band peak (s).
+    BandPeakTime,
+    /// Pseudo-frequency of the band peak (Hz).
+    BandPeakFreq,
+    /// Front-axle position at the band peak (m).
+    BandPeakPosition,
+    /// Half-maximum onset of the band envelope (s).
+    OnsetTime,
+    /// Damage-location estimate (m).
+    Location,
+    /// Location estimate minus the damaged element's centre (m).
+    LocationError,
+    /// Overall peak position minus the damaged element's centre (m).
+    PeakPositionError,
+    /// Monte-Carlo probability of detection at the stated false-alarm rate (–).
+    Pd,
+    /// Monte-Carlo ROC area (–).
+    Auc,
+    /// Monte-Carlo mean of the tested indicator on damaged runs (–).
+    H1Mean,
+}
+
+impl Indicator {
+    /// The map indicators, in `summary.csv` column order.
+    pub const MAP: [Indicator; 10] = [
+        Indicator::PeakAbsDiff,
+        Indicator::PeakTime,
+        Indicator::PeakFreq,
+        Indicator::PeakPosition,
+        Indicator::BandPeakAbsDiff,
+        Indicator::BandPeakTime,
+        Indicator::BandPeakFreq,
+        Indicator::BandPeakPosition,
+        Indicator::OnsetTime,
+        Indicator::Location,
+    ];
+
+    /// Every indicator, map indicators first.
+    pub const ALL: [Indicator; 15] = [
+        Indicator::PeakAbsDiff,
+        Indicator::PeakTime,
+        Indicator::PeakFreq,
+        Indicator::PeakPosition,
+        Indicator::BandPeakAbsDiff,
+        Indicator::BandPeakTime,
+        Indicator::BandPeakFreq,
+        Indicator::BandPeakPosition,
+        Indicator::OnsetTime,
+        Indicator::Location,
+        Indicator::LocationError,
+        Indicator::PeakPositionError,
+        Indicator::Pd,
+        Indicator::Auc,
+        Indicator::H1Mean,
+    ];
+
+    /// Column name in `summary.csv`, spelling in study files.
+    pub fn column(self) -> &'static str {
+        match self {
+            Indicator::PeakAbsDiff => "peak_abs_diff",
+            Indicator::PeakTime => "peak_time_s",
+            Indicator::PeakFreq => "peak_freq_hz",
+            Indicator::PeakPosition => "peak_position_m",
+            Indicator::BandPeakAbsDiff => "band_peak_abs_diff",
+            Indicator::BandPeakTime => "band_peak_time_s",
+            Indicator::BandPeakFreq => "band_peak_freq_hz",
+            Indicator::BandPeakPosition => "band_peak_position_m",
+            Indicator::OnsetTime => "onset_time_s",
+            Indicator::Location => "location_m",
+            Indicator::LocationError => "location_error_m",
+            Indicator::PeakPositionError => "peak_position_error_m",
+            Indicator::Pd => "pd",
+            Indicator::Auc => "auc",
+            Indicator::H1Mean => "h1_mean",
+        }
+    }
+
+    /// Unit of the value (`-` when dimensionless).
+    pub fn unit(self) -> &'static str {
+        match self {
+            Indicator::PeakTime | Indicator::BandPeakTime | Indicator::OnsetTime => "s",
+            Indicator::PeakFreq | Indicator::BandPeakFreq => "Hz",
+            Indicator::PeakPosition
+            | Indicator::BandPeakPosition
+            | Indicator::Location
+            | Indicator::LocationError
+            | Indicator::PeakPositionError => "m",
+            _ => "-",
+        }
+    }
+
+    /// Whether a heatmap shows its magnitude (the signed errors).
+    pub fn mapped_as_magnitude(self) -> bool {
+        matches!(
+            self,
+            Indicator::LocationError | Indicator::PeakPositionError
+        )
+    }
+
+    /// Whether a Monte-Carlo block may test it (a |ΔW| magnitude).
+    pub fn testable(self) -> bool {
+        matches!(self, Indicator::PeakAbsDiff | Indicator::BandPeakAbsDiff)
+    }
+
+    /// Parses a column name; `key` names the field in errors.
+    pub fn parse(s: &str, key: &str) -> Result<Self> {
+        Indicator::ALL
+            .into_iter()
+            .find(|i| i.column() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Indicator::ALL.iter().map(|i| i.column()).collect();
+                Error::invalid(key, s, format!("must be one of {names:?}"))
+            })
+    }
+
+    /// Its value in one map's indicators, for the map indicators.
+    pub fn of_map(self, i: &Indicators) -> Option<f64> {
+        Some(match self {
+            Indicator::PeakAbsDiff => i.peak_abs_diff,
+            Indicator::PeakTime => i.peak_time_s,
+            Indicator::PeakFreq => i.peak_freq_hz,
+            Indicator::PeakPosition => i.peak_position_m,
+            Indicator::BandPeakAbsDiff => i.band_peak_abs_diff,
+            Indicator::BandPeakTime => i.band_peak_time_s,
+            Indicator::BandPeakFreq => i.band_peak_freq_hz,
+            Indicator::BandPeakPosition => i.band_peak_position_m,
+            Indicator::OnsetTime => i.onset_time_s,
+            Indicator::Location => i.location_m,
+            _ => return None,
+        })
+    }
+}
+
+impl From<Indicator> for &'static str {
+    fn from(i: Indicator) -> Self {
+        i.column()
+    }
+}
+
+/// Debug prints the quoted column name, as the study file spells it (and as
+/// scenario hashes have always seen it).
+impl std::fmt::Debug for Indicator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:?}", self.column())
+    }
+}
+
+impl std::fmt::Display for Indicator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.column())
+    }
 }
 
 /// Geometry needed to turn samples into times and positions.
@@ -171,6 +343,32 @@ pub fn half_max_onset(env: &[f32], peak: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn indicator_table_round_trips_and_is_unique() {
+        let mut seen = std::collections::BTreeSet::new();
+        for i in Indicator::ALL {
+            assert_eq!(Indicator::parse(i.column(), "k").unwrap(), i);
+            assert!(seen.insert(i.column()), "duplicate column {}", i.column());
+            assert!(!i.unit().is_empty());
+        }
+        assert_eq!(&Indicator::ALL[..10], &Indicator::MAP[..]);
+        assert!(Indicator::MAP.iter().all(|i| i.of_map(&Indicators {
+            peak_abs_diff: 1.0,
+            peak_time_s: 1.0,
+            peak_freq_hz: 1.0,
+            peak_position_m: 1.0,
+            band_peak_abs_diff: 1.0,
+            band_peak_time_s: 1.0,
+            band_peak_freq_hz: 1.0,
+            band_peak_position_m: 1.0,
+            onset_time_s: 1.0,
+            location_m: 1.0,
+        }) == Some(1.0)));
+        let e = Indicator::parse("nope", "output.heatmap.indicator").unwrap_err();
+        assert!(e.to_string().contains("output.heatmap.indicator"));
+        assert!(Indicator::PeakAbsDiff.testable() && !Indicator::Auc.testable());
+    }
 
     #[test]
     fn onset_interpolates() {

@@ -6,6 +6,7 @@
 use std::io::Write;
 use std::path::Path;
 
+use super::indicators::Indicator;
 use super::plot;
 use super::results::{LiftInfo, RunReport, ScenarioResult};
 use super::spec::Study;
@@ -59,35 +60,16 @@ pub fn row(study: &Study, r: &ScenarioResult, channel: usize) -> Vec<(String, St
     for (k, x) in &r.swept {
         v.push((k.clone(), x.clone()));
     }
-    let (ch, ind) = &r.indicators[channel];
-    v.push(("channel".into(), ch.clone()));
-    let centre = r.element_m.map(|(a, b)| 0.5 * (a + b));
-    let nums: [(&str, f64); 10] = [
-        ("peak_abs_diff", ind.peak_abs_diff),
-        ("peak_time_s", ind.peak_time_s),
-        ("peak_freq_hz", ind.peak_freq_hz),
-        ("peak_position_m", ind.peak_position_m),
-        ("band_peak_abs_diff", ind.band_peak_abs_diff),
-        ("band_peak_time_s", ind.band_peak_time_s),
-        ("band_peak_freq_hz", ind.band_peak_freq_hz),
-        ("band_peak_position_m", ind.band_peak_position_m),
-        ("onset_time_s", ind.onset_time_s),
-        ("location_m", ind.location_m),
-    ];
-    for (k, x) in nums {
-        v.push((k.into(), fmt(x)));
-    }
+    v.push(("channel".into(), r.indicators[channel].0.clone()));
     let opt = |x: Option<f64>| x.map(fmt).unwrap_or_default();
+    for ind in Indicator::MAP {
+        v.push((ind.column().into(), opt(r.value(ind, channel))));
+    }
     v.push(("element_start_m".into(), opt(r.element_m.map(|e| e.0))));
     v.push(("element_end_m".into(), opt(r.element_m.map(|e| e.1))));
-    v.push((
-        "location_error_m".into(),
-        opt(centre.map(|c| ind.location_m - c)),
-    ));
-    v.push((
-        "peak_position_error_m".into(),
-        opt(centre.map(|c| ind.peak_position_m - c)),
-    ));
+    for ind in [Indicator::LocationError, Indicator::PeakPositionError] {
+        v.push((ind.column().into(), opt(r.value(ind, channel))));
+    }
     v.push(("band_lo_hz".into(), fmt(r.band_hz[0])));
     v.push(("band_hi_hz".into(), fmt(r.band_hz[1])));
     v.push(("dt_s".into(), fmt(r.dt_s)));
@@ -177,12 +159,6 @@ pub fn write_runs_csv(
     })
 }
 
-fn lookup(row: &[(String, String)], key: &str) -> Option<f64> {
-    row.iter()
-        .find(|(k, _)| k == key)
-        .and_then(|(_, v)| v.parse().ok())
-}
-
 /// Heatmaps and Monte-Carlo tables, once every scenario is finished.
 pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Path) -> Result<()> {
     for h in &study.output.heatmap {
@@ -213,12 +189,13 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
             if !ys.contains(&y) {
                 ys.push(y.clone());
             }
-            let rw = row(study, r, c);
-            let v = if h.indicator.ends_with("_error_m") {
-                lookup(&rw, &h.indicator).map(f64::abs)
-            } else {
-                lookup(&rw, &h.indicator)
-            };
+            let v = r.value(h.indicator, c).map(|v| {
+                if h.indicator.mapped_as_magnitude() {
+                    v.abs()
+                } else {
+                    v
+                }
+            });
             cells.push((x, y, v.unwrap_or(f64::NAN)));
         }
         // Several cells per (x, y) (other swept axes): keep the mean.

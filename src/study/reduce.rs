@@ -227,10 +227,11 @@ pub struct ScenarioAcc {
 
 /// The indicator a Monte-Carlo block tests.
 fn tested(study: &Study, i: &Indicators) -> f64 {
-    match study.montecarlo.as_ref().map(|m| m.indicator.as_str()) {
-        Some("peak_abs_diff") => i.peak_abs_diff,
-        _ => i.band_peak_abs_diff,
-    }
+    study
+        .montecarlo
+        .as_ref()
+        .and_then(|m| m.indicator.of_map(i))
+        .unwrap_or(i.band_peak_abs_diff)
 }
 
 /// Adds one job's reduction to its scenario's accumulator (created on the

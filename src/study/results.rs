@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::indicators::Indicators;
+use super::indicators::{Indicator, Indicators};
 use super::stats::McStats;
 
 /// What a run did.
@@ -96,6 +96,32 @@ impl LiftInfo {
             if !self.liftoff.iter().any(|x| x.0 == l.0) {
                 self.liftoff.push(*l);
             }
+        }
+    }
+}
+
+impl ScenarioResult {
+    /// Centre of the damaged element (m), if any.
+    pub fn element_centre(&self) -> Option<f64> {
+        self.element_m.map(|(a, b)| 0.5 * (a + b))
+    }
+
+    /// The value of `ind` on channel `channel` (study order): run 0's map
+    /// for map indicators, the errors against the damaged element's centre,
+    /// the Monte-Carlo statistics; `None` where it does not apply.
+    pub fn value(&self, ind: Indicator, channel: usize) -> Option<f64> {
+        let map = &self.indicators.get(channel)?.1;
+        if let Some(v) = ind.of_map(map) {
+            return Some(v);
+        }
+        let mc = || self.montecarlo.get(channel).map(|(_, m)| m);
+        match ind {
+            Indicator::LocationError => self.element_centre().map(|c| map.location_m - c),
+            Indicator::PeakPositionError => self.element_centre().map(|c| map.peak_position_m - c),
+            Indicator::Pd => mc().map(|m| m.pd),
+            Indicator::Auc => mc().map(|m| m.auc),
+            Indicator::H1Mean => mc().map(|m| m.h1_mean),
+            _ => None,
         }
     }
 }

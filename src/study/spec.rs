@@ -24,6 +24,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
+use super::indicators::Indicator;
 use crate::error::{Error, Result};
 use crate::physics::beam::{BeamSpec, Damage, Preset};
 use crate::physics::crossing::CrossingSpec;
@@ -293,15 +294,25 @@ pub struct HeatmapSpec {
     pub x: String,
     /// Swept key on the y axis.
     pub y: String,
-    /// Indicator (a summary.csv column), default `peak_abs_diff`.
-    #[serde(default = "default_heat_indicator")]
-    pub indicator: String,
+    /// Indicator (a summary.csv column, [`Indicator`]), default `peak_abs_diff`.
+    #[serde(
+        default = "default_heat_indicator",
+        deserialize_with = "heat_indicator"
+    )]
+    pub indicator: Indicator,
     /// Channel, default the first of `output.channels`.
     pub channel: Option<String>,
 }
 
-fn default_heat_indicator() -> String {
-    "peak_abs_diff".into()
+fn default_heat_indicator() -> Indicator {
+    Indicator::PeakAbsDiff
+}
+
+fn heat_indicator<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<Indicator, D::Error> {
+    let s = String::deserialize(d)?;
+    Indicator::parse(&s, "output.heatmap.indicator").map_err(serde::de::Error::custom)
 }
 
 /// Output options (`[output]`).
@@ -504,21 +515,9 @@ pub struct MonteCarloPlan {
     pub snr_db: Option<f64>,
     /// False-alarm rate.
     pub false_alarm: f64,
-    /// Indicator name.
-    pub indicator: String,
+    /// The indicator whose distribution is tested.
+    pub indicator: Indicator,
 }
-
-/// Names of the indicators a heatmap or Monte-Carlo block may use.
-pub const INDICATORS: [&str; 8] = [
-    "peak_abs_diff",
-    "band_peak_abs_diff",
-    "location_m",
-    "location_error_m",
-    "peak_position_error_m",
-    "pd",
-    "auc",
-    "h1_mean",
-];
 
 fn input_err(section: &str, e: impl std::fmt::Display) -> Error {
     let msg = e.to_string();
@@ -975,13 +974,6 @@ impl Study {
                     "must differ from output.heatmap.x",
                 ));
             }
-            if !INDICATORS.contains(&h.indicator.as_str()) {
-                return Err(Error::invalid(
-                    "output.heatmap.indicator",
-                    &h.indicator,
-                    format!("must be one of {INDICATORS:?}"),
-                ));
-            }
             if let Some(c) = &h.channel {
                 let ch = Channel::parse(c, "output.heatmap.channel")?;
                 if !channels.contains(&ch) {
@@ -1260,7 +1252,8 @@ fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
             "must be in (0, 1)",
         ));
     }
-    if !["peak_abs_diff", "band_peak_abs_diff"].contains(&mc.indicator.as_str()) {
+    let indicator = Indicator::parse(&mc.indicator, "montecarlo.indicator")?;
+    if !indicator.testable() {
         return Err(Error::invalid(
             "montecarlo.indicator",
             &mc.indicator,
@@ -1273,7 +1266,7 @@ fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
         pairing,
         snr_db: mc.snr_db,
         false_alarm: mc.false_alarm,
-        indicator: mc.indicator.clone(),
+        indicator,
     })
 }
 
