@@ -401,6 +401,46 @@ pub fn reduce_transforms(
     Ok(out)
 }
 
+/// The difference signals of a request, `[M × n]`: `d_m = x_m/σ_m − x_r/σ_r`
+/// with r = `reference_of[m]` (σ the population standard deviation, or 1
+/// without normalisation), formed in f64 and stored as f32. The transform is
+/// linear, so `W(d_m)` is the map ΔW_m: one transform per pair instead of
+/// two, and no cancellation between two large f32 maps when ΔW is small.
+pub fn difference_signals(req: &DiffRequest, n: usize) -> Result<Vec<f32>> {
+    let prep =
+        |x: &[f32], k: usize| crate::cwt::prepare_signal(k, &x[k * n..(k + 1) * n], req.normalize);
+    let refs: Vec<Vec<f64>> = (0..req.references.len() / n)
+        .map(|k| prep(req.references, k))
+        .collect::<Result<_>>()?;
+    let mut out = Vec::with_capacity(req.others.len());
+    for (m, &r) in req.reference_of.iter().enumerate() {
+        let o = prep(req.others, m)?;
+        out.extend(o.iter().zip(&refs[r]).map(|(a, b)| (a - b) as f32));
+    }
+    Ok(out)
+}
+
+/// The reductions of ΔW maps already formed (`[M][scale][n]`, e.g. the
+/// transforms of [`difference_signals`]): peaks by the rules above, the band
+/// peak's row, and the map itself where kept.
+pub fn reduce_differences(w: &[f32], shape: MapShape, req: &DiffRequest) -> Result<Vec<DiffMap>> {
+    let (len, n) = (shape.len(), shape.n);
+    let mut out = Vec::with_capacity(req.keep.len());
+    for (m, keep) in req.keep.iter().enumerate() {
+        let map = &w[m * len..(m + 1) * len];
+        let peak = peak_abs(map, shape.n_scales, n, 0..shape.n_scales)?;
+        let band_peak = peak_abs(map, shape.n_scales, n, req.band.clone())?;
+        let row = band_peak.scale_index;
+        out.push(DiffMap {
+            reductions: MapReductions { peak, band_peak },
+            band_row: map[row * n..(row + 1) * n].to_vec(),
+            diff: keep.diff.then(|| map.to_vec()),
+            coefficients: None,
+        });
+    }
+    Ok(out)
+}
+
 fn check_map_len(len: usize, shape: MapShape) -> Result<()> {
     if len != shape.len() || len == 0 {
         return Err(Error::invalid(

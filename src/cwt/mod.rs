@@ -83,11 +83,20 @@ pub trait CwtBackend: Send {
     ) -> Result<Vec<maps::DiffMap>> {
         let (n, ns) = (plan.len(), plan.num_scales());
         let (r, m) = req.check(n, ns)?;
+        let shape = maps::MapShape { n_scales: ns, n };
+        if !req.keep.iter().any(|k| k.coefficients) {
+            // The transform is linear: ΔW is the transform of the difference
+            // of the (normalised) signals — one transform per pair.
+            let d = maps::difference_signals(req, n)?;
+            let mut w = vec![0.0f32; m * ns * n];
+            self.transform_f32(plan, &d, false, &mut w)?;
+            return maps::reduce_differences(&w, shape, req);
+        }
         let mut wr = vec![0.0f32; r * ns * n];
         self.transform_f32(plan, req.references, req.normalize, &mut wr)?;
         let mut wo = vec![0.0f32; m * ns * n];
         self.transform_f32(plan, req.others, req.normalize, &mut wo)?;
-        maps::reduce_transforms(&wr, &wo, maps::MapShape { n_scales: ns, n }, req)
+        maps::reduce_transforms(&wr, &wo, shape, req)
     }
 
     /// Bytes read back from a device since the backend was made (0 on the CPU).
@@ -165,6 +174,31 @@ pub fn select_backend(kind: BackendKind) -> Result<Box<dyn CwtBackend>> {
             _ => Ok(Box::new(CpuBackend::new())),
         },
     }
+}
+
+/// Normalises (optionally) one signal by its standard deviation, in f64.
+/// The population standard deviation (divide by N), as numpy's `std`.
+pub fn prepare_signal(index: usize, x: &[f32], normalize: bool) -> Result<Vec<f64>> {
+    if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+        return Err(Error::Input(format!(
+            "signal {index}: sample {k} is {} (not finite)",
+            x[k]
+        )));
+    }
+    let v: Vec<f64> = x.iter().map(|&s| s as f64).collect();
+    if !normalize {
+        return Ok(v);
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|s| (s - mean) * (s - mean)).sum::<f64>() / n;
+    let std = var.sqrt();
+    if std <= 0.0 || !std.is_finite() {
+        return Err(Error::Input(format!(
+            "signal {index} is constant: cannot normalise by its standard deviation (use --no-normalize)"
+        )));
+    }
+    Ok(v.into_iter().map(|s| s / std).collect())
 }
 
 /// `count` log-spaced frequencies from `fmin` to `fmax` inclusive (Hz), in

@@ -80,14 +80,17 @@ struct Group {
 /// Transforms and reduces a chunk of jobs through the backend: every
 /// (test − reference) map, and (healthy − reference) for Monte-Carlo runs,
 /// batched by (length, fs, band). `jobs[ji]`'s crossings start at
-/// `ji · crossings_per_job` in `cjobs`/`sims`.
+/// `ji · crossings_per_job` in `cjobs`/`sims`. Also returns the bytes of
+/// the coefficient maps the backend computed (f32): one map per pair when ΔW
+/// is the transform of the difference signal, two when coefficient maps are
+/// kept.
 pub fn reduce_chunk(
     transformer: &mut Transformer,
     study: &Study,
     jobs: &[Job],
     cjobs: &[CrossingJob],
     sims: &[Simulated],
-) -> Result<Vec<JobMaps>> {
+) -> Result<(Vec<JobMaps>, u64)> {
     let per_job = cjobs.len() / jobs.len().max(1);
     let mc = study.montecarlo.is_some();
     let mut groups: Vec<Group> = Vec::new();
@@ -142,8 +145,15 @@ pub fn reduce_chunk(
     let mut found: Vec<Vec<[Option<DiffMap>; 2]>> = (0..jobs.len())
         .map(|_| (0..nch).map(|_| [None, None]).collect())
         .collect();
+    let mut coefficient_bytes = 0u64;
     for g in &groups {
         let scales = study.scales(g.fs);
+        let maps_computed = if g.keep.iter().any(|k| k.coefficients) {
+            (g.references.len() + g.others.len()) / g.n
+        } else {
+            g.others.len() / g.n
+        };
+        coefficient_bytes += (maps_computed * scales.len() * g.n * 4) as u64;
         let req = DiffRequest {
             references: &g.references,
             others: &g.others,
@@ -194,7 +204,7 @@ pub fn reduce_chunk(
             channels,
         });
     }
-    Ok(out)
+    Ok((out, coefficient_bytes))
 }
 
 /// What a scenario has gathered so far.

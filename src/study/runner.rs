@@ -203,12 +203,9 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
         }
 
         let t1 = Instant::now();
-        let reduced = reduce::reduce_chunk(&mut transformer, study, chunk, &cjobs, &sims)?;
+        let (reduced, bytes) = reduce::reduce_chunk(&mut transformer, study, chunk, &cjobs, &sims)?;
         transform_s += t1.elapsed().as_secs_f64();
-        coefficient_bytes += reduced
-            .iter()
-            .map(|m| (per_job * study.channels.len() * m.scales.len() * m.n * 4) as u64)
-            .sum::<u64>();
+        coefficient_bytes += bytes;
 
         let t2 = Instant::now();
         for (ji, (&job, maps)) in chunk.iter().zip(&reduced).enumerate() {

@@ -14,6 +14,7 @@ use crate::cwt::gpu::types::{
     CwtParams, GpuPeak, MapsParams, CWT_TILE, MAPS_WORKGROUP, MAX_WORKGROUPS_PER_DIM,
 };
 use crate::cwt::maps::{self, MapPeak, MapReductions, MapShape};
+use crate::cwt::prepare_signal;
 use crate::error::{Error, Result};
 
 /// Seconds spent in each phase of the GPU work since the last reset
@@ -70,31 +71,6 @@ impl std::fmt::Debug for GpuBackend {
             .field("fallback", &self.fallback)
             .finish_non_exhaustive()
     }
-}
-
-/// Normalises (optionally) one signal by its standard deviation, in f64.
-/// The population standard deviation (divide by N), as numpy's `std`.
-pub(crate) fn prepare_signal(index: usize, x: &[f32], normalize: bool) -> Result<Vec<f64>> {
-    if let Some(k) = x.iter().position(|v| !v.is_finite()) {
-        return Err(Error::Input(format!(
-            "signal {index}: sample {k} is {} (not finite)",
-            x[k]
-        )));
-    }
-    let v: Vec<f64> = x.iter().map(|&s| s as f64).collect();
-    if !normalize {
-        return Ok(v);
-    }
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|s| (s - mean) * (s - mean)).sum::<f64>() / n;
-    let std = var.sqrt();
-    if std <= 0.0 || !std.is_finite() {
-        return Err(Error::Input(format!(
-            "signal {index} is constant: cannot normalise by its standard deviation (use --no-normalize)"
-        )));
-    }
-    Ok(v.into_iter().map(|s| s / std).collect())
 }
 
 fn check_batch(name: &str, len: usize, n: usize) -> Result<usize> {
@@ -1060,6 +1036,15 @@ impl crate::cwt::CwtBackend for GpuBackend {
         let kernels = self.kernels_for_filters(plan.scales(), &filters)?;
         let shape = MapShape { n_scales: ns, n };
         let len = shape.len();
+        // Without coefficient maps, ΔW is the transform of the difference
+        // signal (one transform per pair), against a zero reference.
+        let by_difference = !req.keep.iter().any(|k| k.coefficients);
+        let differences = if by_difference {
+            Some(maps::difference_signals(req, n)?)
+        } else {
+            None
+        };
+        let zero = vec![0.0f32; n];
         let mut out: Vec<Option<maps::DiffMap>> = vec![None; m];
         for keep_diff in [false, true] {
             let idx: Vec<usize> = (0..m).filter(|&i| req.keep[i].diff == keep_diff).collect();
@@ -1069,17 +1054,26 @@ impl crate::cwt::CwtBackend for GpuBackend {
             let mut refs = Vec::with_capacity(idx.len() * n);
             let mut oth = Vec::with_capacity(idx.len() * n);
             for &i in &idx {
-                let r = req.reference_of[i];
-                refs.extend_from_slice(&req.references[r * n..(r + 1) * n]);
-                oth.extend_from_slice(&req.others[i * n..(i + 1) * n]);
+                match &differences {
+                    Some(d) => oth.extend_from_slice(&d[i * n..(i + 1) * n]),
+                    None => {
+                        let r = req.reference_of[i];
+                        refs.extend_from_slice(&req.references[r * n..(r + 1) * n]);
+                        oth.extend_from_slice(&req.others[i * n..(i + 1) * n]);
+                    }
+                }
             }
+            if by_difference {
+                refs.extend_from_slice(&zero);
+            }
+            let normalize = req.normalize && !by_difference;
             let mut maps_out = keep_diff.then(|| vec![0.0f32; idx.len() * len]);
             let reds = self.diff_reduce_signals(
                 &kernels,
                 n,
                 &refs,
                 &oth,
-                req.normalize,
+                normalize,
                 req.band.clone(),
                 maps_out.as_deref_mut(),
             )?;
@@ -1093,10 +1087,14 @@ impl crate::cwt::CwtBackend for GpuBackend {
                 None => {
                     let prep = |x: &[f32]| -> Result<Vec<Vec<f64>>> {
                         (0..x.len() / n)
-                            .map(|i| prepare_signal(i, &x[i * n..(i + 1) * n], req.normalize))
+                            .map(|i| prepare_signal(i, &x[i * n..(i + 1) * n], normalize))
                             .collect()
                     };
-                    Self::mirror_diff_rows(&kernels, &prep(&refs)?, &prep(&oth)?, &rows, n)
+                    let mut r = prep(&refs)?;
+                    if by_difference {
+                        r = vec![r[0].clone(); oth.len() / n];
+                    }
+                    Self::mirror_diff_rows(&kernels, &r, &prep(&oth)?, &rows, n)
                 }
             };
             for (k, ((&i, red), band_row)) in idx.iter().zip(reds).zip(band_rows).enumerate() {
