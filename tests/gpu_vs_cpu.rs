@@ -505,6 +505,7 @@ pictures = false
         jobs: Some(2),
         progress: false,
         stop_after: None,
+        stop_after_runs: None,
         vbi_only: false,
     };
     let cpu = run(&study, &opts(dirs.0.path(), BackendChoice::Cpu)).unwrap();

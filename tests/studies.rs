@@ -14,6 +14,7 @@ fn opts(dir: &Path) -> RunOptions {
         jobs: Some(2),
         progress: false,
         stop_after: None,
+        stop_after_runs: None,
         vbi_only: false,
     }
 }
@@ -375,5 +376,61 @@ fn every_shipped_study_is_valid() {
             names.iter().any(|n| n == want),
             "studies/{want}.toml missing"
         );
+    }
+}
+
+/// An interrupted Monte-Carlo scenario resumes after its last finished chunk
+/// of runs (its `partial.json`), not from run 0, and ends byte-identical to
+/// an uninterrupted run.
+#[test]
+fn monte_carlo_resumes_inside_a_scenario() {
+    let text = r#"
+[base]
+bridge = "15"
+speed = 20.0
+road = "A"
+severity = 0.4
+[sweep]
+damage-at = ["L/2", "5L/8"]
+[montecarlo]
+runs = 20
+seed = 9
+snr-db = 40.0
+[transform]
+frequencies = { min = 0.5, max = 10.0, count = 12 }
+[output]
+pictures = false
+"#;
+    let study = Study::parse(text, "mcresume").unwrap();
+    let clean = tempfile::tempdir().unwrap();
+    let full = run(&study, &opts(clean.path())).unwrap();
+    assert_eq!(full.crossings, 2 * 20 * 3);
+    let dir = tempfile::tempdir().unwrap();
+    // With 2 threads a chunk holds 16 runs: stop after the first chunk, with
+    // scenario s0000 unfinished (16 of 20 runs).
+    let mut o = opts(dir.path());
+    o.stop_after_runs = Some(16);
+    let first = run(&study, &o).unwrap();
+    assert!(first.interrupted);
+    assert_eq!(first.crossings, 16 * 3);
+    assert!(dir.path().join("scenarios/s0000/partial.json").exists());
+    assert!(!dir.path().join("scenarios/s0000/result.json").exists());
+    let second = run(&study, &opts(dir.path())).unwrap();
+    assert_eq!(
+        second.crossings,
+        (40 - 16) * 3,
+        "resumed runs were recomputed"
+    );
+    assert!(!dir.path().join("scenarios/s0000/partial.json").exists());
+    for f in [
+        "summary.csv",
+        "montecarlo.csv",
+        "montecarlo.json",
+        "scenarios/s0000/runs.csv",
+        "scenarios/s0000/result.json",
+        "scenarios/s0000/dw-axle1.npy",
+        "scenarios/s0001/runs.csv",
+    ] {
+        same_file(&clean.path().join(f), &dir.path().join(f));
     }
 }

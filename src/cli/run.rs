@@ -44,6 +44,7 @@ pub fn run(args: Args) -> Result<()> {
         jobs: args.jobs,
         progress: std::io::stderr().is_terminal(),
         stop_after: None,
+        stop_after_runs: None,
         vbi_only: args.vbi_only,
     };
     eprintln!(

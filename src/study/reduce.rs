@@ -13,6 +13,8 @@ use super::spec::{Channel, Scenario, Study};
 use super::stats::{self, McStats};
 use super::transform::Transformer;
 use crate::cwt::maps::scale_band;
+use serde::{Deserialize, Serialize};
+
 use crate::cwt::maps::{DiffMap, DiffRequest, Keep};
 use crate::error::Result;
 
@@ -207,7 +209,10 @@ pub fn reduce_chunk(
     Ok((out, coefficient_bytes))
 }
 
-/// What a scenario has gathered so far.
+/// What a scenario has gathered so far; saved between chunks
+/// (`partial.json`) so that an interrupted Monte-Carlo scenario resumes
+/// after its last finished run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScenarioAcc {
     /// Per channel: the indicator of (healthy test) − (reference), per run.
     pub h0: Vec<Vec<f64>>,
@@ -231,7 +236,7 @@ pub struct ScenarioAcc {
     pub done_jobs: usize,
     /// Vehicle rigid-ground frequencies (Hz).
     pub vehicle_hz: Vec<f64>,
-    /// Band (Hz).
+    /// Band (Hz); the high end clamped to f64::MAX (a moving force's band is unbounded).
     pub band_hz: [f64; 2],
 }
 
@@ -271,7 +276,7 @@ pub fn accumulate(
         dt: sims[base + 1].dt,
         done_jobs: 0,
         vehicle_hz,
-        band_hz,
+        band_hz: [band_hz[0], band_hz[1].min(f64::MAX)],
     });
     let first = acc.done_jobs == 0;
     acc.test_lift.merge_worst(&sims[base + 1].lift, first);

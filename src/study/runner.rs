@@ -44,6 +44,10 @@ pub struct RunOptions {
     /// Stop after this many scenarios have been finished in this run
     /// (simulates an interruption; for tests).
     pub stop_after: Option<usize>,
+    /// Stop after the chunk in which this many runs (jobs) have been reduced
+    /// in this run, unfinished scenarios saved (simulates an interruption
+    /// inside a Monte-Carlo scenario; for tests).
+    pub stop_after_runs: Option<usize>,
     /// Benchmark aid: simulate every pending crossing exactly as a real run
     /// does (same chunks, same threads), then discard the signals: no
     /// transform, no files. Measures the VBI-only crossing rate.
@@ -156,7 +160,22 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
         .collect();
     let runs = study.montecarlo.as_ref().map_or(1, |m| m.runs);
     let per_job = jobs::crossings_per_job(study);
-    let all_jobs = jobs::pending_jobs(study, &pending);
+    // Unfinished Monte-Carlo scenarios resume after their last saved run.
+    let mut accs: HashMap<usize, ScenarioAcc> = HashMap::new();
+    if !opts.vbi_only && study.montecarlo.is_some() {
+        for &i in &pending {
+            let s = &study.scenarios[i];
+            if let Some(acc) = sink::read_partial(&sdir.join(&s.id), &hashes[i]) {
+                if acc.done_jobs < runs {
+                    accs.insert(i, acc);
+                }
+            }
+        }
+    }
+    let all_jobs: Vec<jobs::Job> = jobs::pending_jobs(study, &pending)
+        .into_iter()
+        .filter(|j| accs.get(&j.scenario).is_none_or(|a| j.run >= a.done_jobs))
+        .collect();
     let total_crossings = all_jobs.len() * per_job;
 
     let bar = if opts.progress {
@@ -178,8 +197,8 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
     };
 
     let mut bridges = BridgeCache::default();
-    let mut accs: HashMap<usize, ScenarioAcc> = HashMap::new();
     let mut computed = Vec::new();
+    let mut runs_done = 0usize;
     let (mut vbi_s, mut transform_s, mut reduce_s) = (0.0, 0.0, 0.0);
     let mut coefficient_bytes = 0u64;
     let mut crossings_done = 0usize;
@@ -231,6 +250,11 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
                 }
             }
         }
+        runs_done += chunk.len();
+        // Save unfinished scenarios, so an interruption loses at most a chunk.
+        for (&si, acc) in &accs {
+            sink::write_partial(&sdir.join(&study.scenarios[si].id), &hashes[si], acc)?;
+        }
         // Keep summary.csv current on long runs (at most every 5 s), so an
         // interrupted run leaves a summary of what it finished.
         if last_summary.elapsed().as_secs_f64() > 5.0 {
@@ -239,6 +263,10 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
             last_summary = Instant::now();
         }
         reduce_s += t2.elapsed().as_secs_f64();
+        if opts.stop_after_runs.is_some_and(|k| runs_done >= k) {
+            interrupted = true;
+            break;
+        }
     }
     bar.finish_and_clear();
     if opts.vbi_only {

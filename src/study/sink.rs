@@ -1,7 +1,8 @@
 //! Sink: everything a study writes per scenario — the kept maps of run 0
 //! (`.npy`, `.png`), Monte-Carlo histograms and `runs.csv`, and `result.json`
 //! (written last: a scenario is finished when it exists) — and the resume
-//! state read back from those files. Study-wide tables and the manifest are
+//! state read back from those files: finished scenarios, and for an
+//! unfinished Monte-Carlo scenario its `partial.json` (the runs done so far). Study-wide tables and the manifest are
 //! in [`super::output`], pictures in [`super::plot`]. Every file is atomic.
 
 use std::path::Path;
@@ -31,6 +32,35 @@ pub fn finished(
             (r.hash == *h).then_some(r)
         })
         .collect()
+}
+
+/// What `partial.json` holds: the scenario's hash and its accumulator.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Partial {
+    hash: String,
+    acc: ScenarioAcc,
+}
+
+/// Saves an unfinished scenario's accumulator into `dir/partial.json`.
+pub fn write_partial(dir: &Path, hash: &str, acc: &ScenarioAcc) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let json = serde_json::to_string(&Partial {
+        hash: hash.to_string(),
+        acc: acc.clone(),
+    })
+    .map_err(|e| Error::Input(format!("internal: {e}")))?;
+    let path = dir.join("partial.json");
+    crate::io::write_atomic(&path, |w| {
+        use std::io::Write;
+        w.write_all(json.as_bytes())
+    })
+}
+
+/// The saved accumulator of an unfinished scenario, when its hash matches.
+pub fn read_partial(dir: &Path, hash: &str) -> Option<ScenarioAcc> {
+    let text = std::fs::read_to_string(dir.join("partial.json")).ok()?;
+    let p: Partial = serde_json::from_str(&text).ok()?;
+    (p.hash == hash).then_some(p.acc)
 }
 
 /// Writes the maps a study keeps of one run (`dw-<channel>`, and with
@@ -141,5 +171,12 @@ pub fn write_scenario(
         use std::io::Write;
         w.write_all(json.as_bytes())
     })?;
-    output::readable(&path)
+    output::readable(&path)?;
+    // The scenario is finished: its partial state is no longer needed.
+    match std::fs::remove_file(dir.join("partial.json")) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(Error::io(dir.join("partial.json"), e))
+        }
+        _ => Ok(()),
+    }
 }
