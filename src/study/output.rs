@@ -352,6 +352,7 @@ pub fn write_manifest(
         "timings_s": {
             "wall": report.wall_s, "vbi": report.vbi_s, "transform": report.transform_s,
             "maps_indicators_writing": report.reduce_write_s,
+            "overlap": report.overlap_s, "waiting_for_crossings": report.wait_s,
         },
         "crossings_per_s": rate,
         "device": {

@@ -31,6 +31,11 @@ pub struct RunReport {
     pub backend_fallback: Option<String>,
     /// Wall time spent accumulating indicators and writing (s).
     pub reduce_write_s: f64,
+    /// Stage time that ran concurrently with another stage: simulate + transform
+    /// + reduce/write − the wall time of the pipeline (s).
+    pub overlap_s: f64,
+    /// Time the reduce stage waited for simulated chunks (s).
+    pub wait_s: f64,
     /// Backend name.
     pub backend: String,
     /// Adapter.

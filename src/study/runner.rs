@@ -76,6 +76,13 @@ pub fn scenario_hash(study: &Study, s: &Scenario) -> String {
     format!("{:x}", sha2::Sha256::digest(text.as_bytes()))
 }
 
+/// One simulated chunk, handed from the simulate stage to the reduce stage.
+struct Batch {
+    cjobs: Vec<CrossingJob>,
+    sims: Vec<simulate::Simulated>,
+    vbi_s: f64,
+}
+
 /// Runs a study; see the module docs.
 pub fn run(study: &Study, opts: &RunOptions) -> Result<RunReport> {
     let threads = opts.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
@@ -83,7 +90,9 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunReport> {
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Backend(format!("thread pool: {e}")))?;
-    pool.install(|| run_inner(study, opts, threads))
+    // The stages enter the pool themselves: the reduce stage (this thread)
+    // must not occupy a pool worker while it waits for the simulate stage.
+    run_inner(study, opts, threads, &pool)
 }
 
 /// Checks, before any crossing runs, that every scenario's band holds at
@@ -123,7 +132,12 @@ fn preflight(study: &Study) -> Result<()> {
     Ok(())
 }
 
-fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunReport> {
+fn run_inner(
+    study: &Study,
+    opts: &RunOptions,
+    threads: usize,
+    pool: &rayon::ThreadPool,
+) -> Result<RunReport> {
     let t_start = Instant::now();
     preflight(study)?;
     let out = &opts.out_dir;
@@ -131,10 +145,13 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
     if !opts.vbi_only {
         std::fs::create_dir_all(&sdir).map_err(|e| Error::io(&sdir, e))?;
     }
-    let mut transformer = Transformer::new(if opts.vbi_only {
-        BackendChoice::Cpu
-    } else {
-        opts.backend
+    // Made on the pool, so that the CPU backend sizes itself to it.
+    let mut transformer = pool.install(|| {
+        Transformer::new(if opts.vbi_only {
+            BackendChoice::Cpu
+        } else {
+            opts.backend
+        })
     })?;
 
     // Resume: which scenarios are finished?
@@ -196,78 +213,119 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
         indicatif::ProgressBar::hidden()
     };
 
-    let mut bridges = BridgeCache::default();
     let mut computed = Vec::new();
     let mut runs_done = 0usize;
-    let (mut vbi_s, mut transform_s, mut reduce_s) = (0.0, 0.0, 0.0);
+    let (mut vbi_s, mut transform_s, mut reduce_s, mut wait_s) = (0.0, 0.0, 0.0, 0.0);
     let mut coefficient_bytes = 0u64;
     let mut crossings_done = 0usize;
     let chunk_jobs = (8 * threads).max(8);
     let mut interrupted = false;
     let mut last_summary = Instant::now();
     let snr = study.montecarlo.as_ref().and_then(|m| m.snr_db);
+    let chunks: Vec<&[jobs::Job]> = all_jobs.chunks(chunk_jobs).collect();
+    let loop_start = Instant::now();
 
-    'chunks: for chunk in all_jobs.chunks(chunk_jobs) {
-        let cjobs: Vec<CrossingJob> = chunk
-            .iter()
-            .flat_map(|&j| jobs::crossing_jobs(study, j))
-            .collect();
-        let t0 = Instant::now();
-        bridges.prepare(&cjobs);
-        let sims = simulate::simulate_all(&bridges, &cjobs, &study.channels, snr, &|| bar.inc(1))?;
-        vbi_s += t0.elapsed().as_secs_f64();
-        crossings_done += sims.len();
-        if opts.vbi_only {
-            continue;
-        }
-
-        let t1 = Instant::now();
-        let (reduced, bytes) = reduce::reduce_chunk(&mut transformer, study, chunk, &cjobs, &sims)?;
-        transform_s += t1.elapsed().as_secs_f64();
-        coefficient_bytes += bytes;
-
-        let t2 = Instant::now();
-        for (ji, (&job, maps)) in chunk.iter().zip(&reduced).enumerate() {
-            let s = &study.scenarios[job.scenario];
-            let dir = sdir.join(&s.id);
-            let mut acc = accs.remove(&job.scenario);
-            reduce::accumulate(study, job, ji * per_job, &cjobs, &sims, maps, &mut acc)?;
-            sink::write_maps(study, s, &dir, maps)?;
-            let acc = acc.expect("created by accumulate");
-            if acc.done_jobs < runs {
-                accs.insert(job.scenario, acc);
-                continue;
-            }
-            let res = reduce::finish(study, s, &hashes[job.scenario], &acc);
-            sink::write_scenario(study, s, &dir, &acc, &res)?;
-            results[job.scenario] = Some(res);
-            computed.push(s.id.clone());
-            if let Some(k) = opts.stop_after {
-                if computed.len() >= k {
-                    interrupted = true;
-                    reduce_s += t2.elapsed().as_secs_f64();
-                    break 'chunks;
+    // Simulate → reduce as a two-stage pipeline: a producer thread simulates
+    // chunk k + 1 (on the pool) while this thread transforms, reduces and
+    // writes chunk k. The queue holds one chunk, so at most three chunks of
+    // signals are alive at once.
+    std::thread::scope(|scope| -> Result<()> {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Result<Batch>>(1);
+        let (chunks, bar) = (&chunks, &bar);
+        scope.spawn(move || {
+            let mut bridges = BridgeCache::default();
+            for chunk in chunks {
+                let t0 = Instant::now();
+                let batch = pool.install(|| -> Result<Batch> {
+                    let cjobs: Vec<CrossingJob> = chunk
+                        .iter()
+                        .flat_map(|&j| jobs::crossing_jobs(study, j))
+                        .collect();
+                    bridges.prepare(&cjobs);
+                    let sims =
+                        simulate::simulate_all(&bridges, &cjobs, &study.channels, snr, &|| {
+                            bar.inc(1)
+                        })?;
+                    Ok(Batch {
+                        cjobs,
+                        sims,
+                        vbi_s: t0.elapsed().as_secs_f64(),
+                    })
+                });
+                let failed = batch.is_err();
+                if tx.send(batch).is_err() || failed {
+                    break;
                 }
             }
+        });
+        for chunk in chunks.iter() {
+            let tw = Instant::now();
+            let Ok(batch) = rx.recv() else { break };
+            wait_s += tw.elapsed().as_secs_f64();
+            let Batch {
+                cjobs,
+                sims,
+                vbi_s: v,
+            } = batch?;
+            vbi_s += v;
+            crossings_done += sims.len();
+            if opts.vbi_only {
+                continue;
+            }
+
+            let t1 = Instant::now();
+            let (reduced, bytes) =
+                reduce::reduce_chunk(&mut transformer, study, chunk, &cjobs, &sims)?;
+            transform_s += t1.elapsed().as_secs_f64();
+            coefficient_bytes += bytes;
+
+            let t2 = Instant::now();
+            for (ji, (&job, maps)) in chunk.iter().zip(&reduced).enumerate() {
+                let s = &study.scenarios[job.scenario];
+                let dir = sdir.join(&s.id);
+                let mut acc = accs.remove(&job.scenario);
+                reduce::accumulate(study, job, ji * per_job, &cjobs, &sims, maps, &mut acc)?;
+                sink::write_maps(study, s, &dir, maps)?;
+                let acc = acc.expect("created by accumulate");
+                if acc.done_jobs < runs {
+                    accs.insert(job.scenario, acc);
+                    continue;
+                }
+                let res = reduce::finish(study, s, &hashes[job.scenario], &acc);
+                sink::write_scenario(study, s, &dir, &acc, &res)?;
+                results[job.scenario] = Some(res);
+                computed.push(s.id.clone());
+                if opts.stop_after.is_some_and(|k| computed.len() >= k) {
+                    interrupted = true;
+                    break;
+                }
+            }
+            if interrupted {
+                reduce_s += t2.elapsed().as_secs_f64();
+                break;
+            }
+            runs_done += chunk.len();
+            // Save unfinished scenarios, so an interruption loses at most a chunk.
+            for (&si, acc) in &accs {
+                sink::write_partial(&sdir.join(&study.scenarios[si].id), &hashes[si], acc)?;
+            }
+            // Keep summary.csv current on long runs (at most every 5 s), so an
+            // interrupted run leaves a summary of what it finished.
+            if last_summary.elapsed().as_secs_f64() > 5.0 {
+                let finished: Vec<&ScenarioResult> = results.iter().flatten().collect();
+                output::write_summary(study, &finished, out)?;
+                last_summary = Instant::now();
+            }
+            reduce_s += t2.elapsed().as_secs_f64();
+            if opts.stop_after_runs.is_some_and(|k| runs_done >= k) {
+                interrupted = true;
+                break;
+            }
         }
-        runs_done += chunk.len();
-        // Save unfinished scenarios, so an interruption loses at most a chunk.
-        for (&si, acc) in &accs {
-            sink::write_partial(&sdir.join(&study.scenarios[si].id), &hashes[si], acc)?;
-        }
-        // Keep summary.csv current on long runs (at most every 5 s), so an
-        // interrupted run leaves a summary of what it finished.
-        if last_summary.elapsed().as_secs_f64() > 5.0 {
-            let finished: Vec<&ScenarioResult> = results.iter().flatten().collect();
-            output::write_summary(study, &finished, out)?;
-            last_summary = Instant::now();
-        }
-        reduce_s += t2.elapsed().as_secs_f64();
-        if opts.stop_after_runs.is_some_and(|k| runs_done >= k) {
-            interrupted = true;
-            break;
-        }
-    }
+        Ok(())
+    })?;
+    // Stage time that ran concurrently with another stage (s).
+    let overlap_s = (vbi_s + transform_s + reduce_s - loop_start.elapsed().as_secs_f64()).max(0.0);
     bar.finish_and_clear();
     if opts.vbi_only {
         return Ok(RunReport {
@@ -281,6 +339,8 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
             bytes_read_back: 0,
             backend_fallback: None,
             reduce_write_s: 0.0,
+            overlap_s,
+            wait_s,
             backend: "none (vbi-only)".into(),
             adapter: String::new(),
             threads,
@@ -299,6 +359,8 @@ fn run_inner(study: &Study, opts: &RunOptions, threads: usize) -> Result<RunRepo
         bytes_read_back: transformer.bytes_read_back(),
         backend_fallback: transformer.fell_back(),
         reduce_write_s: reduce_s,
+        overlap_s,
+        wait_s,
         backend: transformer.name(),
         adapter: transformer.adapter().to_string(),
         threads,
