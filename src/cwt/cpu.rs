@@ -106,7 +106,8 @@ impl Default for CpuBackend {
 }
 
 impl CpuBackend {
-    /// A backend on rayon's global thread pool.
+    /// A backend on the current rayon pool (the global one, or the pool
+    /// whose `install` it is made in); its name gives that pool's size.
     pub fn new() -> Self {
         let threads = rayon::current_num_threads().max(1);
         CpuBackend {
@@ -244,7 +245,7 @@ impl CwtBackend for CpuBackend {
     fn name(&self) -> String {
         format!(
             "cpu ({} threads, {})",
-            rayon::current_num_threads(),
+            self.slots.len(),
             match self.simd {
                 Simd::Plain => "scalar",
                 #[cfg(target_arch = "x86_64")]
