@@ -2,7 +2,8 @@
 # GPU check: builds driveby, names the adapter, runs the GPU golden tests and
 # the naga shader test, then the GPU benchmark (issue 4's target case,
 # 4096 signals x 1024 samples x 64 scales, maps reduced on the device, plus
-# the plain transform read back), and prints a short table.
+# the plain transform read back), a study end to end (GPU vs VBI-only), and
+# prints a short table.
 #
 # Meant for a machine with a real GPU; budget < 10 minutes (build included
 # on a 16-core machine). On a software adapter (lavapipe) it runs too, but
@@ -72,3 +73,24 @@ elif awk -v r="$rate" -v t="$target" 'BEGIN { exit !(r >= t) }'; then
 else
   echo "target (>= $target coef/s, maps on device): NOT MET ($rate)"
 fi
+
+echo "== study end to end (montecarlo-roughness: 1200 crossings; GPU vs VBI-only, alternating)"
+# With a real GPU the transform should hide behind the crossings: the end-to-end
+# rate equals the VBI-only rate within noise (issue 10). SMALL=1 keeps one pair.
+pairs=3
+[[ "${SMALL:-0}" == 1 ]] && pairs=1
+rate_of() { grep -o '[0-9.]* crossings/s' | head -1 | cut -d' ' -f1; }
+for i in $(seq "$pairs"); do
+  rm -rf "$log/study"
+  e2e=$("$bin" run studies/montecarlo-roughness.toml --backend gpu --out "$log/study" 2>&1 | rate_of)
+  vbi=$("$bin" run studies/montecarlo-roughness.toml --vbi-only --out "$log/vbi" 2>&1 | rate_of)
+  echo "  pair $i: end to end $e2e crossings/s, VBI only $vbi crossings/s"
+done
+python3 - "$log/study/manifest.json" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+d, t = m["device"], m["timings_s"]
+share = d["bytes_read_back"] / max(d["coefficient_bytes"], 1)
+print(f"  backend: {m['backend']}; read back {d['bytes_read_back']} of {d['coefficient_bytes']} coefficient bytes ({100 * share:.2f} %); fallback: {d['fallback']}")
+print(f"  wall {t['wall']:.2f} s: crossings {t['vbi']:.2f} s, transform {t['transform']:.2f} s, overlap {t['overlap']:.2f} s, waiting for crossings {t['waiting_for_crossings']:.2f} s")
+PY
