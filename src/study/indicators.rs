@@ -97,20 +97,6 @@ pub enum Indicator {
 }
 
 impl Indicator {
-    /// The map indicators, in `summary.csv` column order.
-    pub const MAP: [Indicator; 10] = [
-        Indicator::PeakAbsDiff,
-        Indicator::PeakTime,
-        Indicator::PeakFreq,
-        Indicator::PeakPosition,
-        Indicator::BandPeakAbsDiff,
-        Indicator::BandPeakTime,
-        Indicator::BandPeakFreq,
-        Indicator::BandPeakPosition,
-        Indicator::OnsetTime,
-        Indicator::Location,
-    ];
-
     /// Every indicator, map indicators first.
     pub const ALL: [Indicator; 15] = [
         Indicator::PeakAbsDiff,
@@ -129,6 +115,9 @@ impl Indicator {
         Indicator::Auc,
         Indicator::H1Mean,
     ];
+
+    /// The map indicators (the first ten), in `summary.csv` column order.
+    pub const MAP: &'static [Indicator] = Indicator::ALL.split_at(10).0;
 
     /// Column name in `summary.csv`, spelling in study files.
     pub fn column(self) -> &'static str {
@@ -352,7 +341,7 @@ mod tests {
             assert!(seen.insert(i.column()), "duplicate column {}", i.column());
             assert!(!i.unit().is_empty());
         }
-        assert_eq!(&Indicator::ALL[..10], &Indicator::MAP[..]);
+        assert_eq!(Indicator::MAP.len(), 10);
         assert!(Indicator::MAP.iter().all(|i| i.of_map(&Indicators {
             peak_abs_diff: 1.0,
             peak_time_s: 1.0,

@@ -62,7 +62,7 @@ pub fn row(study: &Study, r: &ScenarioResult, channel: usize) -> Vec<(String, St
     }
     v.push(("channel".into(), r.indicators[channel].0.clone()));
     let opt = |x: Option<f64>| x.map(fmt).unwrap_or_default();
-    for ind in Indicator::MAP {
+    for &ind in Indicator::MAP {
         v.push((ind.column().into(), opt(r.value(ind, channel))));
     }
     v.push(("element_start_m".into(), opt(r.element_m.map(|e| e.0))));
