@@ -434,3 +434,69 @@ pictures = false
         same_file(&clean.path().join(f), &dir.path().join(f));
     }
 }
+
+/// `road-file` in a study: resolved against the study file's folder, read
+/// once, driven over (the crossing's road is the file's, so two scenarios
+/// differing only in speed see the same road); a missing file or one that
+/// does not cover the travel is an error naming the key or the file.
+#[test]
+fn study_reads_a_road_file_relative_to_the_study() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut prof = String::from("x_m,r_m\n");
+    for k in 0..=8000 {
+        let x = -40.0 + k as f64 * 0.01;
+        prof += &format!(
+            "{x},{:e}\n",
+            2e-3 * (2.0 * std::f64::consts::PI * x / 3.1).sin()
+        );
+    }
+    std::fs::create_dir_all(dir.path().join("roads")).unwrap();
+    std::fs::write(dir.path().join("roads/sine.csv"), prof).unwrap();
+    let study_text = r#"
+name = "roadfile"
+[base]
+bridge = "15"
+severity = 0.1
+road-file = "roads/sine.csv"
+approach = 10.0
+[sweep]
+speed = [5.0, 10.0]
+[transform]
+frequencies = { min = 0.5, max = 10.0, count = 12 }
+[output]
+pictures = false
+"#;
+    let path = dir.path().join("study.toml");
+    std::fs::write(&path, study_text).unwrap();
+    let study = Study::load(&path).unwrap();
+    let road = &study.scenarios[0].test.crossing.road;
+    let file = road.file.as_ref().expect("the road file is read");
+    assert!(file.name.ends_with("roads/sine.csv"), "{}", file.name);
+    assert!(road.is_rough());
+    let out = dir.path().join("out");
+    let r = run(&study, &opts(&out)).unwrap();
+    assert_eq!(r.crossings, 4);
+    // The scenario hash covers the file's content, not only its name.
+    let h = driveby::study::runner::scenario_hash(&study, &study.scenarios[0]);
+    assert!(format!("{:?}", study.scenarios[0].test).contains(&file.sha256));
+    assert_eq!(h.len(), 64);
+    // Not covered: a 40 m approach starts before the file's first sample.
+    let short = study_text.replace("approach = 10.0", "approach = 40.0");
+    std::fs::write(&path, short).unwrap();
+    let study = Study::load(&path).unwrap();
+    let out2 = dir.path().join("out2");
+    let e = run(&study, &opts(&out2)).unwrap_err().to_string();
+    assert!(
+        e.contains("s0000") && e.contains("sine.csv") && e.contains("missing"),
+        "{e}"
+    );
+    assert!(!out2.exists(), "refused before anything was written");
+    // Missing file: the key is named.
+    let missing = study_text.replace("roads/sine.csv", "roads/none.csv");
+    std::fs::write(&path, missing).unwrap();
+    let e = Study::load(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("base.road-file") && e.contains("none.csv"),
+        "{e}"
+    );
+}

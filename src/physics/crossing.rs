@@ -174,21 +174,11 @@ pub fn simulate_with(
         ));
     }
     let c = spec.speed;
-    let (m, dt) = spec.substeps();
-    let n_pre = (spec.approach_length() / c * spec.fs).ceil() as usize;
-    let t_end = (bridge.span() + vehicle.wheelbase()) / c;
-    let n_out = (t_end * spec.fs + 1e-9).floor() as usize + 1;
-    let steps = Steps {
-        dt,
-        fs: spec.fs,
-        m,
-        n_pre,
-        n_out,
-    };
-    let wb = vehicle.wheelbase();
+    let steps = Steps::of(bridge.span(), vehicle.wheelbase(), spec);
+    let dt = steps.dt;
     let road = RoadProfile::new(&spec.road);
-    // Every axle, from the start of the approach to the last sample.
-    road.require(c * steps.time(0) - wb, c * steps.time(steps.total()))?;
+    let (lo, hi) = steps.travel(c, vehicle.wheelbase());
+    road.require(lo, hi)?;
     let na = vehicle.axles.len();
     let axle_at = |t: f64| -> [AxleInput; MAX_AXLES] {
         let mut out = [AxleInput::default(); MAX_AXLES];
@@ -214,6 +204,12 @@ pub fn simulate_with(
     Ok(drive(solver, bridge, vehicle, spec, &steps, &axle_at))
 }
 
+/// Positions (m, x = 0 at the bridge entry) the axles of `vehicle` travel
+/// over in a crossing of a span of `span` m: the road must cover them.
+pub fn travel(span: f64, vehicle: &Vehicle, spec: &CrossingSpec) -> (f64, f64) {
+    Steps::of(span, vehicle.wheelbase(), spec).travel(spec.speed, vehicle.wheelbase())
+}
+
 /// The interaction force on the bridge (or ground) at axle `i`, F_i − P_i
 /// (N, upwards), from the solver's suspension force F_i.
 fn contact_force(vehicle: &Vehicle, o: &Observation, i: usize) -> f64 {
@@ -232,6 +228,29 @@ struct Steps {
 }
 
 impl Steps {
+    /// The grid of a crossing of a span (m) by a vehicle of this wheelbase (m).
+    fn of(span: f64, wheelbase: f64, spec: &CrossingSpec) -> Self {
+        let (m, dt) = spec.substeps();
+        let c = spec.speed;
+        let t_end = (span + wheelbase) / c;
+        Steps {
+            dt,
+            fs: spec.fs,
+            m,
+            n_pre: (spec.approach_length() / c * spec.fs).ceil() as usize,
+            n_out: (t_end * spec.fs + 1e-9).floor() as usize + 1,
+        }
+    }
+
+    /// Positions (m) every axle covers, from the rear axle at the start of
+    /// the approach to the front axle at the last sample.
+    fn travel(&self, speed: f64, wheelbase: f64) -> (f64, f64) {
+        (
+            speed * self.time(0) - wheelbase,
+            speed * self.time(self.total()),
+        )
+    }
+
     /// Integration steps in all.
     fn total(&self) -> usize {
         (self.n_pre + self.n_out - 1) * self.m

@@ -29,6 +29,7 @@ use super::spec::{Channel, Scenario, Study};
 use super::transform::{BackendChoice, Transformer};
 use crate::cwt::maps::scale_band;
 use crate::error::{Error, Result};
+use crate::physics::road::RoadProfile;
 
 /// How to run a study.
 #[derive(Debug, Clone)]
@@ -121,6 +122,17 @@ fn preflight(study: &Study) -> Result<()> {
             },
             other => other,
         })?;
+        // A road from file must cover every axle's travel, reference included.
+        for setup in [&s.test, &s.reference] {
+            let cs = &setup.crossing;
+            if cs.road.file.is_some() {
+                let v = setup.vehicle.build("")?;
+                let (lo, hi) = crate::physics::crossing::travel(setup.beam.span, &v, cs);
+                RoadProfile::new(&cs.road)
+                    .require(lo, hi)
+                    .map_err(|e| Error::Input(format!("scenario {} ({}): {e}", s.id, s.label())))?;
+            }
+        }
         if study.channels.contains(&Channel::Axle2) && v.axles.len() < 2 {
             return Err(Error::invalid(
                 "output.channels",
