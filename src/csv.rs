@@ -18,6 +18,8 @@ pub struct CsvColumns {
 /// the line (1-based) and the column. Non-finite values, ragged rows, unknown
 /// columns and a file without data rows are [`Error::Input`].
 pub fn parse_csv(text: &str, source: &str, select: &[String]) -> Result<CsvColumns> {
+    // A UTF-8 byte-order mark (as spreadsheet programs write) is not part of the first name.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
@@ -101,6 +103,12 @@ mod tests {
         .unwrap();
         assert_eq!(c.names, vec!["b", "a"]);
         assert_eq!(c.columns, vec![vec![2.0, 4.0], vec![1.0, 3.0]]);
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_not_part_of_the_header() {
+        let c = parse_csv("\u{feff}a,b\n1,2\n", "x.csv", &["a".into()]).unwrap();
+        assert_eq!(c.columns, vec![vec![1.0]]);
     }
 
     #[test]

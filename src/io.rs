@@ -29,7 +29,53 @@ pub fn write_atomic(
         w.flush().map_err(|e| Error::io(path, e))?;
     }
     tmp.as_file().sync_data().map_err(|e| Error::io(path, e))?;
+    // Temporary files are created private (0600); outputs are world-readable
+    // like any file the user writes (0644), whichever command wrote them.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(|e| Error::io(path, e))?;
+    }
     tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    Ok(())
+}
+
+/// Whether two paths name the same file: equal after resolving links and
+/// `..` (a path that does not exist yet is resolved through its folder).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    fn resolve(p: &Path) -> Option<std::path::PathBuf> {
+        if let Ok(c) = p.canonicalize() {
+            return Some(c);
+        }
+        let dir = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        Some(dir.canonicalize().ok()?.join(p.file_name()?))
+    }
+    match (resolve(a), resolve(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// Refuses an output set that would overwrite an input: `inputs` are
+/// (option, path) pairs, `outputs` the files a command would write.
+pub fn check_outputs_spare_inputs(inputs: &[(&str, &Path)], outputs: &[&Path]) -> Result<()> {
+    for (name, input) in inputs {
+        if let Some(o) = outputs.iter().find(|o| same_file(input, o)) {
+            return Err(Error::invalid(
+                *name,
+                input.display(),
+                format!(
+                    "is also an output ({}): an output never overwrites an input",
+                    o.display()
+                ),
+            ));
+        }
+    }
     Ok(())
 }
 
@@ -75,6 +121,38 @@ mod tests {
         assert_eq!(npy.shape(), &[2, 3, 4]);
         let back: Vec<f32> = npy.into_vec().unwrap();
         assert_eq!(back, data);
+    }
+
+    #[test]
+    fn outputs_never_name_an_input() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("in.csv");
+        std::fs::write(&input, "a\n1\n").unwrap();
+        let via_dots = dir.path().join("sub/../in.csv");
+        std::fs::create_dir(dir.path().join("sub")).unwrap();
+        assert!(same_file(&input, &via_dots));
+        assert!(!same_file(&input, &dir.path().join("out.npy")));
+        let e = check_outputs_spare_inputs(&[("--input", &input)], &[&via_dots]).unwrap_err();
+        assert!(e.to_string().contains("--input"), "{e}");
+        assert!(
+            check_outputs_spare_inputs(&[("--input", &input)], &[&dir.path().join("o.npy")])
+                .is_ok()
+        );
+    }
+
+    #[test]
+    fn outputs_are_world_readable() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.txt");
+        write_atomic(&p, |w| w.write_all(b"x")).unwrap();
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            assert_eq!(
+                std::fs::metadata(&p).unwrap().permissions().mode() & 0o777,
+                0o644
+            );
+        }
     }
 
     #[test]

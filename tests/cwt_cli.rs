@@ -228,3 +228,86 @@ fn bench_cwt_json() {
     assert_eq!(v["coefficients"], 2 * 128 * 4);
     assert!(v["backend"].as_str().unwrap().starts_with("cpu"));
 }
+
+/// An output never overwrites the input: `--out` (or a sidecar) naming the
+/// input file is refused with exit 2, and the input is left as it was.
+#[test]
+fn output_naming_the_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_csv(dir.path(), "in.csv", &signal_csv(64));
+    let before = std::fs::read(&input).unwrap();
+    for out in [
+        input.clone(),
+        dir.path().join("in.csv.json").display().to_string(),
+    ] {
+        let target = if out.ends_with(".json") {
+            // The sidecar of `in.csv` is `in.csv.json`: make the input that name.
+            std::fs::copy(&input, &out).unwrap();
+            dir.path().join("in.csv").display().to_string()
+        } else {
+            out.clone()
+        };
+        let input_arg = if out.ends_with(".json") {
+            out.clone()
+        } else {
+            input.clone()
+        };
+        let o = driveby(&[
+            "cwt",
+            "--input",
+            &input_arg,
+            "--column",
+            "front",
+            "--scales",
+            "2,4",
+            "--backend",
+            "cpu",
+            "--out",
+            &target,
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("--input") && err.contains("never overwrites"),
+            "{err}"
+        );
+    }
+    assert_eq!(std::fs::read(&input).unwrap(), before);
+}
+
+/// Files written by `cwt` are world-readable (0644), as `run`'s are.
+#[cfg(unix)]
+#[test]
+fn cwt_outputs_are_world_readable() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_csv(dir.path(), "in.csv", &signal_csv(64));
+    let out = dir.path().join("o.npy");
+    let o = driveby(&[
+        "cwt",
+        "--input",
+        &input,
+        "--column",
+        "front",
+        "--scales",
+        "2,4",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["o.npy", "o.scales.csv", "o.json"] {
+        let mode = std::fs::metadata(dir.path().join(f))
+            .unwrap()
+            .permissions()
+            .mode()
+            & 0o777;
+        assert_eq!(mode, 0o644, "{f}");
+    }
+}

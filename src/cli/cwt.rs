@@ -142,6 +142,14 @@ pub fn run(args: Args) -> Result<()> {
         None => 1.0,
     };
     let (scales, freqs) = scales_and_freqs(&args, fs)?;
+    crate::io::check_outputs_spare_inputs(
+        &[("--input", &args.input)],
+        &[
+            &args.out,
+            &sidecar(&args.out, ".scales.csv"),
+            &sidecar(&args.out, ".json"),
+        ],
+    )?;
     let source = args.input.display().to_string();
     let text = std::fs::read_to_string(&args.input).map_err(|e| Error::io(&args.input, e))?;
     let data = parse_csv(&text, &source, &args.columns)?;

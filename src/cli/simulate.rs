@@ -117,6 +117,9 @@ pub fn run(args: Args) -> Result<()> {
         },
     };
     cs.validate("--")?;
+    if let (Some(out), Some(road)) = (&args.out, &args.road_file) {
+        crate::io::check_outputs_spare_inputs(&[("--road-file", road)], &[out])?;
+    }
     let bridge = BridgeModel::new(&spec);
     let out = crossing::simulate(&bridge, &vehicle, &cs)?;
     for l in &out.liftoff {
