@@ -367,6 +367,24 @@ fn bad_input_is_a_one_line_error_with_exit_code_2_and_no_file() {
         (&["--vehicle", "truck"], "--vehicle"),
         (&["--road", "Z"], "--road"),
         (&["--stiffness", "NaN"], "--stiffness"),
+        // Issue 13's examples: physical and resource bounds at the edge.
+        (&["--suspension-damping", "1e300"], "--suspension-damping"),
+        (&["--speed", "1e300"], "--speed"),
+        (&["--speed", "1e-6"], "--speed"),
+        (&["--fs", "0.1"], "--fs"),
+        (&["--fs", "1e9"], "--fs"),
+        (&["--fs", "1", "--speed", "50"], "--fs"),
+        (
+            &["--speed", "0.02", "--dt", "1e-6", "--fs", "1000"],
+            "--speed",
+        ),
+        (
+            &[
+                "--bridge", "custom", "--span", "1e6", "--ej", "1e9", "--mu", "100",
+            ],
+            "--span",
+        ),
+        (&["--vehicle", "sprung-mass", "--mass", "1e300"], "--mass"),
     ];
     for (args, field) in cases {
         let p = dir.path().join("out.csv");
@@ -388,4 +406,28 @@ fn bad_input_is_a_one_line_error_with_exit_code_2_and_no_file() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
+    // Used to panic in the Cholesky factorisation, or to print 0 Hz.
+    for (args, field) in [
+        (
+            &[
+                "--bridge", "custom", "--span", "1e300", "--ej", "1e9", "--mu", "100",
+            ][..],
+            "--span",
+        ),
+        (
+            &[
+                "--bridge", "custom", "--span", "10", "--ej", "1e9", "--mu", "1e300",
+            ][..],
+            "--mu",
+        ),
+        (&["--elements", "2000"][..], "--elements"),
+    ] {
+        let out = driveby().arg("modes").args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(field) && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+    }
 }

@@ -5,9 +5,22 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::{in_range_open, non_negative, positive, Error, Result};
+use crate::error::{in_range, in_range_open, non_negative, Error, Result};
 
 /// Gravity (m/s²).
+/// Span range (m): a laboratory beam (5.4 m) up to the longest simply
+/// supported spans; outside it the FE matrices lose positive definiteness
+/// in f64 (a 1e300 m span did).
+pub const SPAN_RANGE: (f64, f64) = (0.5, 500.0);
+/// Bending stiffness range EJ (N m²): the lab beam's 1.15e5 to beyond a 35 m
+/// span's 1.2e11, with margin either side.
+pub const EJ_RANGE: (f64, f64) = (1e2, 1e14);
+/// Mass per length range µ (kg/m): the lab beam's 52 to beyond the presets' 28 125.
+pub const MU_RANGE: (f64, f64) = (1.0, 1e6);
+/// Most elements: the dense eigen-solve is O((2n)³) and every step O(modes);
+/// 500 elements (1000 modes) keep `modes` to seconds and a crossing to minutes.
+pub const MAX_ELEMENTS: usize = 500;
+
 pub const G: f64 = 9.81;
 
 /// Default number of elements. With 30 elements the first three natural
@@ -162,14 +175,32 @@ impl BeamSpec {
 
     /// Checks every parameter; `prefix` names the fields (e.g. `--` or `bridge.`).
     pub fn validate(&self, prefix: &str) -> Result<()> {
-        positive(&format!("{prefix}span"), self.span, "m")?;
-        positive(&format!("{prefix}ej"), self.ej, "N m^2")?;
-        positive(&format!("{prefix}mu"), self.mu, "kg/m")?;
-        if !(2..=2000).contains(&self.elements) {
+        in_range(
+            &format!("{prefix}span"),
+            self.span,
+            SPAN_RANGE.0,
+            SPAN_RANGE.1,
+            "m",
+        )?;
+        in_range(
+            &format!("{prefix}ej"),
+            self.ej,
+            EJ_RANGE.0,
+            EJ_RANGE.1,
+            "N m^2",
+        )?;
+        in_range(
+            &format!("{prefix}mu"),
+            self.mu,
+            MU_RANGE.0,
+            MU_RANGE.1,
+            "kg/m",
+        )?;
+        if !(2..=MAX_ELEMENTS).contains(&self.elements) {
             return Err(Error::invalid(
                 format!("{prefix}elements"),
                 self.elements,
-                "must be an integer in [2, 2000]",
+                format!("must be an integer in [2, {MAX_ELEMENTS}]"),
             ));
         }
         in_range_open(&format!("{prefix}damping"), self.damping, 0.0, 1.0)?;

@@ -8,7 +8,17 @@ use super::vehicle::{static_state_on_road, Vehicle, MAX_AXLES};
 use super::wilson::{
     AxleInput, CoupledSolver, DenseSolver, ModalSolver, Observation, StepInput, THETA,
 };
-use crate::error::{non_negative, positive, Error, Result};
+use crate::error::{in_range, non_negative, positive, Error, Result};
+
+/// Vehicle speed range (m/s): walking pace to 360 km/h.
+pub const SPEED_RANGE: (f64, f64) = (0.01, 100.0);
+/// Output rate range (Hz): 1 Hz to 10 kHz (accelerometers of the field).
+pub const FS_RANGE: (f64, f64) = (1.0, 1e4);
+/// Most integration steps in one crossing, approach included: about a
+/// minute of one core at 30 elements (≈ 0.2 µs a step, BENCHMARKS.md).
+pub const MAX_STEPS: usize = 200_000_000;
+/// Fewest output samples a crossing may have.
+pub const MIN_SAMPLES: usize = 8;
 
 /// Default output rate (Hz), as in the paper.
 pub const DEFAULT_FS: f64 = 100.0;
@@ -53,8 +63,20 @@ impl Default for CrossingSpec {
 impl CrossingSpec {
     /// Checks every parameter; `prefix` names fields (`--` on the CLI).
     pub fn validate(&self, prefix: &str) -> Result<()> {
-        positive(&format!("{prefix}speed"), self.speed, "m/s")?;
-        positive(&format!("{prefix}fs"), self.fs, "Hz")?;
+        in_range(
+            &format!("{prefix}speed"),
+            self.speed,
+            SPEED_RANGE.0,
+            SPEED_RANGE.1,
+            "m/s",
+        )?;
+        in_range(
+            &format!("{prefix}fs"),
+            self.fs,
+            FS_RANGE.0,
+            FS_RANGE.1,
+            "Hz",
+        )?;
         positive(&format!("{prefix}dt"), self.dt, "s")?;
         if self.dt > 1.0 / self.fs {
             return Err(Error::invalid(
@@ -176,6 +198,29 @@ pub fn simulate_with(
     let c = spec.speed;
     let steps = Steps::of(bridge.span(), vehicle.wheelbase(), spec);
     let dt = steps.dt;
+    if steps.n_out < MIN_SAMPLES {
+        return Err(Error::invalid(
+            "--fs",
+            spec.fs,
+            format!(
+                "gives {} samples over the {:.3} s crossing at {c} m/s; at least {MIN_SAMPLES} are needed",
+                steps.n_out,
+                (bridge.span() + vehicle.wheelbase()) / c
+            ),
+        ));
+    }
+    if steps.total() > MAX_STEPS {
+        return Err(Error::invalid(
+            "--speed",
+            c,
+            format!(
+                "the crossing ({:.1} m of travel, approach included) would take {} steps of {dt:.2e} s; \
+                 at most {MAX_STEPS}: raise the speed, shorten the approach or the span, or raise --dt",
+                c * (steps.time(steps.total()) - steps.time(0)) + vehicle.wheelbase(),
+                steps.total()
+            ),
+        ));
+    }
     let road = RoadProfile::new(&spec.road);
     let (lo, hi) = steps.travel(c, vehicle.wheelbase());
     road.require(lo, hi)?;

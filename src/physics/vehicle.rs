@@ -11,7 +11,7 @@
 use nalgebra::{DMatrix, SMatrix};
 
 use super::beam::G;
-use crate::error::{non_negative, positive, Error, Result};
+use crate::error::{in_range, non_negative, positive, Error, Result};
 
 /// Largest number of vehicle DOFs.
 pub const MAX_DOF: usize = 4;
@@ -166,6 +166,24 @@ impl VehicleKind {
             VehicleKind::QuarterCar => "quarter-car",
         }
     }
+}
+
+/// Upper bounds of the vehicle parameters: a hundred times the heaviest road
+/// vehicles and stiffest suspensions, so no user value is refused that
+/// means something, while 1e300 (which turned every sample NaN) is.
+pub mod limits {
+    /// Any mass (kg).
+    pub const MASS: f64 = 1e6;
+    /// Pitch inertia (kg m²).
+    pub const INERTIA: f64 = 1e8;
+    /// Any stiffness (N/m): the 20 Hz half-car uses 1.42e8.
+    pub const STIFFNESS: f64 = 1e10;
+    /// Any damping (N s/m).
+    pub const DAMPING: f64 = 1e8;
+    /// A moving force (N).
+    pub const FORCE: f64 = 1e8;
+    /// Half-car axle distance to the centre of gravity (m).
+    pub const AXLE_DISTANCE: f64 = 20.0;
 }
 
 /// Paper half-car defaults (MODEL.md §1).
@@ -324,25 +342,42 @@ impl VehicleSpec {
     /// Builds and validates the vehicle; `prefix` names fields in errors.
     pub fn build(&self, prefix: &str) -> Result<Vehicle> {
         let kind = self.kind.unwrap_or(VehicleKind::HalfCar);
-        let chk = |name: &str, v: Option<f64>, unit: &str| -> Result<Option<f64>> {
-            v.map(|x| positive(&format!("{prefix}{name}"), x, unit))
-                .transpose()
+        // Positive and at most `max` (see [`limits`]).
+        let chk = |name: &str, v: Option<f64>, max: f64, unit: &str| -> Result<Option<f64>> {
+            v.map(|x| {
+                let key = format!("{prefix}{name}");
+                positive(&key, x, unit)?;
+                in_range(&key, x, 0.0, max, unit)
+            })
+            .transpose()
         };
-        let force = chk("force", self.force, "N")?;
-        let mass = chk("mass", self.mass, "kg")?;
-        let inertia = chk("inertia", self.inertia, "kg m^2")?;
-        let stiffness = chk("stiffness", self.stiffness, "N/m")?;
-        let damping = self
-            .damping
-            .map(|x| non_negative(&format!("{prefix}suspension-damping"), x, "N s/m"))
-            .transpose()?;
-        let axle_distance = chk("axle-distance", self.axle_distance, "m")?;
-        let unsprung = chk("unsprung-mass", self.unsprung_mass, "kg")?;
-        let tyre_k = chk("tyre-stiffness", self.tyre_stiffness, "N/m")?;
-        let tyre_c = self
-            .tyre_damping
-            .map(|x| non_negative(&format!("{prefix}tyre-damping"), x, "N s/m"))
-            .transpose()?;
+        let chk0 = |name: &str, v: Option<f64>, max: f64, unit: &str| -> Result<Option<f64>> {
+            v.map(|x| {
+                let key = format!("{prefix}{name}");
+                non_negative(&key, x, unit)?;
+                in_range(&key, x, 0.0, max, unit)
+            })
+            .transpose()
+        };
+        let force = chk("force", self.force, limits::FORCE, "N")?;
+        let mass = chk("mass", self.mass, limits::MASS, "kg")?;
+        let inertia = chk("inertia", self.inertia, limits::INERTIA, "kg m^2")?;
+        let stiffness = chk("stiffness", self.stiffness, limits::STIFFNESS, "N/m")?;
+        let damping = chk0("suspension-damping", self.damping, limits::DAMPING, "N s/m")?;
+        let axle_distance = chk(
+            "axle-distance",
+            self.axle_distance,
+            limits::AXLE_DISTANCE,
+            "m",
+        )?;
+        let unsprung = chk("unsprung-mass", self.unsprung_mass, limits::MASS, "kg")?;
+        let tyre_k = chk(
+            "tyre-stiffness",
+            self.tyre_stiffness,
+            limits::STIFFNESS,
+            "N/m",
+        )?;
+        let tyre_c = chk0("tyre-damping", self.tyre_damping, limits::DAMPING, "N s/m")?;
         if kind != VehicleKind::QuarterCar {
             for (name, v) in [
                 ("unsprung-mass", unsprung),

@@ -571,11 +571,12 @@ impl Params {
             b
         };
         if let Some(e) = self.elements {
-            if !(2..=2000).contains(&e) {
+            let max = crate::physics::beam::MAX_ELEMENTS as i64;
+            if !(2..=max).contains(&e) {
                 return Err(Error::invalid(
                     name_of("elements"),
                     e,
-                    "must be an integer in [2, 2000]",
+                    format!("must be an integer in [2, {max}]"),
                 ));
             }
             beam.elements = e as usize;
