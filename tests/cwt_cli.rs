@@ -311,3 +311,33 @@ fn cwt_outputs_are_world_readable() {
         assert_eq!(mode, 0o644, "{f}");
     }
 }
+
+/// `bench cwt` sizes are bounded before anything is allocated (issue 13:
+/// 2^64 − 1 signals overflowed, 10^9 aborted on allocation).
+#[test]
+fn bench_sizes_are_bounded() {
+    for (args, field) in [
+        (&["--signals", "18446744073709551615"][..], "--signals"),
+        (&["--signals", "1000000000"][..], "--signals"),
+        (
+            &["--signals", "60000", "--samples", "100000"][..],
+            "--signals",
+        ),
+        (&["--scales", "100000"][..], "--scales"),
+    ] {
+        let mut all = vec!["bench", "cwt", "--backend", "cpu"];
+        all.extend_from_slice(args);
+        let o = driveby(&all);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(field) && err.trim().lines().count() == 1,
+            "{args:?}: {err}"
+        );
+    }
+}

@@ -153,15 +153,37 @@ fn time_repeated(min_time: f64, skip: bool, mut f: impl FnMut() -> Result<()>) -
     })
 }
 
+/// Most signals in one benchmark batch.
+const MAX_SIGNALS: usize = 1 << 16;
+/// Most samples per signal.
+const MAX_SAMPLES: usize = 1 << 20;
+/// Most scales.
+const MAX_SCALES: usize = 4096;
+/// Most coefficients in one batch (f32: 1 GiB).
+const MAX_COEFFICIENTS: usize = 1 << 28;
+
 fn bench_cwt(a: CwtArgs) -> Result<()> {
-    for (name, v) in [
-        ("--signals", a.signals),
-        ("--samples", a.samples),
-        ("--scales", a.scales),
+    for (name, v, max) in [
+        ("--signals", a.signals, MAX_SIGNALS),
+        ("--samples", a.samples, MAX_SAMPLES),
+        ("--scales", a.scales, MAX_SCALES),
     ] {
-        if v == 0 {
-            return Err(Error::invalid(name, v, "must be at least 1"));
+        if v == 0 || v > max {
+            return Err(Error::invalid(name, v, format!("must be in [1, {max}]")));
         }
+    }
+    // Two f32 coefficient buffers (reused and fresh output) must fit.
+    let coefficients = a.signals as u128 * a.samples as u128 * a.scales as u128;
+    if coefficients > MAX_COEFFICIENTS as u128 {
+        return Err(Error::invalid(
+            "--signals",
+            a.signals,
+            format!(
+                "with --samples {} and --scales {} gives {coefficients} coefficients; at most \
+                 {MAX_COEFFICIENTS} (1 GiB of f32)",
+                a.samples, a.scales
+            ),
+        ));
     }
     crate::error::positive("--min-time", a.min_time, "s")?;
     if a.backend == BackendKind::Gpu {
