@@ -38,6 +38,7 @@ TESTS = [
     "road_psd",
     "road_consumed",
     "cli_physics",
+    "diff_maps",
 ]
 
 # name -> (what it breaks, [(file, old, new, count)])
@@ -98,6 +99,21 @@ MUTATIONS = {
                 1,
             )
         ],
+    ),
+    "road-file-slope": (
+        "road-file interpolant: the three-point slope's weights swapped (wrong on uneven grids)",
+        [
+            (
+                "src/physics/road.rs",
+                "(h[i - 1] * del[i] + h[i] * del[i - 1])",
+                "(h[i] * del[i] + h[i - 1] * del[i - 1])",
+                1,
+            )
+        ],
+    ),
+    "difference-sign": (
+        "difference signal formed as reference - other (ΔW of the wrong sign)",
+        [("src/cwt/maps.rs", ".map(|(a, b)| (a - b) as f32)", ".map(|(a, b)| (b - a) as f32)", 1)],
     ),
 }
 

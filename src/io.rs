@@ -29,16 +29,23 @@ pub fn write_atomic(
         w.flush().map_err(|e| Error::io(path, e))?;
     }
     tmp.as_file().sync_data().map_err(|e| Error::io(path, e))?;
-    // Temporary files are created private (0600); outputs are world-readable
-    // like any file the user writes (0644), whichever command wrote them.
+    make_readable(tmp.as_file(), path)?;
+    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    Ok(())
+}
+
+/// Temporary files are created private (0600); an output is world-readable
+/// like any file the user writes (0644), whichever command wrote it. Called
+/// on the temporary file before it is renamed to `path` (named in errors).
+pub fn make_readable(file: &File, path: &Path) -> Result<()> {
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
+        file.set_permissions(std::fs::Permissions::from_mode(0o644))
             .map_err(|e| Error::io(path, e))?;
     }
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    #[cfg(not(unix))]
+    let _ = (file, path);
     Ok(())
 }
 

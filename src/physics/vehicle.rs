@@ -342,23 +342,23 @@ impl VehicleSpec {
     /// Builds and validates the vehicle; `prefix` names fields in errors.
     pub fn build(&self, prefix: &str) -> Result<Vehicle> {
         let kind = self.kind.unwrap_or(VehicleKind::HalfCar);
-        // Positive and at most `max` (see [`limits`]).
-        let chk = |name: &str, v: Option<f64>, max: f64, unit: &str| -> Result<Option<f64>> {
+        // At most `max` (see [`limits`]), and > 0 (or, for dampers, >= 0).
+        let bounded = |name: &str, v: Option<f64>, max: f64, unit: &str, zero_ok: bool| {
             v.map(|x| {
                 let key = format!("{prefix}{name}");
-                positive(&key, x, unit)?;
+                if zero_ok {
+                    non_negative(&key, x, unit)?;
+                } else {
+                    positive(&key, x, unit)?;
+                }
                 in_range(&key, x, 0.0, max, unit)
             })
             .transpose()
         };
-        let chk0 = |name: &str, v: Option<f64>, max: f64, unit: &str| -> Result<Option<f64>> {
-            v.map(|x| {
-                let key = format!("{prefix}{name}");
-                non_negative(&key, x, unit)?;
-                in_range(&key, x, 0.0, max, unit)
-            })
-            .transpose()
-        };
+        let chk =
+            |name: &str, v: Option<f64>, max: f64, unit: &str| bounded(name, v, max, unit, false);
+        let chk0 =
+            |name: &str, v: Option<f64>, max: f64, unit: &str| bounded(name, v, max, unit, true);
         let force = chk("force", self.force, limits::FORCE, "N")?;
         let mass = chk("mass", self.mass, limits::MASS, "kg")?;
         let inertia = chk("inertia", self.inertia, limits::INERTIA, "kg m^2")?;

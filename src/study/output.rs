@@ -12,29 +12,6 @@ use super::results::{LiftInfo, RunReport, ScenarioResult};
 use super::spec::Study;
 use crate::error::{Error, Result};
 
-/// Makes a finished output file world-readable (mode 0644 on Unix): the
-/// temporary files behind atomic writes are created private (0600).
-pub fn readable(path: &Path) -> Result<()> {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o644))
-            .map_err(|e| Error::io(path, e))?;
-    }
-    #[cfg(not(unix))]
-    let _ = path;
-    Ok(())
-}
-
-/// [`crate::io::write_atomic`], then [`readable`].
-fn write_file(
-    path: &Path,
-    fill: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> std::io::Result<()>,
-) -> Result<()> {
-    crate::io::write_atomic(path, fill)?;
-    readable(path)
-}
-
 fn fmt(v: f64) -> String {
     if v.is_finite() {
         format!("{v}")
@@ -101,7 +78,7 @@ pub fn row(study: &Study, r: &ScenarioResult, channel: usize) -> Vec<(String, St
 }
 
 fn write_rows(path: &Path, rows: &[Vec<(String, String)>]) -> Result<()> {
-    write_file(path, |w| {
+    crate::io::write_atomic(path, |w| {
         if let Some(first) = rows.first() {
             let head: Vec<String> = first.iter().map(|(k, _)| csv_field(k)).collect();
             writeln!(w, "{}", head.join(","))?;
@@ -134,7 +111,7 @@ pub fn write_runs_csv(
     h1: &[Vec<f64>],
     loc: &[Vec<f64>],
 ) -> Result<()> {
-    write_file(path, |w| {
+    crate::io::write_atomic(path, |w| {
         let mut head = vec![
             "run".to_string(),
             "reference_road_seed".into(),
@@ -213,7 +190,7 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
             }
         }
         let stem = format!("heatmap-{}-{}", h.indicator, ch_name);
-        write_file(&out.join(format!("{stem}.csv")), |w| {
+        crate::io::write_atomic(&out.join(format!("{stem}.csv")), |w| {
             let head: Vec<String> = xs.iter().map(|x| format!("{}={}", h.x, x)).collect();
             writeln!(w, "{},{}", h.y, head.join(","))?;
             for (yi, y) in ys.iter().enumerate() {
@@ -295,7 +272,7 @@ pub fn reference_text(study: &Study) -> String {
 fn write_json(path: &Path, v: &serde_json::Value) -> Result<()> {
     let text =
         serde_json::to_string_pretty(v).map_err(|e| Error::Input(format!("internal: {e}")))?;
-    write_file(path, |w| w.write_all(text.as_bytes()))
+    crate::io::write_atomic(path, |w| w.write_all(text.as_bytes()))
 }
 
 /// Writes `manifest.json`: study hash, program version, backend, seeds, timings.

@@ -52,8 +52,9 @@ fn atomic_png(
         draw(root.clone())?;
         root.present().map_err(perr)?;
     }
+    crate::io::make_readable(tmp.as_file(), path)?;
     tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-    super::output::readable(path)
+    Ok(())
 }
 
 /// The "jet" colour map of MATLAB figures, `t` in [0, 1].

@@ -62,6 +62,10 @@ pub struct JobMaps {
     pub scales: Vec<f64>,
     /// Samples per row.
     pub n: usize,
+    /// The tested vehicle's rigid-ground frequencies (Hz).
+    pub vehicle_hz: Vec<f64>,
+    /// The band (Hz) of the band indicators.
+    pub band_hz: [f64; 2],
     /// Per channel.
     pub channels: Vec<ChannelMaps>,
 }
@@ -70,6 +74,7 @@ pub struct JobMaps {
 struct Group {
     n: usize,
     fs: f64,
+    scales: Vec<f64>,
     band: Range<usize>,
     references: Vec<f32>,
     others: Vec<f32>,
@@ -96,8 +101,8 @@ pub fn reduce_chunk(
     let per_job = cjobs.len() / jobs.len().max(1);
     let mc = study.montecarlo.is_some();
     let mut groups: Vec<Group> = Vec::new();
-    // Per job: its maps' scales, length and band rows.
-    let mut shells: Vec<(Vec<f64>, usize, Range<usize>)> = Vec::with_capacity(jobs.len());
+    // Per job: its maps (channels filled in below), band rows and wheelbase (m).
+    let mut shells: Vec<(JobMaps, Range<usize>, f64)> = Vec::with_capacity(jobs.len());
     for (ji, job) in jobs.iter().enumerate() {
         let s = &study.scenarios[job.scenario];
         let base = ji * per_job;
@@ -105,7 +110,8 @@ pub fn reduce_chunk(
         let n = sims[base].signals[0].len();
         let scales = study.scales(fs);
         let vehicle = s.test.vehicle.build("")?;
-        let band_hz = band_for(study, &vehicle.frequencies_hz());
+        let vehicle_hz = vehicle.frequencies_hz();
+        let band_hz = band_for(study, &vehicle_hz);
         let band = scale_band(&scales, fs, band_hz[0], band_hz[1], "transform.band-hz")?;
         let g = match groups
             .iter()
@@ -116,6 +122,7 @@ pub fn reduce_chunk(
                 groups.push(Group {
                     n,
                     fs,
+                    scales: scales.clone(),
                     band: band.clone(),
                     references: Vec::new(),
                     others: Vec::new(),
@@ -141,7 +148,14 @@ pub fn reduce_chunk(
                 g.slots.push((ji, c, 1));
             }
         }
-        shells.push((scales, n, band));
+        let maps = JobMaps {
+            scales,
+            n,
+            vehicle_hz,
+            band_hz,
+            channels: Vec::with_capacity(study.channels.len()),
+        };
+        shells.push((maps, band, vehicle.wheelbase()));
     }
     let nch = study.channels.len();
     let mut found: Vec<Vec<[Option<DiffMap>; 2]>> = (0..jobs.len())
@@ -149,7 +163,7 @@ pub fn reduce_chunk(
         .collect();
     let mut coefficient_bytes = 0u64;
     for g in &groups {
-        let scales = study.scales(g.fs);
+        let scales = &g.scales;
         let maps_computed = if g.keep.iter().any(|k| k.coefficients) {
             (g.references.len() + g.others.len()) / g.n
         } else {
@@ -164,26 +178,23 @@ pub fn reduce_chunk(
             band: g.band.clone(),
             keep: &g.keep,
         };
-        let maps = transformer.diff_maps(g.n, &scales, &req)?;
+        let maps = transformer.diff_maps(g.n, scales, &req)?;
         for (&(ji, c, k), m) in g.slots.iter().zip(maps) {
             found[ji][c][k] = Some(m);
         }
     }
     let mut out = Vec::with_capacity(jobs.len());
-    for ((job, (scales, n, band)), per_channel) in jobs.iter().zip(shells).zip(found) {
+    for ((job, (mut maps, band, wheelbase)), per_channel) in jobs.iter().zip(shells).zip(found) {
         let s = &study.scenarios[job.scenario];
-        let fs = s.test.crossing.fs;
-        let vehicle = s.test.vehicle.build("")?;
-        let mut channels = Vec::with_capacity(nch);
         for (ch, [test, healthy]) in study.channels.iter().zip(per_channel) {
             let offset = match ch {
-                Channel::Axle2 => vehicle.wheelbase(),
+                Channel::Axle2 => wheelbase,
                 _ => 0.0,
             };
             let geo = MapGeometry {
-                scales: &scales,
-                n,
-                fs,
+                scales: &maps.scales,
+                n: maps.n,
+                fs: s.test.crossing.fs,
                 speed: s.test.crossing.speed,
                 axle_offset: offset,
                 band: band.clone(),
@@ -192,7 +203,7 @@ pub fn reduce_chunk(
             let indicators = indicators::from_reductions(&test.reductions, &test.band_row, &geo);
             let healthy =
                 healthy.map(|h| indicators::from_reductions(&h.reductions, &h.band_row, &geo));
-            channels.push(ChannelMaps {
+            maps.channels.push(ChannelMaps {
                 channel: *ch,
                 axle_offset: offset,
                 indicators,
@@ -200,11 +211,7 @@ pub fn reduce_chunk(
                 healthy,
             });
         }
-        out.push(JobMaps {
-            scales,
-            n,
-            channels,
-        });
+        out.push(maps);
     }
     Ok((out, coefficient_bytes))
 }
@@ -259,11 +266,8 @@ pub fn accumulate(
     sims: &[Simulated],
     maps: &JobMaps,
     acc: &mut Option<ScenarioAcc>,
-) -> Result<()> {
-    let s = &study.scenarios[job.scenario];
+) {
     let nch = study.channels.len();
-    let vehicle_hz = s.test.vehicle.build("")?.frequencies_hz();
-    let band_hz = band_for(study, &vehicle_hz);
     let acc = acc.get_or_insert_with(|| ScenarioAcc {
         h0: vec![Vec::new(); nch],
         h1: vec![Vec::new(); nch],
@@ -275,8 +279,8 @@ pub fn accumulate(
         samples: maps.n,
         dt: sims[base + 1].dt,
         done_jobs: 0,
-        vehicle_hz,
-        band_hz: [band_hz[0], band_hz[1].min(f64::MAX)],
+        vehicle_hz: maps.vehicle_hz.clone(),
+        band_hz: [maps.band_hz[0], maps.band_hz[1].min(f64::MAX)],
     });
     let first = acc.done_jobs == 0;
     acc.test_lift.merge_worst(&sims[base + 1].lift, first);
@@ -296,7 +300,6 @@ pub fn accumulate(
         }
     }
     acc.done_jobs += 1;
-    Ok(())
 }
 
 /// A scenario's result from its accumulator: run 0's indicators and, for

@@ -296,7 +296,7 @@ fn run_inner(
                 let s = &study.scenarios[job.scenario];
                 let dir = sdir.join(&s.id);
                 let mut acc = accs.remove(&job.scenario);
-                reduce::accumulate(study, job, ji * per_job, &cjobs, &sims, maps, &mut acc)?;
+                reduce::accumulate(study, job, ji * per_job, &cjobs, &sims, maps, &mut acc);
                 sink::write_maps(study, s, &dir, maps)?;
                 let acc = acc.expect("created by accumulate");
                 if acc.done_jobs < runs {
@@ -374,7 +374,7 @@ fn run_inner(
         overlap_s,
         wait_s,
         backend: transformer.name(),
-        adapter: transformer.adapter().to_string(),
+        adapter: transformer.adapter(),
         threads,
         interrupted,
     };

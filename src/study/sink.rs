@@ -87,7 +87,6 @@ pub fn write_maps(study: &Study, s: &Scenario, dir: &Path, maps: &JobMaps) -> Re
             let stem = format!("{}-{}", kind, m.channel.name());
             let npy = dir.join(format!("{stem}.npy"));
             crate::io::write_npy(&npy, &[ns, n], data)?;
-            output::readable(&npy)?;
             if !study.output.pictures {
                 continue;
             }
@@ -171,7 +170,6 @@ pub fn write_scenario(
         use std::io::Write;
         w.write_all(json.as_bytes())
     })?;
-    output::readable(&path)?;
     // The scenario is finished: its partial state is no longer needed.
     match std::fs::remove_file(dir.join("partial.json")) {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => {

@@ -18,18 +18,14 @@ pub use crate::cwt::BackendKind as BackendChoice;
 pub struct Transformer {
     backend: Box<dyn CwtBackend>,
     planner: CwtPlanner,
-    adapter: String,
 }
 
 impl Transformer {
     /// Selects a backend by the one rule of [`select_backend`].
     pub fn new(choice: BackendChoice) -> Result<Self> {
-        let backend = select_backend(choice)?;
-        let adapter = backend.adapter();
         Ok(Transformer {
-            backend,
+            backend: select_backend(choice)?,
             planner: CwtPlanner::new(),
-            adapter,
         })
     }
 
@@ -39,8 +35,8 @@ impl Transformer {
     }
 
     /// Adapter description (GPU adapter, or `cpu`).
-    pub fn adapter(&self) -> &str {
-        &self.adapter
+    pub fn adapter(&self) -> String {
+        self.backend.adapter()
     }
 
     /// Transforms `signals` (`[batch × n]`) at `scales` (samples) into `out`

@@ -973,10 +973,11 @@ impl GpuBackend {
     /// ΔW rows `row` of pairs (reference `refs[m]`, other `others[m]`),
     /// `[pair][n]`, by the host mirror of the device kernels (f64
     /// accumulation, f32 result): the location estimate's input for maps
-    /// whose coefficients stay on the device.
+    /// whose coefficients stay on the device. `refs = None`: the others are
+    /// already difference signals (a zero reference), so ΔW is their row.
     fn mirror_diff_rows(
         kernels: &DiffKernels,
-        refs: &[Vec<f64>],
+        refs: Option<&[Vec<f64>]>,
         others: &[Vec<f64>],
         rows: &[usize],
         n: usize,
@@ -985,10 +986,14 @@ impl GpuBackend {
         (0..others.len())
             .into_par_iter()
             .map(|m| {
-                let (mut a, mut b) = (vec![0.0f32; n], vec![0.0f32; n]);
+                let mut a = vec![0.0f32; n];
                 kernels.mirror_row(rows[m], &others[m], &mut a);
-                kernels.mirror_row(rows[m], &refs[m], &mut b);
-                a.iter().zip(&b).map(|(x, y)| x - y).collect()
+                if let Some(refs) = refs {
+                    let mut b = vec![0.0f32; n];
+                    kernels.mirror_row(rows[m], &refs[m], &mut b);
+                    a.iter_mut().zip(&b).for_each(|(x, y)| *x -= y);
+                }
+                a
             })
             .collect()
     }
@@ -1090,11 +1095,12 @@ impl crate::cwt::CwtBackend for GpuBackend {
                             .map(|i| prepare_signal(i, &x[i * n..(i + 1) * n], normalize))
                             .collect()
                     };
-                    let mut r = prep(&refs)?;
-                    if by_difference {
-                        r = vec![r[0].clone(); oth.len() / n];
-                    }
-                    Self::mirror_diff_rows(&kernels, &r, &prep(&oth)?, &rows, n)
+                    let r = if by_difference {
+                        None
+                    } else {
+                        Some(prep(&refs)?)
+                    };
+                    Self::mirror_diff_rows(&kernels, r.as_deref(), &prep(&oth)?, &rows, n)
                 }
             };
             for (k, ((&i, red), band_row)) in idx.iter().zip(reds).zip(band_rows).enumerate() {
