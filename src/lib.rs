@@ -13,6 +13,7 @@ pub mod cwt;
 pub mod error;
 pub mod io;
 pub mod physics;
+pub mod simd;
 pub mod study;
 
 pub use error::{Error, Result};

@@ -507,6 +507,8 @@ pictures = false
         stop_after: None,
         stop_after_runs: None,
         vbi_only: false,
+        shard: None,
+        study_path: None,
     };
     let cpu = run(&study, &opts(dirs.0.path(), BackendChoice::Cpu)).unwrap();
     let gpu = run(&study, &opts(dirs.1.path(), BackendChoice::Gpu)).unwrap();

@@ -16,6 +16,8 @@ fn opts(dir: &Path) -> RunOptions {
         stop_after: None,
         stop_after_runs: None,
         vbi_only: false,
+        shard: None,
+        study_path: None,
     }
 }
 

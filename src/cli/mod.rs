@@ -9,9 +9,11 @@ pub mod bench;
 pub mod bridge_args;
 pub mod cwt;
 pub mod devices;
+pub mod merge;
 pub mod modes;
 pub mod run;
 pub mod simulate;
+pub mod slurm;
 
 /// driveby: drive-by bridge monitoring — vehicle–bridge interaction, Morlet CWT
 /// damage maps and Monte-Carlo studies.
@@ -36,6 +38,10 @@ enum Command {
     Devices(devices::Args),
     /// Run a study file (sweeps, Monte-Carlo, maps, heatmaps).
     Run(run::Args),
+    /// Merge the finished shards of a study into its outputs.
+    Merge(merge::Args),
+    /// Write (and with --submit, submit) a Slurm job array for a study, plus its merge job.
+    Slurm(slurm::Args),
 }
 
 /// Runs the parsed command line.
@@ -47,5 +53,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Bench(a) => bench::run(a),
         Command::Devices(a) => devices::run(a),
         Command::Run(a) => run::run(a),
+        Command::Merge(a) => merge::run(a),
+        Command::Slurm(a) => slurm::run(a),
     }
 }

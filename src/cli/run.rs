@@ -1,10 +1,13 @@
-//! `driveby run STUDY.toml [--out DIR] [--backend auto|cpu|gpu] [--jobs N]`.
+//! `driveby run STUDY.toml [--out DIR] [--backend auto|cpu|gpu] [--jobs N]
+//! [--shard K/N|auto [--shard-count N]] [--merge [--allow-mixed]]`.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use crate::error::{Error, Result};
+use crate::study::merge::{self, MergeOptions};
 use crate::study::runner::{self, RunOptions};
+use crate::study::shard::Shard;
 use crate::study::spec::Study;
 use crate::study::transform::BackendChoice;
 
@@ -27,6 +30,43 @@ pub struct Args {
     /// and report the VBI-only crossing rate.
     #[arg(long)]
     pub vbi_only: bool,
+    /// Compute only shard K of N (0-based) of the study's (scenario, run)
+    /// jobs, into DIR/shards/K-of-N/; `auto` reads a Slurm array task's
+    /// SLURM_ARRAY_TASK_ID/COUNT or a Kubernetes Indexed Job's
+    /// JOB_COMPLETION_INDEX. Merge the shards with --merge.
+    #[arg(long, value_name = "K/N|auto", allow_hyphen_values = true)]
+    pub shard: Option<String>,
+    /// Shard count for `--shard auto` where the scheduler does not give it
+    /// (Kubernetes; also read from DRIVEBY_SHARD_COUNT).
+    #[arg(long, value_name = "N", requires = "shard")]
+    pub shard_count: Option<usize>,
+    /// Merge the finished shards in DIR/shards/ into the study's outputs
+    /// (byte-identical to a one-machine run) instead of computing.
+    #[arg(long, conflicts_with_all = ["shard", "vbi_only"])]
+    pub merge: bool,
+    /// With --merge: the shard count, when DIR/shards/ holds several.
+    #[arg(long, value_name = "N", requires = "merge")]
+    pub shards: Option<usize>,
+    /// With --merge: accept shards computed on different CPU kernel paths or
+    /// backends (results then agree to rounding, not bit for bit).
+    #[arg(long, requires = "merge")]
+    pub allow_mixed: bool,
+}
+
+/// The shard a `--shard` value names (`K/N`, or `auto` from the environment).
+pub fn parse_shard(value: &str, count: Option<usize>) -> Result<Shard> {
+    if value == "auto" {
+        Shard::from_env(count, &|k| std::env::var(k).ok())
+    } else {
+        if count.is_some() {
+            return Err(Error::invalid(
+                "--shard-count",
+                count.unwrap_or(0),
+                "applies only to --shard auto",
+            ));
+        }
+        Shard::parse(value, "--shard")
+    }
 }
 
 /// Runs `driveby run`.
@@ -34,10 +74,17 @@ pub fn run(args: Args) -> Result<()> {
     if args.jobs == Some(0) {
         return Err(Error::invalid("--jobs", 0, "must be at least 1"));
     }
+    let shard = match &args.shard {
+        Some(v) => Some(parse_shard(v, args.shard_count)?),
+        None => None,
+    };
     let study = Study::load(&args.study)?;
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&study.name));
+    if args.merge {
+        return merge_into(&study, &out, args.shards, args.allow_mixed);
+    }
     let opts = RunOptions {
         out_dir: out.clone(),
         backend: args.backend,
@@ -46,13 +93,32 @@ pub fn run(args: Args) -> Result<()> {
         stop_after: None,
         stop_after_runs: None,
         vbi_only: args.vbi_only,
+        shard,
+        study_path: Some(args.study.clone()),
     };
-    eprintln!(
-        "driveby run: {} — {} scenarios, {} crossings",
-        study.name,
-        study.scenarios.len(),
-        study.crossings()
-    );
+    match shard {
+        None => eprintln!(
+            "driveby run: {} — {} scenarios, {} crossings",
+            study.name,
+            study.scenarios.len(),
+            study.crossings()
+        ),
+        Some(s) => {
+            let runs = study.montecarlo.as_ref().map_or(1, |m| m.runs);
+            let jobs = s.jobs(study.scenarios.len() * runs);
+            eprintln!(
+                "driveby run: {} shard {s} — jobs {}..{} of {} ({} crossings) → {}",
+                study.name,
+                jobs.start,
+                jobs.end,
+                study.scenarios.len() * runs,
+                jobs.len() * study.crossings_per_scenario() / runs,
+                out.join(crate::study::shard::SHARDS_DIR)
+                    .join(s.dir_name())
+                    .display()
+            );
+        }
+    }
     let r = runner::run(&study, &opts)?;
     if args.vbi_only {
         eprintln!(
@@ -81,6 +147,36 @@ pub fn run(args: Args) -> Result<()> {
         r.backend,
         r.reduce_write_s,
         out.display()
+    );
+    Ok(())
+}
+
+/// Merges the shards in `out` into the study's outputs (`run --merge`, `merge`).
+pub fn merge_into(
+    study: &Study,
+    out: &std::path::Path,
+    count: Option<usize>,
+    allow_mixed: bool,
+) -> Result<()> {
+    let r = merge::merge(
+        study,
+        &MergeOptions {
+            out_dir: out.to_path_buf(),
+            count,
+            allow_mixed,
+        },
+    )?;
+    eprintln!(
+        "driveby merge: {} shards of {} → {} scenarios in {}{}",
+        r.shards,
+        study.name,
+        r.scenarios,
+        out.display(),
+        if r.mixed.is_some() {
+            " (mixed kernels: agree to rounding)"
+        } else {
+            ""
+        }
     );
     Ok(())
 }

@@ -7,14 +7,19 @@
 //! (per-scenario maps, `result.json`, resume) and [`output`] (summary,
 //! heatmaps, Monte-Carlo tables, manifest), with [`plot`] for PNG pictures.
 //! [`runner`] only wires them; [`results`] holds the plain result types.
+//! A study can be cut into [`shard`]s computed by separate processes (each
+//! folder with one writer, [`lock`]) and rebuilt by [`merge`].
 
 pub mod indicators;
 pub mod jobs;
+pub mod lock;
+pub mod merge;
 pub mod output;
 pub mod plot;
 pub mod reduce;
 pub mod results;
 pub mod runner;
+pub mod shard;
 pub mod simulate;
 pub mod sink;
 pub mod spec;

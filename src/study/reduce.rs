@@ -239,12 +239,55 @@ pub struct ScenarioAcc {
     pub samples: usize,
     /// Integration step (s).
     pub dt: f64,
-    /// Runs reduced.
+    /// First run this accumulator holds (0 unless it is a shard's part).
+    #[serde(default)]
+    pub start_run: usize,
+    /// Runs reduced: `start_run .. start_run + done_jobs`.
     pub done_jobs: usize,
     /// Vehicle rigid-ground frequencies (Hz).
     pub vehicle_hz: Vec<f64>,
     /// Band (Hz); the high end clamped to f64::MAX (a moving force's band is unbounded).
     pub band_hz: [f64; 2],
+}
+
+impl ScenarioAcc {
+    /// The runs this accumulator holds.
+    pub fn runs(&self) -> std::ops::Range<usize> {
+        self.start_run..self.start_run + self.done_jobs
+    }
+
+    /// Appends `next`, which holds the runs that follow this one's (a later
+    /// shard's part of the same scenario): the result equals accumulating
+    /// every run in one go, since every field is a per-run list in run order,
+    /// run 0's values, or a worst case (min, first lift-off per axle).
+    pub fn append(&mut self, next: ScenarioAcc) -> std::result::Result<(), String> {
+        if next.start_run != self.runs().end {
+            return Err(format!(
+                "runs {}..{} do not follow runs {}..{}",
+                next.start_run,
+                next.runs().end,
+                self.start_run,
+                self.runs().end
+            ));
+        }
+        for (c, (h0, h1)) in next.h0.into_iter().zip(next.h1).enumerate() {
+            self.h0[c].extend(h0);
+            self.h1[c].extend(h1);
+        }
+        for (c, loc) in next.loc.into_iter().enumerate() {
+            self.loc[c].extend(loc);
+        }
+        self.seeds.extend(next.seeds);
+        for (mine, theirs) in self.first.iter_mut().zip(next.first) {
+            if mine.is_none() {
+                *mine = theirs;
+            }
+        }
+        self.test_lift.merge_worst(&next.test_lift, false);
+        self.reference_lift.merge_worst(&next.reference_lift, false);
+        self.done_jobs += next.done_jobs;
+        Ok(())
+    }
 }
 
 /// The indicator a Monte-Carlo block tests.
@@ -278,6 +321,7 @@ pub fn accumulate(
         reference_lift: LiftInfo::default(),
         samples: maps.n,
         dt: sims[base + 1].dt,
+        start_run: job.run,
         done_jobs: 0,
         vehicle_hz: maps.vehicle_hz.clone(),
         band_hz: [maps.band_hz[0], maps.band_hz[1].min(f64::MAX)],

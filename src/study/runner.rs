@@ -16,13 +16,16 @@
 //! skips every scenario whose `result.json` carries the same scenario hash.
 
 use std::collections::HashMap;
+use std::ops::Range;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use super::jobs::{self, CrossingJob};
+use super::lock::DirLock;
 use super::output;
 use super::reduce::{self, ScenarioAcc};
 use super::results::{RunReport, ScenarioResult};
+use super::shard::{Shard, ShardRecord, SHARDS_DIR};
 use super::simulate::{self, BridgeCache};
 use super::sink;
 use super::spec::{Channel, Scenario, Study};
@@ -53,6 +56,35 @@ pub struct RunOptions {
     /// does (same chunks, same threads), then discard the signals: no
     /// transform, no files. Measures the VBI-only crossing rate.
     pub vbi_only: bool,
+    /// Compute only this shard's share of the study's jobs, into
+    /// `out_dir/shards/K-of-N/` (merged later by [`super::merge`]).
+    pub shard: Option<Shard>,
+    /// The study file, recorded in shard records (the merge's default).
+    pub study_path: Option<PathBuf>,
+}
+
+/// What one invocation owns: the folder it writes and, per scenario, the
+/// runs it computes (empty when another shard computes them).
+struct Share {
+    dir: PathBuf,
+    runs: Vec<Range<usize>>,
+}
+
+impl Share {
+    fn of(study: &Study, opts: &RunOptions) -> Share {
+        let runs = study.montecarlo.as_ref().map_or(1, |m| m.runs);
+        let n = study.scenarios.len();
+        match opts.shard {
+            None => Share {
+                dir: opts.out_dir.clone(),
+                runs: vec![0..runs; n],
+            },
+            Some(shard) => Share {
+                dir: opts.out_dir.join(SHARDS_DIR).join(shard.dir_name()),
+                runs: (0..n).map(|i| shard.scenario_runs(n, runs, i)).collect(),
+            },
+        }
+    }
 }
 
 /// Hash of everything that determines a scenario's results.
@@ -153,10 +185,14 @@ fn run_inner(
     let t_start = Instant::now();
     preflight(study)?;
     let out = &opts.out_dir;
-    let sdir = out.join("scenarios");
-    if !opts.vbi_only {
-        std::fs::create_dir_all(&sdir).map_err(|e| Error::io(&sdir, e))?;
-    }
+    let share = Share::of(study, opts);
+    let sdir = share.dir.join("scenarios");
+    // One writer per folder; a whole run leaves the shards' folders to them.
+    let lock = if opts.vbi_only {
+        None
+    } else {
+        Some(DirLock::acquire(&share.dir, &[SHARDS_DIR])?)
+    };
     // Made on the pool, so that the CPU backend sizes itself to it.
     let mut transformer = pool.install(|| {
         Transformer::new(if opts.vbi_only {
@@ -172,30 +208,40 @@ fn run_inner(
         .iter()
         .map(|s| scenario_hash(study, s))
         .collect();
-    let mut results: Vec<Option<ScenarioResult>> = if opts.vbi_only {
+    let mut results: Vec<Option<ScenarioResult>> = if opts.vbi_only || opts.shard.is_some() {
         vec![None; study.scenarios.len()]
     } else {
         sink::finished(study, &sdir, &hashes)
     };
+    // A shard's scenario is finished when its part holds exactly its runs.
+    let mut done: Vec<bool> = (0..study.scenarios.len())
+        .map(|i| {
+            let part = || {
+                sink::read_acc(&sdir.join(&study.scenarios[i].id), sink::PART, &hashes[i])
+                    .is_some_and(|a| a.runs() == share.runs[i])
+            };
+            share.runs[i].is_empty()
+                || results[i].is_some()
+                || (opts.shard.is_some() && !opts.vbi_only && part())
+        })
+        .collect();
     let reused: Vec<String> = study
         .scenarios
         .iter()
-        .zip(&results)
-        .filter(|(_, r)| r.is_some())
-        .map(|(s, _)| s.id.clone())
+        .enumerate()
+        .filter(|&(i, _)| done[i] && !share.runs[i].is_empty())
+        .map(|(_, s)| s.id.clone())
         .collect();
-    let pending: Vec<usize> = (0..study.scenarios.len())
-        .filter(|&i| results[i].is_none())
-        .collect();
-    let runs = study.montecarlo.as_ref().map_or(1, |m| m.runs);
+    let pending: Vec<usize> = (0..study.scenarios.len()).filter(|&i| !done[i]).collect();
     let per_job = jobs::crossings_per_job(study);
     // Unfinished Monte-Carlo scenarios resume after their last saved run.
     let mut accs: HashMap<usize, ScenarioAcc> = HashMap::new();
     if !opts.vbi_only && study.montecarlo.is_some() {
         for &i in &pending {
             let s = &study.scenarios[i];
-            if let Some(acc) = sink::read_partial(&sdir.join(&s.id), &hashes[i]) {
-                if acc.done_jobs < runs {
+            if let Some(acc) = sink::read_acc(&sdir.join(&s.id), sink::PARTIAL, &hashes[i]) {
+                let r = &share.runs[i];
+                if acc.start_run == r.start && acc.runs().end < r.end {
                     accs.insert(i, acc);
                 }
             }
@@ -203,7 +249,8 @@ fn run_inner(
     }
     let all_jobs: Vec<jobs::Job> = jobs::pending_jobs(study, &pending)
         .into_iter()
-        .filter(|j| accs.get(&j.scenario).is_none_or(|a| j.run >= a.done_jobs))
+        .filter(|j| share.runs[j.scenario].contains(&j.run))
+        .filter(|j| accs.get(&j.scenario).is_none_or(|a| j.run >= a.runs().end))
         .collect();
     let total_crossings = all_jobs.len() * per_job;
 
@@ -299,13 +346,19 @@ fn run_inner(
                 reduce::accumulate(study, job, ji * per_job, &cjobs, &sims, maps, &mut acc);
                 sink::write_maps(study, s, &dir, maps)?;
                 let acc = acc.expect("created by accumulate");
-                if acc.done_jobs < runs {
+                if acc.runs().end < share.runs[job.scenario].end {
                     accs.insert(job.scenario, acc);
                     continue;
                 }
-                let res = reduce::finish(study, s, &hashes[job.scenario], &acc);
-                sink::write_scenario(study, s, &dir, &acc, &res)?;
-                results[job.scenario] = Some(res);
+                if opts.shard.is_some() {
+                    sink::write_acc(&dir, sink::PART, &hashes[job.scenario], &acc)?;
+                    sink::remove(&dir, sink::PARTIAL)?;
+                } else {
+                    let res = reduce::finish(study, s, &hashes[job.scenario], &acc);
+                    sink::write_scenario(study, s, &dir, &acc, &res)?;
+                    results[job.scenario] = Some(res);
+                }
+                done[job.scenario] = true;
                 computed.push(s.id.clone());
                 if opts.stop_after.is_some_and(|k| computed.len() >= k) {
                     interrupted = true;
@@ -319,11 +372,12 @@ fn run_inner(
             runs_done += chunk.len();
             // Save unfinished scenarios, so an interruption loses at most a chunk.
             for (&si, acc) in &accs {
-                sink::write_partial(&sdir.join(&study.scenarios[si].id), &hashes[si], acc)?;
+                let dir = sdir.join(&study.scenarios[si].id);
+                sink::write_acc(&dir, sink::PARTIAL, &hashes[si], acc)?;
             }
             // Keep summary.csv current on long runs (at most every 5 s), so an
             // interrupted run leaves a summary of what it finished.
-            if last_summary.elapsed().as_secs_f64() > 5.0 {
+            if opts.shard.is_none() && last_summary.elapsed().as_secs_f64() > 5.0 {
                 let finished: Vec<&ScenarioResult> = results.iter().flatten().collect();
                 output::write_summary(study, &finished, out)?;
                 last_summary = Instant::now();
@@ -378,11 +432,24 @@ fn run_inner(
         threads,
         interrupted,
     };
-    let finished: Vec<&ScenarioResult> = results.iter().flatten().collect();
-    output::write_summary(study, &finished, out)?;
-    if !interrupted {
-        output::write_study_outputs(study, &finished, out)?;
+    if let Some(shard) = opts.shard {
+        let record = ShardRecord::new(
+            study,
+            shard,
+            &report,
+            done.iter().all(|&d| d),
+            opts.study_path.as_deref(),
+            &share.dir,
+        );
+        record.write(&share.dir)?;
+    } else {
+        let finished: Vec<&ScenarioResult> = results.iter().flatten().collect();
+        output::write_summary(study, &finished, out)?;
+        if !interrupted {
+            output::write_study_outputs(study, &finished, out)?;
+        }
+        output::write_manifest(study, &report, &hashes, out)?;
     }
-    output::write_manifest(study, &report, &hashes, out)?;
+    drop(lock);
     Ok(report)
 }

@@ -2,7 +2,8 @@
 //! (`.npy`, `.png`), Monte-Carlo histograms and `runs.csv`, and `result.json`
 //! (written last: a scenario is finished when it exists) — and the resume
 //! state read back from those files: finished scenarios, and for an
-//! unfinished Monte-Carlo scenario its `partial.json` (the runs done so far). Study-wide tables and the manifest are
+//! unfinished Monte-Carlo scenario its `partial.json` (the runs done so far),
+//! and for a shard its `part.json` per scenario (its share of the runs). Study-wide tables and the manifest are
 //! in [`super::output`], pictures in [`super::plot`]. Every file is atomic.
 
 use std::path::Path;
@@ -34,33 +35,79 @@ pub fn finished(
         .collect()
 }
 
-/// What `partial.json` holds: the scenario's hash and its accumulator.
+/// The resume file of an unfinished scenario (its runs so far).
+pub const PARTIAL: &str = "partial.json";
+/// A shard's finished share of a scenario (its runs of it), read by the merge.
+pub const PART: &str = "part.json";
+
+/// What `partial.json` and `part.json` hold: the scenario's hash and its accumulator.
 #[derive(serde::Serialize, serde::Deserialize)]
-struct Partial {
+struct Saved {
     hash: String,
     acc: ScenarioAcc,
 }
 
-/// Saves an unfinished scenario's accumulator into `dir/partial.json`.
-pub fn write_partial(dir: &Path, hash: &str, acc: &ScenarioAcc) -> Result<()> {
+/// Saves a scenario's accumulator into `dir/file` ([`PARTIAL`] or [`PART`]).
+pub fn write_acc(dir: &Path, file: &str, hash: &str, acc: &ScenarioAcc) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let json = serde_json::to_string(&Partial {
+    let json = serde_json::to_string(&Saved {
         hash: hash.to_string(),
         acc: acc.clone(),
     })
     .map_err(|e| Error::Input(format!("internal: {e}")))?;
-    let path = dir.join("partial.json");
-    crate::io::write_atomic(&path, |w| {
+    crate::io::write_atomic(&dir.join(file), |w| {
         use std::io::Write;
         w.write_all(json.as_bytes())
     })
 }
 
-/// The saved accumulator of an unfinished scenario, when its hash matches.
-pub fn read_partial(dir: &Path, hash: &str) -> Option<ScenarioAcc> {
-    let text = std::fs::read_to_string(dir.join("partial.json")).ok()?;
-    let p: Partial = serde_json::from_str(&text).ok()?;
+/// The accumulator saved in `dir/file`, when its hash matches.
+pub fn read_acc(dir: &Path, file: &str, hash: &str) -> Option<ScenarioAcc> {
+    let text = std::fs::read_to_string(dir.join(file)).ok()?;
+    let p: Saved = serde_json::from_str(&text).ok()?;
     (p.hash == hash).then_some(p.acc)
+}
+
+/// Removes `dir/file` if it exists.
+pub fn remove(dir: &Path, file: &str) -> Result<()> {
+    match std::fs::remove_file(dir.join(file)) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::io(dir.join(file), e)),
+        _ => Ok(()),
+    }
+}
+
+/// The map files [`write_maps`] writes, by name.
+fn is_map_file(name: &str) -> bool {
+    ["dw-", "w-reference-", "w-test-"]
+        .iter()
+        .any(|p| name.starts_with(p))
+        && (name.ends_with(".npy") || name.ends_with(".png"))
+}
+
+/// Copies the map files of `from` (a shard's scenario folder) into `to`,
+/// byte for byte and atomically, in name order; returns how many.
+pub fn copy_maps(from: &Path, to: &Path) -> Result<usize> {
+    let mut names: Vec<String> = match std::fs::read_dir(from) {
+        Ok(rd) => rd
+            .filter_map(|e| e.ok())
+            .filter_map(|e| e.file_name().into_string().ok())
+            .filter(|n| is_map_file(n))
+            .collect(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(e) => return Err(Error::io(from, e)),
+    };
+    names.sort();
+    if !names.is_empty() {
+        std::fs::create_dir_all(to).map_err(|e| Error::io(to, e))?;
+    }
+    for n in &names {
+        let bytes = std::fs::read(from.join(n)).map_err(|e| Error::io(from.join(n), e))?;
+        crate::io::write_atomic(&to.join(n), |w| {
+            use std::io::Write;
+            w.write_all(&bytes)
+        })?;
+    }
+    Ok(names.len())
 }
 
 /// Writes the maps a study keeps of one run (`dw-<channel>`, and with
@@ -171,10 +218,5 @@ pub fn write_scenario(
         w.write_all(json.as_bytes())
     })?;
     // The scenario is finished: its partial state is no longer needed.
-    match std::fs::remove_file(dir.join("partial.json")) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            Err(Error::io(dir.join("partial.json"), e))
-        }
-        _ => Ok(()),
-    }
+    remove(dir, PARTIAL)
 }
