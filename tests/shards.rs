@@ -108,13 +108,12 @@ fn files(dir: &Path, skip: &[&str]) -> BTreeMap<PathBuf, Vec<u8>> {
     out
 }
 
-/// The manifest without the fields that describe the invocation, not the
-/// results: timings, rate, threads.
+/// The manifest without the fields that describe the invocation, not the results.
 fn manifest_results(dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    for k in ["timings_s", "crossings_per_s", "threads"] {
-        v.as_object_mut().unwrap().remove(k);
+    for k in driveby::study::output::INVOCATION_FIELDS {
+        v.as_object_mut().unwrap().remove(*k);
     }
     v
 }
@@ -285,4 +284,166 @@ fn one_writer_per_folder() {
         !dir.join("driveby.lock").exists(),
         "the lock outlived the run"
     );
+}
+
+fn driveby(args: &[&str], env: &[(&str, &str)]) -> (i32, String, String) {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_driveby"));
+    c.args(args);
+    for k in [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_MAX",
+        "SLURM_ARRAY_TASK_COUNT",
+        "JOB_COMPLETION_INDEX",
+        "DRIVEBY_SHARD_COUNT",
+    ] {
+        c.env_remove(k);
+    }
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    let o = c.output().unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn shard_options_at_the_command_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = tmp.path().join("sweep.toml");
+    std::fs::write(&study, SWEEP).unwrap();
+    let st = study.to_str().unwrap();
+    let out = tmp.path().join("out");
+    let o = out.to_str().unwrap();
+    type Case<'a> = (&'a [&'a str], &'a [(&'a str, &'a str)], &'a [&'a str]);
+    let cases: &[Case] = &[
+        (
+            &["run", st, "--out", o, "--shard", "4/4"],
+            &[],
+            &["--shard", "4/4", "0 to 3"],
+        ),
+        (
+            &["run", st, "--out", o, "--shard", "-1/4"],
+            &[],
+            &["--shard", "-1/4"],
+        ),
+        (
+            &["run", st, "--out", o, "--shard", "auto"],
+            &[],
+            &["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX"],
+        ),
+        (
+            &["run", st, "--out", o, "--shard", "auto"],
+            &[("JOB_COMPLETION_INDEX", "2")],
+            &["--shard-count"],
+        ),
+        (
+            &["run", st, "--out", o, "--shard", "auto"],
+            &[("SLURM_ARRAY_TASK_ID", "x")],
+            &["SLURM_ARRAY_TASK_ID", "x"],
+        ),
+        (
+            &[
+                "run",
+                st,
+                "--out",
+                o,
+                "--shard",
+                "1/2",
+                "--shard-count",
+                "2",
+            ],
+            &[],
+            &["--shard-count", "auto"],
+        ),
+        (&["merge", o], &[], &["no shards/K-of-N"]),
+        (&["slurm", st, "--shards", "0"], &[], &["--shards", "0"]),
+        (
+            &["slurm", st, "--shards", "4", "--throttle", "5"],
+            &[],
+            &["--throttle", "5"],
+        ),
+        (
+            &["slurm", st, "--shards", "4", "--partition", "a b"],
+            &[],
+            &["--partition", "a b"],
+        ),
+        (
+            &["slurm", st, "--shards", "4", "--sbatch-arg", "qos=x"],
+            &[],
+            &["--sbatch-arg", "qos=x"],
+        ),
+    ];
+    for (args, env, needles) in cases {
+        let (code, _, err) = driveby(args, env);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{args:?}: `{err}` does not mention `{n}`");
+        }
+        assert!(!out.join("summary.csv").exists());
+    }
+    // The environment of a Slurm array task picks the shard.
+    let env = [
+        ("SLURM_ARRAY_TASK_ID", "1"),
+        ("SLURM_ARRAY_TASK_COUNT", "2"),
+        ("SLURM_ARRAY_TASK_MIN", "0"),
+    ];
+    let (code, _, err) = driveby(
+        &["run", st, "--out", o, "--shard", "auto", "--backend", "cpu"],
+        &env,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(out.join("shards/1-of-2/shard.json").exists() && !out.join("summary.csv").exists());
+    // The scripts: printed, written, one task per shard, the merge after them.
+    let (code, text, err) = driveby(
+        &[
+            "slurm",
+            st,
+            "--shards",
+            "4",
+            "--out",
+            o,
+            "--throttle",
+            "2",
+            "--cpus-per-task",
+            "8",
+            "--time",
+            "1:00:00",
+            "--sbatch-arg=--qos=short",
+        ],
+        &[],
+    );
+    assert_eq!(code, 0, "{err}");
+    for n in [
+        "#SBATCH --array=0-3%2",
+        "#SBATCH --cpus-per-task=8",
+        "#SBATCH --time=1:00:00",
+        "#SBATCH --qos=short",
+        "#SBATCH --no-requeue",
+        "--shard \"${SLURM_ARRAY_TASK_ID}/4\" --jobs \"${SLURM_CPUS_PER_TASK:-1}\"",
+        "--merge --shards 4",
+        "sbatch --dependency=afterok:$jid",
+    ] {
+        assert!(text.contains(n), "the scripts lack `{n}`:\n{text}");
+    }
+    assert!(out.join("slurm/array.sh").exists() && out.join("slurm/merge.sh").exists());
+    // Only the unfinished shards are listed again (shard 1 of 2 finished above).
+    let (code, text, err) = driveby(
+        &[
+            "slurm",
+            st,
+            "--shards",
+            "2",
+            "--out",
+            o,
+            "--resubmit-missing",
+        ],
+        &[],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(text.contains("#SBATCH --array=0\n"), "{text}");
+    assert!(err.contains("shard 0/2: missing"), "{err}");
 }

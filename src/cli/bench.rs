@@ -265,8 +265,9 @@ fn report(
         println!("{v}");
     } else {
         println!(
-            "cwt on {}: {} signals × {} samples × {} scales ({precision}) = {:.2} M coefficients",
+            "cwt on {}, {} threads: {} signals × {} samples × {} scales ({precision}) = {:.2} M coefficients",
             backend.name(),
+            rayon::current_num_threads(),
             a.signals,
             a.samples,
             a.scales,

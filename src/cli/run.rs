@@ -136,7 +136,7 @@ pub fn run(args: Args) -> Result<()> {
         0.0
     };
     eprintln!(
-        "driveby run: {} computed, {} reused, {} crossings in {:.2} s ({:.1} crossings/s; vbi {:.2} s, transform {:.2} s [{}], maps+writing {:.2} s) → {}",
+        "driveby run: {} computed, {} reused, {} crossings in {:.2} s ({:.1} crossings/s; vbi {:.2} s, transform {:.2} s [{}, {} threads], maps+writing {:.2} s) → {}",
         r.computed.len(),
         r.reused.len(),
         r.crossings,
@@ -145,6 +145,7 @@ pub fn run(args: Args) -> Result<()> {
         r.vbi_s,
         r.transform_s,
         r.backend,
+        r.threads,
         r.reduce_write_s,
         out.display()
     );

@@ -243,9 +243,10 @@ impl CpuBackend {
 
 impl CwtBackend for CpuBackend {
     fn name(&self) -> String {
+        // The thread count is the host's, not the result's: manifests give
+        // it apart (`threads`), so that runs on different hosts compare.
         format!(
-            "cpu ({} threads, {})",
-            self.slots.len(),
+            "cpu ({})",
             match self.simd {
                 Simd::Plain => "scalar",
                 #[cfg(target_arch = "x86_64")]

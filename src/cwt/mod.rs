@@ -47,7 +47,7 @@ use crate::error::{Error, Result};
 /// A CWT implementation (CPU, GPU). All backends compute the same §8
 /// transform from the same [`CwtPlan`]; see the module docs for the layout.
 pub trait CwtBackend: Send {
-    /// Short human-readable name, e.g. `"cpu (2 threads)"`.
+    /// Short human-readable name, e.g. `"cpu (avx2+fma)"` (thread counts are reported apart).
     fn name(&self) -> String;
 
     /// Transforms `signals` (`[batch × plan.len()]`, any units) into `out`

@@ -138,12 +138,14 @@ impl DirLock {
                                 path.display()
                             )));
                         }
-                        None => return Err(Error::Input(format!(
+                        None => {
+                            return Err(Error::Input(format!(
                             "{} is locked by {}, which is unreadable (being written, or damaged); \
                                  if no driveby writes to this folder, remove it",
                             dir.display(),
                             path.display()
-                        ))),
+                        )))
+                        }
                     }
                 }
                 Err(e) => return Err(Error::io(&path, e)),

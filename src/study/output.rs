@@ -275,6 +275,12 @@ fn write_json(path: &Path, v: &serde_json::Value) -> Result<()> {
     crate::io::write_atomic(path, |w| w.write_all(text.as_bytes()))
 }
 
+/// Manifest fields that describe the invocation, not the results: timings,
+/// rate, the host's thread count, and the device counters of the
+/// invocation(s) (a resumed or merged run counts only what its invocations
+/// computed). Everything else in a merged manifest equals a one-machine run's.
+pub const INVOCATION_FIELDS: &[&str] = &["timings_s", "crossings_per_s", "threads", "device"];
+
 /// Writes `manifest.json`: study hash, program version, backend, seeds, timings.
 pub fn write_manifest(
     study: &Study,
