@@ -163,7 +163,7 @@ done
 scancel "${ARRAY}_1"
 say "cancelled task ${ARRAY}_1 mid-run"
 wait_gone "$ARRAY" 240
-[[ -f "$S1/shard.json" ]] && { say "task 1 finished before it could be killed: make scripts/slurm-check.toml bigger"; exit 1; }
+grep -q '"finished": true' "$S1/shard.json" && { say "task 1 finished before it could be killed: make scripts/slurm-check.toml bigger"; exit 1; }
 for k in 0 2 3; do
     grep -q '"finished": true' "$OUT/shards/$k-of-4/shard.json" || { say "shard $k did not finish"; exit 1; }
 done
@@ -210,7 +210,7 @@ def results(p):
 assert results(single) == results(merged), "manifests differ beyond timing and host fields"
 rec = json.load(open(os.path.join(merged, "shards", "1-of-4", "shard.json")))
 share = 2 * 1200 * 3 // 4
-assert rec["invocations"] == 1 and 0 < rec["crossings"] < share, \
+assert rec["invocations"] == 2 and 0 < rec["crossings"] < share, \
     f"the killed shard did not resume from its saved runs: {rec['crossings']} of {share} crossings"
 print(f"slurm-check: {len(a)} files identical to the one-machine run; the killed shard resumed "
       f"and computed {rec['crossings']} of its {share} crossings", file=sys.stderr)

@@ -509,6 +509,7 @@ pictures = false
         vbi_only: false,
         shard: None,
         study_path: None,
+        force: false,
     };
     let cpu = run(&study, &opts(dirs.0.path(), BackendChoice::Cpu)).unwrap();
     let gpu = run(&study, &opts(dirs.1.path(), BackendChoice::Gpu)).unwrap();

@@ -75,6 +75,7 @@ fn opts(dir: &Path, shard: Option<Shard>) -> RunOptions {
         vbi_only: false,
         shard,
         study_path: None,
+        force: false,
     }
 }
 

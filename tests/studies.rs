@@ -18,6 +18,7 @@ fn opts(dir: &Path) -> RunOptions {
         vbi_only: false,
         shard: None,
         study_path: None,
+        force: false,
     }
 }
 
@@ -501,4 +502,55 @@ pictures = false
         e.contains("base.road-file") && e.contains("none.csv"),
         "{e}"
     );
+}
+
+#[test]
+fn a_folder_of_another_study_or_backend_is_refused_unless_forced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("out");
+    let a = Study::parse(SMALL, "small").unwrap();
+    run(&a, &opts(&dir)).unwrap();
+    // Another study file into the same folder: refused, naming both.
+    let b = Study::parse(&SMALL.replace("20.0]", "20.0, 25.0]"), "small").unwrap();
+    let e = run(&b, &opts(&dir)).unwrap_err().to_string();
+    assert!(
+        e.contains("holds results of study small") && e.contains("--force"),
+        "{e}"
+    );
+    assert!(
+        e.contains(&a.hash[..12]) && e.contains(&b.hash[..12]),
+        "{e}"
+    );
+    // Forced: the scenarios whose id and inputs did not change are reused
+    // (ids follow the expansion order, so the new speed shifts some).
+    let mut o = opts(&dir);
+    o.force = true;
+    let r = run(&b, &o).unwrap();
+    assert!(
+        !r.reused.is_empty() && r.reused.len() + r.computed.len() == 6,
+        "{r:?}"
+    );
+    // Results of another backend: refused; forced, every scenario is recomputed.
+    let m = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&m).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["backend"] = serde_json::Value::String("gpu (some card)".into());
+    std::fs::write(&m, v.to_string()).unwrap();
+    let e = run(&b, &opts(&dir)).unwrap_err().to_string();
+    assert!(
+        e.contains("backend gpu (some card)") && e.contains("cpu ("),
+        "{e}"
+    );
+    let r = run(&b, &o).unwrap();
+    assert_eq!((r.reused.len(), r.computed.len()), (0, 6));
+    // The manifest is written when a run starts: an interrupted run leaves it.
+    let dir2 = tmp.path().join("out2");
+    let mut o2 = opts(&dir2);
+    o2.stop_after = Some(1);
+    run(&a, &o2).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir2.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(v["interrupted"], true);
+    assert_eq!(v["study_sha256"], a.hash.as_str());
 }

@@ -51,6 +51,11 @@ pub struct Args {
     /// backends (results then agree to rounding, not bit for bit).
     #[arg(long, requires = "merge")]
     pub allow_mixed: bool,
+    /// Use an output folder that holds another study file's results (its
+    /// scenarios with unchanged inputs are reused) or another backend's
+    /// (they are recomputed); refused without it.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// The shard a `--shard` value names (`K/N`, or `auto` from the environment).
@@ -95,6 +100,7 @@ pub fn run(args: Args) -> Result<()> {
         vbi_only: args.vbi_only,
         shard,
         study_path: Some(args.study.clone()),
+        force: args.force,
     };
     match shard {
         None => eprintln!(

@@ -79,7 +79,10 @@ pub fn unfinished(study: &Study, out: &Path, count: usize) -> Result<Vec<(Shard,
                     &study.hash[..12]
                 ),
             )),
-            Some(r) if !r.finished => bad.push((shard, "unfinished (interrupted)".into())),
+            Some(r) if !r.finished => bad.push((
+                shard,
+                "unfinished (still running, interrupted or killed)".into(),
+            )),
             Some(_) => {}
         }
     }

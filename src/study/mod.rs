@@ -16,6 +16,7 @@ pub mod lock;
 pub mod merge;
 pub mod output;
 pub mod plot;
+pub mod prior;
 pub mod reduce;
 pub mod results;
 pub mod runner;

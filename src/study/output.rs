@@ -275,6 +275,9 @@ fn write_json(path: &Path, v: &serde_json::Value) -> Result<()> {
     crate::io::write_atomic(path, |w| w.write_all(text.as_bytes()))
 }
 
+/// The manifest's file name in a study's output folder.
+pub const MANIFEST_FILE: &str = "manifest.json";
+
 /// Manifest fields that describe the invocation, not the results: timings,
 /// rate, the host's thread count, and the device counters of the
 /// invocation(s) (a resumed or merged run counts only what its invocations
@@ -347,5 +350,5 @@ pub fn write_manifest(
         "reference_distribution": reference_text(study),
         "scenarios": scenarios,
     });
-    write_json(&out.join("manifest.json"), &doc)
+    write_json(&out.join(MANIFEST_FILE), &doc)
 }

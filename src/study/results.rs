@@ -46,6 +46,36 @@ pub struct RunReport {
     pub interrupted: bool,
 }
 
+impl RunReport {
+    /// The report of a run that has just started: nothing computed yet,
+    /// `reused` found finished, marked interrupted until it ends.
+    pub fn started(
+        backend: String,
+        adapter: String,
+        threads: usize,
+        reused: Vec<String>,
+    ) -> RunReport {
+        RunReport {
+            computed: Vec::new(),
+            reused,
+            crossings: 0,
+            wall_s: 0.0,
+            vbi_s: 0.0,
+            transform_s: 0.0,
+            coefficient_bytes: 0,
+            bytes_read_back: 0,
+            backend_fallback: None,
+            reduce_write_s: 0.0,
+            overlap_s: 0.0,
+            wait_s: 0.0,
+            backend,
+            adapter,
+            threads,
+            interrupted: true,
+        }
+    }
+}
+
 /// Lift-off facts of one crossing.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 pub struct LiftInfo {

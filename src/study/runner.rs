@@ -23,6 +23,7 @@ use std::time::Instant;
 use super::jobs::{self, CrossingJob};
 use super::lock::DirLock;
 use super::output;
+use super::prior::{self, Prior};
 use super::reduce::{self, ScenarioAcc};
 use super::results::{RunReport, ScenarioResult};
 use super::shard::{Shard, ShardRecord, SHARDS_DIR};
@@ -61,6 +62,9 @@ pub struct RunOptions {
     pub shard: Option<Shard>,
     /// The study file, recorded in shard records (the merge's default).
     pub study_path: Option<PathBuf>,
+    /// Use a folder that holds another study's results or another backend's
+    /// (the latter are recomputed); see [`super::prior`].
+    pub force: bool,
 }
 
 /// What one invocation owns: the folder it writes and, per scenario, the
@@ -202,17 +206,33 @@ fn run_inner(
         })
     })?;
 
+    // What the folder holds: another study's or another backend's results?
+    let record_file = if opts.shard.is_some() {
+        super::shard::RECORD_FILE
+    } else {
+        output::MANIFEST_FILE
+    };
+    let recompute = !opts.vbi_only
+        && prior::check(
+            Prior::read(&share.dir, record_file).as_ref(),
+            study,
+            &transformer.name(),
+            opts.force,
+            &share.dir,
+        )?;
+
     // Resume: which scenarios are finished?
     let hashes: Vec<String> = study
         .scenarios
         .iter()
         .map(|s| scenario_hash(study, s))
         .collect();
-    let mut results: Vec<Option<ScenarioResult>> = if opts.vbi_only || opts.shard.is_some() {
-        vec![None; study.scenarios.len()]
-    } else {
-        sink::finished(study, &sdir, &hashes)
-    };
+    let mut results: Vec<Option<ScenarioResult>> =
+        if opts.vbi_only || opts.shard.is_some() || recompute {
+            vec![None; study.scenarios.len()]
+        } else {
+            sink::finished(study, &sdir, &hashes)
+        };
     // A shard's scenario is finished when its part holds exactly its runs.
     let mut done: Vec<bool> = (0..study.scenarios.len())
         .map(|i| {
@@ -222,7 +242,7 @@ fn run_inner(
             };
             share.runs[i].is_empty()
                 || results[i].is_some()
-                || (opts.shard.is_some() && !opts.vbi_only && part())
+                || (opts.shard.is_some() && !opts.vbi_only && !recompute && part())
         })
         .collect();
     let reused: Vec<String> = study
@@ -236,7 +256,7 @@ fn run_inner(
     let per_job = jobs::crossings_per_job(study);
     // Unfinished Monte-Carlo scenarios resume after their last saved run.
     let mut accs: HashMap<usize, ScenarioAcc> = HashMap::new();
-    if !opts.vbi_only && study.montecarlo.is_some() {
+    if !opts.vbi_only && !recompute && study.montecarlo.is_some() {
         for &i in &pending {
             let s = &study.scenarios[i];
             if let Some(acc) = sink::read_acc(&sdir.join(&s.id), sink::PARTIAL, &hashes[i]) {
@@ -253,6 +273,28 @@ fn run_inner(
         .filter(|j| accs.get(&j.scenario).is_none_or(|a| j.run >= a.runs().end))
         .collect();
     let total_crossings = all_jobs.len() * per_job;
+    // The provenance first, so that a run killed at any point leaves it.
+    if !opts.vbi_only {
+        let start = RunReport::started(
+            transformer.name(),
+            transformer.adapter(),
+            threads,
+            reused.clone(),
+        );
+        match opts.shard {
+            Some(shard) => ShardRecord::new(
+                study,
+                shard,
+                &start,
+                false,
+                true,
+                opts.study_path.as_deref(),
+                &share.dir,
+            )
+            .write(&share.dir)?,
+            None => output::write_manifest(study, &start, &hashes, out)?,
+        }
+    }
 
     let bar = if opts.progress {
         let b = indicatif::ProgressBar::with_draw_target(
@@ -438,6 +480,7 @@ fn run_inner(
             shard,
             &report,
             done.iter().all(|&d| d),
+            false,
             opts.study_path.as_deref(),
             &share.dir,
         );

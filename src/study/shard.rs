@@ -220,12 +220,15 @@ pub struct ShardRecord {
 
 impl ShardRecord {
     /// The record of an invocation of `shard` that did `report`; counters
-    /// continue those of an earlier record of the same study in `dir`.
+    /// continue those of an earlier record of the same study in `dir`. An
+    /// invocation writes one when it starts (`starting`: counted as an
+    /// invocation, unfinished) and one when it ends.
     pub fn new(
         study: &Study,
         shard: Shard,
         report: &RunReport,
         finished: bool,
+        starting: bool,
         study_path: Option<&Path>,
         dir: &Path,
     ) -> ShardRecord {
@@ -252,7 +255,7 @@ impl ShardRecord {
             }),
             shard,
             jobs: [jobs.start, jobs.end],
-            finished: finished && !report.interrupted,
+            finished: finished && !report.interrupted && !starting,
             program: format!("driveby {}", env!("CARGO_PKG_VERSION")),
             backend: report.backend.clone(),
             adapter: report.adapter.clone(),
@@ -260,7 +263,7 @@ impl ShardRecord {
             host: super::lock::host_name(),
             pid: std::process::id(),
             threads: report.threads,
-            invocations: inv + 1,
+            invocations: inv + usize::from(starting || inv == 0),
             crossings: cr + report.crossings,
             coefficient_bytes: cb + report.coefficient_bytes,
             bytes_read_back: rb + report.bytes_read_back,
