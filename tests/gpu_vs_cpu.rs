@@ -510,6 +510,7 @@ pictures = false
         shard: None,
         study_path: None,
         force: false,
+        memory_budget: None,
     };
     let cpu = run(&study, &opts(dirs.0.path(), BackendChoice::Cpu)).unwrap();
     let gpu = run(&study, &opts(dirs.1.path(), BackendChoice::Gpu)).unwrap();

@@ -76,6 +76,7 @@ fn opts(dir: &Path, shard: Option<Shard>) -> RunOptions {
         shard,
         study_path: None,
         force: false,
+        memory_budget: None,
     }
 }
 
@@ -386,6 +387,29 @@ fn shard_options_at_the_command_line() {
         }
         assert!(!out.join("summary.csv").exists());
     }
+    // A run that fails after it took its folder (no GPU adapter: Vulkan
+    // pointed at a missing driver) leaves no folder it created.
+    let nested = tmp.path().join("new/deeper");
+    let (code, _, err) = driveby(
+        &[
+            "run",
+            st,
+            "--out",
+            nested.to_str().unwrap(),
+            "--backend",
+            "gpu",
+        ],
+        &[
+            ("VK_ICD_FILENAMES", "/nonexistent-icd.json"),
+            ("WGPU_BACKEND", "vulkan"),
+        ],
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("no GPU adapter"), "{err}");
+    assert!(
+        !tmp.path().join("new").exists(),
+        "a failed run left its folders"
+    );
     // The environment of a Slurm array task picks the shard.
     let env = [
         ("SLURM_ARRAY_TASK_ID", "1"),

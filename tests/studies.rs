@@ -19,6 +19,7 @@ fn opts(dir: &Path) -> RunOptions {
         shard: None,
         study_path: None,
         force: false,
+        memory_budget: None,
     }
 }
 
@@ -553,4 +554,56 @@ fn a_folder_of_another_study_or_backend_is_refused_unless_forced() {
             .unwrap();
     assert_eq!(v["interrupted"], true);
     assert_eq!(v["study_sha256"], a.hash.as_str());
+}
+
+#[test]
+fn study_size_and_memory_are_bounded_before_anything_is_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("out");
+    // 50 000 scenarios × 10⁶ runs: refused at once, naming the product.
+    let huge = r#"
+[base]
+road = "A"
+[sweep]
+speed = { start = 1.0, stop = 50.999, step = 0.001 }
+[montecarlo]
+runs = 1000000
+seed = 1
+snr-db = 40.0
+"#;
+    let study = Study::parse(huge, "huge").unwrap();
+    assert_eq!(study.scenarios.len(), 50_000);
+    let t0 = std::time::Instant::now();
+    let e = run(&study, &opts(&dir)).unwrap_err().to_string();
+    assert!(
+        e.contains("study size") && e.contains("50000 scenarios × 1000000 runs"),
+        "{e}"
+    );
+    assert!(
+        t0.elapsed().as_secs_f64() < 5.0,
+        "the refusal took {:?}",
+        t0.elapsed()
+    );
+    assert!(!dir.exists(), "a refused run created its folder");
+    // A memory budget below the estimate: refused, saying how much it needs.
+    let small = Study::parse(SMALL, "small").unwrap();
+    let mut o = opts(&dir);
+    o.memory_budget = Some(2 << 20);
+    let e = run(&small, &o).unwrap_err().to_string();
+    assert!(
+        e.contains("--memory-budget") && e.contains("needs about"),
+        "{e}"
+    );
+    assert!(!dir.exists(), "a refused run created its folder");
+    // --check: the study's size, within budget, and nothing written.
+    let c = driveby::study::runner::check(&small, &opts(&dir)).unwrap();
+    assert_eq!(c.estimate.crossings as usize, small.crossings());
+    assert_eq!(c.estimate.scales, 24);
+    assert!(c.estimate.memory_bytes < c.budget && c.eta_s > 0.0);
+    assert!(!dir.exists());
+    // Worker threads are bounded.
+    let mut o = opts(&dir);
+    o.jobs = Some(100_000);
+    let e = run(&small, &o).unwrap_err().to_string();
+    assert!(e.contains("--jobs") && e.contains("1024"), "{e}");
 }

@@ -11,6 +11,7 @@ use crate::study::spec::Study;
 
 /// Options of `driveby merge`.
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The study's output folder, holding shards/K-of-N/.
     pub dir: PathBuf,

@@ -13,6 +13,7 @@ use crate::study::transform::BackendChoice;
 
 /// Options of `driveby run`.
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The study file (TOML; format in docs/studies.md).
     pub study: PathBuf,
@@ -56,6 +57,14 @@ pub struct Args {
     /// (they are recomputed); refused without it.
     #[arg(long)]
     pub force: bool,
+    /// Validate only: print scenarios, jobs, crossings, the estimated peak
+    /// memory and an ETA (from one timed crossing); write nothing.
+    #[arg(long, conflicts_with = "merge")]
+    pub check: bool,
+    /// Refuse to start when the estimated peak memory exceeds this (e.g.
+    /// 512M, 8G; default: half the memory available now).
+    #[arg(long, value_name = "SIZE")]
+    pub memory_budget: Option<String>,
 }
 
 /// The shard a `--shard` value names (`K/N`, or `auto` from the environment).
@@ -76,9 +85,10 @@ pub fn parse_shard(value: &str, count: Option<usize>) -> Result<Shard> {
 
 /// Runs `driveby run`.
 pub fn run(args: Args) -> Result<()> {
-    if args.jobs == Some(0) {
-        return Err(Error::invalid("--jobs", 0, "must be at least 1"));
-    }
+    let memory_budget = match &args.memory_budget {
+        Some(t) => Some(crate::study::budget::parse_bytes(t, "--memory-budget")?),
+        None => None,
+    };
     let shard = match &args.shard {
         Some(v) => Some(parse_shard(v, args.shard_count)?),
         None => None,
@@ -101,7 +111,28 @@ pub fn run(args: Args) -> Result<()> {
         shard,
         study_path: Some(args.study.clone()),
         force: args.force,
+        memory_budget,
     };
+    if args.check {
+        let c = runner::check(&study, &opts)?;
+        let e = &c.estimate;
+        println!(
+            "driveby run --check: {} — {} scenarios, {} jobs, {} crossings ({} integration steps); \
+             longest signal {} samples × {} scales",
+            study.name, e.scenarios, e.jobs, e.crossings, e.steps, e.max_samples, e.scales
+        );
+        println!(
+            "  memory: about {:.0} MiB at peak (budget {:.0} MiB)",
+            e.memory_bytes as f64 / 1048576.0,
+            c.budget as f64 / 1048576.0
+        );
+        println!(
+            "  ETA: about {:.1} s for the crossings on {} threads (one timed crossing, scaled by steps; transforms add 5–15 %)",
+            c.eta_s, c.threads
+        );
+        println!("  valid; nothing written");
+        return Ok(());
+    }
     match shard {
         None => eprintln!(
             "driveby run: {} — {} scenarios, {} crossings",

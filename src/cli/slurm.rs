@@ -16,6 +16,7 @@ use crate::study::transform::BackendChoice;
 
 /// Options of `driveby slurm`.
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The study file.
     pub study: PathBuf,

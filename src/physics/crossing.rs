@@ -255,6 +255,14 @@ pub fn travel(span: f64, vehicle: &Vehicle, spec: &CrossingSpec) -> (f64, f64) {
     Steps::of(span, vehicle.wheelbase(), spec).travel(spec.speed, vehicle.wheelbase())
 }
 
+/// Output samples and integration steps (approach included) of a crossing
+/// of a span of `span` m by `vehicle`: what [`simulate`] produces and takes,
+/// for size and time estimates before any work.
+pub fn size(span: f64, vehicle: &Vehicle, spec: &CrossingSpec) -> (usize, usize) {
+    let s = Steps::of(span, vehicle.wheelbase(), spec);
+    (s.n_out, s.total())
+}
+
 /// The interaction force on the bridge (or ground) at axle `i`, F_i − P_i
 /// (N, upwards), from the solver's suspension force F_i.
 fn contact_force(vehicle: &Vehicle, o: &Observation, i: usize) -> f64 {

@@ -20,6 +20,7 @@ use std::ops::Range;
 use std::path::PathBuf;
 use std::time::Instant;
 
+use super::budget::{self, Estimate};
 use super::jobs::{self, CrossingJob};
 use super::lock::DirLock;
 use super::output;
@@ -65,6 +66,69 @@ pub struct RunOptions {
     /// Use a folder that holds another study's results or another backend's
     /// (the latter are recomputed); see [`super::prior`].
     pub force: bool,
+    /// Refuse a run whose estimated peak memory exceeds this (bytes; None:
+    /// half the available memory); see [`super::budget`].
+    pub memory_budget: Option<u64>,
+}
+
+/// What `driveby run --check` reports: the study's size, its estimated
+/// peak memory and an ETA.
+#[derive(Debug, Clone)]
+pub struct CheckReport {
+    /// Size and memory.
+    pub estimate: Estimate,
+    /// The memory budget applied (bytes).
+    pub budget: u64,
+    /// Estimated wall time of the crossings (s): one timed crossing of the
+    /// first scenario, scaled by integration steps and threads (transforms
+    /// add typically 5–15 %).
+    pub eta_s: f64,
+    /// Threads.
+    pub threads: usize,
+}
+
+/// Validates a study and estimates its cost without writing anything:
+/// every check a run makes before its first crossing, plus one timed crossing.
+pub fn check(study: &Study, opts: &RunOptions) -> Result<CheckReport> {
+    let threads = threads_of(opts)?;
+    preflight(study)?;
+    let share = Share::of(study, opts);
+    let jobs_here: u64 = share.runs.iter().map(|r| r.len() as u64).sum();
+    let estimate = budget::estimate(study, threads, jobs_here)?;
+    let limit = opts.memory_budget.unwrap_or_else(budget::default_budget);
+    budget::check_memory(&estimate, limit)?;
+    let mut eta_s = 0.0;
+    if let Some(s) = study.scenarios.first() {
+        let setup = &s.test;
+        let v = setup.vehicle.build("")?;
+        let model = crate::physics::bridge::BridgeModel::new(&setup.beam);
+        let t0 = Instant::now();
+        crate::physics::crossing::simulate(&model, &v, &setup.crossing)?;
+        let per_step = t0.elapsed().as_secs_f64()
+            / crate::physics::crossing::size(setup.beam.span, &v, &setup.crossing)
+                .1
+                .max(1) as f64;
+        eta_s = per_step * estimate.steps as f64 / threads as f64;
+    }
+    Ok(CheckReport {
+        estimate,
+        budget: limit,
+        eta_s,
+        threads,
+    })
+}
+
+/// The thread count a run uses: `--jobs`, or every core; at most [`budget::MAX_THREADS`].
+fn threads_of(opts: &RunOptions) -> Result<usize> {
+    let t = opts.jobs.unwrap_or_else(rayon::current_num_threads);
+    if t == 0 || t > budget::MAX_THREADS {
+        return Err(Error::invalid(
+            "--jobs",
+            t,
+            format!("must be 1 to {}", budget::MAX_THREADS),
+        ));
+    }
+    Ok(t)
 }
 
 /// What one invocation owns: the folder it writes and, per scenario, the
@@ -122,14 +186,32 @@ struct Batch {
 
 /// Runs a study; see the module docs.
 pub fn run(study: &Study, opts: &RunOptions) -> Result<RunReport> {
-    let threads = opts.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
+    let threads = threads_of(opts)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Backend(format!("thread pool: {e}")))?;
+    // A failed run leaves no empty folders behind that it created.
+    let dir = Share::of(study, opts).dir;
+    let mut created = None;
+    for a in dir.ancestors().filter(|a| !a.as_os_str().is_empty()) {
+        if a.exists() {
+            break;
+        }
+        created = Some(a.to_path_buf());
+    }
     // The stages enter the pool themselves: the reduce stage (this thread)
     // must not occupy a pool worker while it waits for the simulate stage.
-    run_inner(study, opts, threads, &pool)
+    let r = run_inner(study, opts, threads, &pool);
+    if let (Err(_), Some(top)) = (&r, created) {
+        let _ = std::fs::remove_dir(dir.join("scenarios"));
+        for a in dir.ancestors() {
+            if std::fs::remove_dir(a).is_err() || a == top {
+                break;
+            }
+        }
+    }
+    r
 }
 
 /// Checks, before any crossing runs, that every scenario's band holds at
@@ -190,6 +272,9 @@ fn run_inner(
     preflight(study)?;
     let out = &opts.out_dir;
     let share = Share::of(study, opts);
+    let jobs_here: u64 = share.runs.iter().map(|r| r.len() as u64).sum();
+    let limit = opts.memory_budget.unwrap_or_else(budget::default_budget);
+    budget::check_memory(&budget::estimate(study, threads, jobs_here)?, limit)?;
     let sdir = share.dir.join("scenarios");
     // One writer per folder; a whole run leaves the shards' folders to them.
     let lock = if opts.vbi_only {
