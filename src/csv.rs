@@ -40,10 +40,14 @@ pub fn parse_csv(text: &str, source: &str, select: &[String]) -> Result<CsvColum
             .iter()
             .map(|name| {
                 header.iter().position(|h| h == name).ok_or_else(|| {
-                    Error::Input(format!(
-                        "{source}: unknown column '{name}' (columns: {})",
-                        header.join(", ")
-                    ))
+                    Error::invalid(
+                        "--column",
+                        name,
+                        format!(
+                            "{source}: unknown column '{name}' (columns: {})",
+                            header.join(", ")
+                        ),
+                    )
                 })
             })
             .collect::<Result<_>>()?

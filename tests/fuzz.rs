@@ -1,0 +1,472 @@
+//! A seeded fuzz test of the edge: random option sets for `modes`,
+//! `simulate`, `cwt` and `bench cwt`, and random values for study-file keys
+//! checked with `run --check`, each run through the real binary. Every case
+//! must exit 0 or 2 (never a panic, an abort or a hang), an exit 2 must
+//! print one error line naming an option or key, and a failed command must
+//! leave no output behind. The seed is fixed, so a failure reproduces; the
+//! case count is bounded so the test stays well under a minute.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Values that must be refused (or, for some options, accepted) cleanly.
+const BAD: &[&str] = &[
+    "-1",
+    "0",
+    "-0",
+    "nan",
+    "NaN",
+    "inf",
+    "-inf",
+    "1e300",
+    "-1e300",
+    "1e-300",
+    "",
+    " ",
+    "x",
+    "1,2",
+    "0x10",
+    "18446744073709551616",
+    "1e9",
+    "--",
+    "∞",
+];
+
+/// One option of a command: its name and values that run quickly when valid.
+struct Opt {
+    name: &'static str,
+    good: &'static [&'static str],
+}
+
+const MODES: &[Opt] = &[
+    Opt {
+        name: "--bridge",
+        good: &["15", "25", "35", "lab"],
+    },
+    Opt {
+        name: "--span",
+        good: &["10", "15.5", "0.5", "500"],
+    },
+    Opt {
+        name: "--ej",
+        good: &["1e9", "1e2", "1e14"],
+    },
+    Opt {
+        name: "--mu",
+        good: &["1000", "1", "1e6"],
+    },
+    Opt {
+        name: "--elements",
+        good: &["2", "10", "30", "60"],
+    },
+    Opt {
+        name: "--damage-at",
+        good: &["7.5", "0", "3"],
+    },
+    Opt {
+        name: "--severity",
+        good: &["0", "0.1", "0.99"],
+    },
+    Opt {
+        name: "--bridge-damping",
+        good: &["0", "0.03", "0.2"],
+    },
+    Opt {
+        name: "--midspan-mass",
+        good: &["0", "17.8", "1000"],
+    },
+    Opt {
+        name: "--count",
+        good: &["1", "6", "20"],
+    },
+];
+
+const SIMULATE: &[Opt] = &[
+    Opt {
+        name: "--bridge",
+        good: &["15", "lab"],
+    },
+    Opt {
+        name: "--elements",
+        good: &["4", "10"],
+    },
+    Opt {
+        name: "--severity",
+        good: &["0", "0.3"],
+    },
+    Opt {
+        name: "--damage-at",
+        good: &["5", "7.5"],
+    },
+    Opt {
+        name: "--vehicle",
+        good: &["halfcar", "quartercar", "sprung", "force", "lab-v1"],
+    },
+    Opt {
+        name: "--mass",
+        good: &["1000", "18000"],
+    },
+    Opt {
+        name: "--stiffness",
+        good: &["1e5", "1e7"],
+    },
+    Opt {
+        name: "--suspension-damping",
+        good: &["0", "1e4"],
+    },
+    Opt {
+        name: "--axle-distance",
+        good: &["2", "4.5"],
+    },
+    Opt {
+        name: "--speed",
+        good: &["5", "10", "20"],
+    },
+    Opt {
+        name: "--road",
+        good: &["smooth", "A", "C"],
+    },
+    Opt {
+        name: "--seed",
+        good: &["0", "7"],
+    },
+    Opt {
+        name: "--approach",
+        good: &["0", "5"],
+    },
+    Opt {
+        name: "--dt",
+        good: &["0.002", "0.01"],
+    },
+    Opt {
+        name: "--fs",
+        good: &["50", "100"],
+    },
+];
+
+const CWT: &[Opt] = &[
+    Opt {
+        name: "--scales",
+        good: &["2,4,8", "1.5", "16,32"],
+    },
+    Opt {
+        name: "--fs",
+        good: &["100", "20"],
+    },
+    Opt {
+        name: "--column",
+        good: &["a", "b"],
+    },
+];
+
+const BENCH: &[Opt] = &[
+    Opt {
+        name: "--signals",
+        good: &["1", "2"],
+    },
+    Opt {
+        name: "--samples",
+        good: &["64", "100"],
+    },
+    Opt {
+        name: "--scales",
+        good: &["1", "4"],
+    },
+];
+
+/// Study keys (section, key) and values that keep a `--check` quick.
+const KEYS: &[(&str, &str, &[&str])] = &[
+    ("base", "bridge", &["\"15\"", "\"25\"", "\"lab\""]),
+    ("base", "speed", &["2.0", "10.0", "20"]),
+    ("base", "severity", &["0.1", "0.0"]),
+    ("base", "damage-at", &["\"L/2\"", "5.0", "\"3L/8\""]),
+    ("base", "damping", &["0.03", "0.0"]),
+    ("base", "road", &["\"smooth\"", "\"A\""]),
+    ("base", "road-seed", &["1", "2"]),
+    ("base", "vehicle", &["\"halfcar\"", "\"quartercar\""]),
+    ("base", "fs", &["100.0", "200"]),
+    ("base", "elements", &["10", "30"]),
+    ("transform", "normalize", &["true", "false"]),
+    ("transform", "band-hz", &["[1.0, 3.0]", "[0.5, 10.0]"]),
+    (
+        "transform",
+        "frequencies",
+        &["{ min = 0.5, max = 10.0, count = 8 }", "[1.0, 2.0]"],
+    ),
+    (
+        "output",
+        "channels",
+        &["[\"axle1\"]", "[\"midspan\", \"axle2\"]"],
+    ),
+    ("output", "maps", &["true", "false"]),
+    ("montecarlo", "runs", &["2", "4"]),
+    ("montecarlo", "snr-db", &["40.0", "20"]),
+    ("montecarlo", "false-alarm", &["0.05", "0.2"]),
+];
+
+/// TOML values that are wrong for most keys.
+const BAD_TOML: &[&str] = &[
+    "-1",
+    "0",
+    "1e300",
+    "-1e300",
+    "nan",
+    "inf",
+    "\"\"",
+    "\"x\"",
+    "[]",
+    "{}",
+    "true",
+    "[1, \"a\"]",
+    "99999999999999999",
+    "\"L/0\"",
+    "\"-L\"",
+];
+
+/// Runs the binary with a time limit; returns (exit code, stderr).
+fn run(args: &[String], cwd: &Path) -> (i32, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_driveby"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut err)
+                .unwrap();
+            return (status.code().unwrap_or(-1), err);
+        }
+        if t0.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("driveby {args:?} ran for more than 60 s");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// Checks one case's outcome; `names` are the options or keys it used.
+fn judge(args: &[String], code: i32, err: &str, names: &[&str]) {
+    assert!(
+        !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+        "driveby {args:?} panicked:\n{err}"
+    );
+    assert!(
+        code == 0 || code == 2,
+        "driveby {args:?} exited {code}:\n{err}"
+    );
+    if code == 2 {
+        let line = err.lines().find(|l| l.contains("error")).unwrap_or("");
+        assert!(
+            names.iter().any(|n| line.contains(n)) || line.contains("--"),
+            "driveby {args:?}: the error does not name an option or key:\n{err}"
+        );
+    }
+}
+
+/// Files in `dir` (names).
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn options(rng: &mut ChaCha8Rng, table: &[Opt], most: usize) -> (Vec<String>, Vec<&'static str>) {
+    let mut args = Vec::new();
+    let mut names = Vec::new();
+    for _ in 0..rng.random_range(1..=most) {
+        let o = &table[rng.random_range(0..table.len())];
+        let v = if rng.random_bool(0.6) {
+            o.good[rng.random_range(0..o.good.len())]
+        } else {
+            BAD[rng.random_range(0..BAD.len())]
+        };
+        args.push(format!("{}={v}", o.name));
+        names.push(o.name);
+    }
+    (args, names)
+}
+
+#[test]
+fn the_command_line_never_panics_and_names_what_it_refuses() {
+    let mut rng = ChaCha8Rng::seed_from_u64(20261216);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    std::fs::write(
+        dir.join("in.csv"),
+        "a,b\n".to_string() + &"1,2\n3,5\n-1,0\n".repeat(40),
+    )
+    .unwrap();
+    let t0 = Instant::now();
+    let mut counts = [0usize; 2];
+    for case in 0..600 {
+        let before = listing(dir);
+        let (mut args, names, outputs): (Vec<String>, Vec<&str>, bool) = match case % 4 {
+            0 => {
+                let (a, n) = options(&mut rng, MODES, 3);
+                (a, n, false)
+            }
+            1 => {
+                let (a, n) = options(&mut rng, SIMULATE, 4);
+                (a, n, true)
+            }
+            2 => {
+                let (a, n) = options(&mut rng, CWT, 3);
+                (a, n, true)
+            }
+            _ => {
+                let (a, n) = options(&mut rng, BENCH, 3);
+                (a, n, false)
+            }
+        };
+        let cmd: &[&str] = match case % 4 {
+            0 => &["modes"],
+            1 => &["simulate", "--out", "sim.csv"],
+            2 => &["cwt", "--input", "in.csv", "--out", "w.npy"],
+            _ => &["bench", "cwt", "--runs", "1"],
+        };
+        // cwt needs one of --scales/--freqs; give the default when the case has none.
+        if case % 4 == 2 && !args.iter().any(|a| a.starts_with("--scales")) {
+            args.push("--scales=4".into());
+        }
+        let mut full: Vec<String> = cmd.iter().map(|s| s.to_string()).collect();
+        full.extend(args);
+        let (code, err) = run(&full, dir);
+        judge(&full, code, &err, &names);
+        counts[usize::from(code == 2)] += 1;
+        if code == 2 && outputs {
+            assert_eq!(
+                listing(dir),
+                before,
+                "driveby {full:?} failed and left files behind"
+            );
+        }
+        for f in ["sim.csv", "w.npy", "w.scales.csv", "w.json"] {
+            let _ = std::fs::remove_file(dir.join(f));
+        }
+    }
+    eprintln!(
+        "fuzz: 600 command lines, {} accepted, {} refused, in {:.1} s",
+        counts[0],
+        counts[1],
+        t0.elapsed().as_secs_f64()
+    );
+    assert!(
+        counts[0] > 10 && counts[1] > 10,
+        "the cases are not mixed: {counts:?}"
+    );
+}
+
+#[test]
+fn study_files_never_panic_and_name_the_key_they_refuse() {
+    let mut rng = ChaCha8Rng::seed_from_u64(8608);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let t0 = Instant::now();
+    let mut counts = [0usize; 2];
+    for case in 0..400 {
+        // A base study plus 1–3 keys set at random, good or bad.
+        let mut sections: Vec<(&str, Vec<String>)> = vec![
+            (
+                "base",
+                vec!["bridge = \"15\"".into(), "speed = 10.0".into()],
+            ),
+            (
+                "transform",
+                vec!["frequencies = { min = 0.5, max = 10.0, count = 8 }".into()],
+            ),
+            ("output", vec![]),
+        ];
+        let mut names: Vec<String> = Vec::new();
+        for _ in 0..rng.random_range(1..=3) {
+            let (sec, key, good) = KEYS[rng.random_range(0..KEYS.len())];
+            let v = if rng.random_bool(0.5) {
+                good[rng.random_range(0..good.len())]
+            } else {
+                BAD_TOML[rng.random_range(0..BAD_TOML.len())]
+            };
+            let line = format!("{key} = {v}");
+            match sections.iter_mut().find(|(s, _)| *s == sec) {
+                Some((_, lines)) => {
+                    lines.retain(|l| !l.starts_with(&format!("{key} =")));
+                    lines.push(line);
+                }
+                None => sections.push((sec, vec![line])),
+            }
+            names.push(format!("{sec}.{key}"));
+            names.push(key.to_string());
+        }
+        // A Monte-Carlo block needs a rough road and a noise level.
+        if let Some((_, lines)) = sections.iter_mut().find(|(s, _)| *s == "montecarlo") {
+            for (k, v) in [("runs", "2"), ("seed", "1"), ("snr-db", "40.0")] {
+                if !lines.iter().any(|l| l.starts_with(&format!("{k} ="))) {
+                    lines.push(format!("{k} = {v}"));
+                }
+            }
+            if let Some((_, base)) = sections.iter_mut().find(|(s, _)| *s == "base") {
+                if !base.iter().any(|l| l.starts_with("road =")) {
+                    base.push("road = \"A\"".into());
+                }
+            }
+        }
+        let text: String = sections
+            .iter()
+            .map(|(s, lines)| format!("[{s}]\n{}\n", lines.join("\n")))
+            .collect();
+        let study = dir.join(format!("s{case}.toml"));
+        std::fs::write(&study, &text).unwrap();
+        let out = dir.join(format!("out{case}"));
+        let full: Vec<String> = [
+            "run",
+            study.to_str().unwrap(),
+            "--check",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let (code, err) = run(&full, dir);
+        let mut all: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+        all.extend([
+            "study",
+            "base",
+            "transform",
+            "output",
+            "montecarlo",
+            "reference",
+        ]);
+        judge(&full, code, &err, &all);
+        assert!(
+            !out.exists(),
+            "run --check wrote {}:\n{text}",
+            out.display()
+        );
+        counts[usize::from(code == 2)] += 1;
+    }
+    eprintln!(
+        "fuzz: 400 study files, {} valid, {} refused, in {:.1} s",
+        counts[0],
+        counts[1],
+        t0.elapsed().as_secs_f64()
+    );
+    assert!(
+        counts[0] > 10 && counts[1] > 10,
+        "the cases are not mixed: {counts:?}"
+    );
+}
