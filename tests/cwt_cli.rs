@@ -183,6 +183,108 @@ fn bad_input_is_one_line_exit_2_no_output() {
     );
     rejects(&good, &["--scales", "2", "--backend", "tpu"], "--backend");
     rejects(&good, &["--scales", "2", "--fs=-1"], "--fs");
+    rejects(
+        &good,
+        &["--scales", "2", "--wavelet", "cmor1.5-1.0"],
+        "--wavelet",
+    );
+    rejects(&good, &["--scales", "2", "--wavelet", "gaus9"], "gaus8");
+    rejects(&good, &["--scales", "2", "--precision", "0"], "--precision");
+    rejects(&good, &["--scales", "2", "--precision", "21"], "1 … 20");
+    rejects(
+        &good,
+        &["--scales", "2", "--precision", "-3"],
+        "--precision",
+    );
+    // gausN's support is [-5, 5]: scale 0.08 gives one tap (PyWavelets too).
+    rejects(
+        &good,
+        &["--scales", "0.08", "--wavelet", "gaus2"],
+        "too small",
+    );
+}
+
+/// `--wavelet` and `--precision` through the binary against PyWavelets
+/// 1.9.0 itself (`tests/fixtures/cwt/wavelets.p14.npy`: gaus3 at precision
+/// 14, float64, no normalisation): within 1e-12 of each row's maximum, and
+/// the sidecar frequencies follow the wavelet's centre frequency (0.4 for
+/// gaus3) to 2 ulp of `pywt.cwt`'s own.
+#[test]
+fn wavelet_and_precision_options_match_pywavelets() {
+    let fx = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cwt");
+    let load = |name: &str| {
+        let bytes = std::fs::read(fx.join(name)).unwrap();
+        let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+        let shape = npy.shape().to_vec();
+        (shape, npy.into_vec::<f64>().unwrap())
+    };
+    let (xs, x) = load("wavelets.x.npy");
+    let (_, scales) = load("wavelets.scales.npy");
+    let (ws, want) = load("wavelets.p14.npy");
+    let (b, n) = (xs[0] as usize, xs[1] as usize);
+    let mut csv = String::from("s0,s1\n");
+    for k in 0..n {
+        // Shortest round-trip formatting: the CSV holds the exact f64 values.
+        csv += &format!("{:?},{:?}\n", x[k], x[n + k]);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_csv(dir.path(), "in.csv", &csv);
+    let out = dir.path().join("w.npy");
+    let list: Vec<String> = scales.iter().map(|a| format!("{a:?}")).collect();
+    let o = driveby(&[
+        "cwt",
+        "--input",
+        &input,
+        "--scales",
+        &list.join(","),
+        "--fs",
+        "100",
+        "--wavelet",
+        "gaus3",
+        "--precision",
+        "14",
+        "--no-normalize",
+        "--f64",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&out).unwrap();
+    let got: Vec<f64> = npyz::NpyFile::new(&bytes[..]).unwrap().into_vec().unwrap();
+    let per = (ws[1] * ws[2] * ws[3]) as usize;
+    let gaus3 = &want[4 * per..5 * per]; // order: morl, mexh, gaus1, gaus2, gaus3, …
+    assert_eq!(got.len(), b * scales.len() * n);
+    for (r, row) in gaus3.chunks(n).enumerate() {
+        let peak = row.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (k, &w) in row.iter().enumerate() {
+            assert!(
+                (got[r * n + k] - w).abs() <= 1e-12 * peak,
+                "row {r} sample {k}: {} vs {w}",
+                got[r * n + k]
+            );
+        }
+    }
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("w.json")).unwrap()).unwrap();
+    assert_eq!(meta["wavelet"], "gaus3");
+    assert_eq!(meta["precision"], 14);
+    assert_eq!(meta["center_frequency"], 0.4);
+    let fx_json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fx.join("wavelets.json")).unwrap()).unwrap();
+    let want_f = fx_json["central"]["gaus3/14"]["frequencies_hz"]
+        .as_array()
+        .unwrap();
+    for (g, w) in meta["frequencies_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(want_f)
+    {
+        let (g, w) = (g.as_f64().unwrap(), w.as_f64().unwrap());
+        assert!((g - w).abs() <= 2.0 * f64::EPSILON * w, "{g} Hz vs {w} Hz");
+    }
 }
 
 #[test]
@@ -227,6 +329,34 @@ fn bench_cwt_json() {
     assert!(v["coefficients_per_second"].as_f64().unwrap() > 0.0);
     assert_eq!(v["coefficients"], 2 * 128 * 4);
     assert!(v["backend"].as_str().unwrap().starts_with("cpu"));
+    assert_eq!(v["wavelet"], "morl");
+    assert_eq!(v["table_precision"], 12);
+    let o = driveby(&[
+        "bench",
+        "cwt",
+        "--signals",
+        "1",
+        "--samples",
+        "64",
+        "--scales",
+        "2",
+        "--min-time",
+        "0.01",
+        "--backend",
+        "cpu",
+        "--wavelet",
+        "mexh",
+        "--precision",
+        "10",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["wavelet"], "mexh");
+    assert_eq!(v["table_precision"], 10);
+    let o = driveby(&["bench", "cwt", "--precision", "99", "--backend", "cpu"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--precision"));
 }
 
 /// An output never overwrites the input: `--out` (or a sidecar) naming the

@@ -12,7 +12,7 @@
 
 mod common;
 
-use driveby::cwt::kernel::naive_cwt_row;
+use driveby::cwt::kernel::{naive_cwt_row, naive_cwt_row_for};
 use driveby::cwt::{CpuBackend, CwtBackend, CwtPlan, CwtPlanner};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -106,6 +106,74 @@ fn matches_pywavelets_fixtures() {
         }
     }
     println!("worst: f64 {:.2e}, f32 {:.2e}", worst.0, worst.1);
+}
+
+/// Every real wavelet at precision 10, 12 and 14 against `pywt.cwt(x,
+/// scales, name, precision=p)` float64 (PyWavelets 1.9.0): the CPU backend
+/// in f64 within [`F64_VS_PYWT`] and f32 within [`F32_VS_F64`] of each row's
+/// maximum, the naive reference in f64 likewise; and the centre frequency
+/// and frequencies exactly as `pywt.central_frequency` and `pywt.cwt`
+/// return them (the frequencies to 1 ulp: driveby computes `cf·fs/a`,
+/// PyWavelets `cf/a/sampling_period`).
+#[test]
+fn every_wavelet_and_precision_matches_pywavelets() {
+    check_fixture_set();
+    let mut be = CpuBackend::new();
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    for r in common::wavelet_refs() {
+        let n = r.n;
+        let plan = CwtPlanner::new().plan_for(r.spec, n, &r.scales).unwrap();
+        let mut out = vec![0.0f64; r.want.len()];
+        be.transform_f64(&plan, &r.x, false, &mut out).unwrap();
+        let e64 = row_error(&r.want, |i| out[i], n);
+        let x32: Vec<f32> = r.x.iter().map(|&v| v as f32).collect();
+        let mut out32 = vec![0.0f32; r.want.len()];
+        be.transform_f32(&plan, &x32, false, &mut out32).unwrap();
+        let e32 = row_error(&r.want, |i| out32[i] as f64, n);
+        let mut naive = Vec::with_capacity(r.want.len());
+        for s in 0..r.x.len() / n {
+            for &a in &r.scales {
+                naive.extend(naive_cwt_row_for(&r.spec, &r.x[s * n..(s + 1) * n], a).unwrap());
+            }
+        }
+        let en = row_error(&r.want, |i| naive[i], n);
+        println!("{} : f64 {e64:.2e}, f32 {e32:.2e}, naive {en:.2e}", r.spec);
+        assert!(e64 <= F64_VS_PYWT, "{}: f64 {e64:e}", r.spec);
+        assert!(e32 <= F32_VS_F64, "{}: f32 {e32:e}", r.spec);
+        assert!(en <= F64_VS_PYWT, "{}: naive {en:e}", r.spec);
+        worst = (worst.0.max(e64), worst.1.max(e32), worst.2.max(en));
+        let (cf, freqs) = common::wavelet_frequencies(r.name, r.spec.precision.get());
+        assert_eq!(
+            r.spec.center_frequency(),
+            cf,
+            "{}: centre frequency",
+            r.spec
+        );
+        for (&a, &f) in r.scales.iter().zip(&freqs) {
+            let got = r.spec.scale_to_frequency(a, 100.0);
+            assert!(
+                (got - f).abs() <= 2.0 * f64::EPSILON * f,
+                "{} scale {a}: {got} Hz vs {f} Hz",
+                r.spec
+            );
+        }
+    }
+    println!(
+        "wavelets: worst f64 {:.2e}, f32 {:.2e}, naive {:.2e}",
+        worst.0, worst.1, worst.2
+    );
+}
+
+/// Precision 10 and 12 give different transforms (PyWavelets 1.8 vs 1.9):
+/// the fixtures differ by far more than the tolerance, so a spec that
+/// ignored its precision would fail [`every_wavelet_and_precision_matches_pywavelets`].
+#[test]
+fn precisions_differ_in_the_fixtures() {
+    let refs = common::wavelet_refs();
+    let morl: Vec<&common::WaveletRef> = refs.iter().filter(|r| r.name == "morl").collect();
+    let n = morl[0].n;
+    let d = row_error(&morl[0].want, |i| morl[1].want[i], n);
+    assert!(d > 1e-3, "precision 10 vs 12 differ by only {d:e}");
 }
 
 #[test]

@@ -458,6 +458,23 @@ fn gpu_matches_pywavelets_fixtures() {
             }
         }
     }
+    // Every real wavelet and precision: the GPU consumes the plan's taps
+    // whatever the wavelet (shaders/cwt.wgsl reads only taps).
+    for r in common::wavelet_refs() {
+        let plan = CwtPlanner::new().plan_for(r.spec, r.n, &r.scales).unwrap();
+        let x32: Vec<f32> = r.x.iter().map(|&v| v as f32).collect();
+        let mut out = vec![0.0f32; r.want.len()];
+        gpu.transform_f32(&plan, &x32, false, &mut out).unwrap();
+        for (row, want) in r.want.chunks(r.n).enumerate() {
+            let peak = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let err = want.iter().enumerate().fold(0.0f64, |m, (b, &w)| {
+                m.max((out[row * r.n + b] as f64 - w).abs())
+            });
+            let rel = if peak > 0.0 { err / peak } else { err };
+            assert!(rel < 1e-4, "{} row {row}: {rel:e}", r.spec);
+            worst = worst.max(rel);
+        }
+    }
     eprintln!("GPU vs PyWavelets fixtures: worst row-relative error {worst:.2e}");
     assert_no_fallback(&gpu, "gpu_matches_pywavelets_fixtures");
 }

@@ -61,6 +61,9 @@ pub struct CwtArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
+    /// The wavelet and precision (the scales stay the morl grid above).
+    #[command(flatten)]
+    kernel: super::cwt::KernelArgs,
 }
 
 /// Runs `driveby bench …`.
@@ -83,6 +86,7 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
     if a.repeats == 0 {
         return Err(Error::invalid("--repeats", 0, "must be at least 1"));
     }
+    let spec = a.kernel.spec()?;
     let mut backend = GpuBackend::new()?;
     let mode = if a.maps {
         GpuBenchMode::Maps
@@ -91,6 +95,7 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
     };
     let r = run_gpu_bench(
         &mut backend,
+        spec,
         a.signals,
         a.samples,
         a.scales,
@@ -186,13 +191,14 @@ fn bench_cwt(a: CwtArgs) -> Result<()> {
         ));
     }
     crate::error::positive("--min-time", a.min_time, "s")?;
+    let spec = a.kernel.spec()?;
     if a.backend == BackendKind::Gpu {
         return bench_cwt_gpu(&a);
     }
     let scales = bench_scales(a.scales)?;
     let mut backend = select_backend(a.backend)?;
     let t0 = Instant::now();
-    let plan = CwtPlanner::new().plan(a.samples, &scales)?;
+    let plan = CwtPlanner::new().plan_for(spec, a.samples, &scales)?;
     let mut rng = ChaCha8Rng::seed_from_u64(a.seed);
     let total = a.signals * a.samples;
     let coefs = a.signals * plan.coefficients_per_signal();
@@ -247,6 +253,8 @@ fn report(
             "bench": "cwt",
             "backend": backend.name(),
             "precision": precision,
+            "wavelet": plan.spec().wavelet.name(),
+            "table_precision": plan.spec().precision.get(),
             "signals": a.signals,
             "samples": a.samples,
             "scales": a.scales,
@@ -265,11 +273,12 @@ fn report(
         println!("{v}");
     } else {
         println!(
-            "cwt on {}: {} signals × {} samples × {} scales ({precision}) = {:.2} M coefficients",
+            "cwt on {}: {} signals × {} samples × {} scales ({precision}, {}) = {:.2} M coefficients",
             backend.name(),
             a.signals,
             a.samples,
             a.scales,
+            plan.spec(),
             coefs as f64 / 1e6
         );
         println!(

@@ -1,4 +1,5 @@
-//! `driveby cwt`: Morlet CWT (MODEL.md §8) of CSV columns to `.npy`.
+//! `driveby cwt`: CWT (MODEL.md §8; `morl` by default, any real PyWavelets
+//! wavelet with `--wavelet`) of CSV columns to `.npy`.
 //!
 //! Output: `OUT` holds float32 (or float64 with `--f64`) of shape
 //! (signals, scales, samples), one signal per selected column in the order
@@ -12,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use crate::csv::parse_csv;
 use crate::cwt::{
-    kernel, log_frequencies, scales_for_frequencies, select_backend, BackendKind, CwtPlanner,
+    log_frequencies, select_backend, BackendKind, CwtPlanner, KernelSpec, Precision, Wavelet,
 };
 use crate::error::{Error, Result};
 use crate::io::{write_atomic, write_npy};
@@ -35,7 +36,8 @@ pub struct Args {
     )]
     scales: Option<String>,
     /// Log-spaced pseudo-frequencies FMIN:FMAX:COUNT in Hz (needs --fs);
-    /// scale = 0.8125·fs/f, rows in the order FMIN → FMAX.
+    /// scale = cf·fs/f (cf the wavelet's centre frequency, 0.8125 for
+    /// morl), rows in the order FMIN → FMAX.
     #[arg(long, value_name = "FMIN:FMAX:COUNT")]
     freqs: Option<String>,
     /// Sampling rate in Hz (default 1: frequencies then in cycles per sample).
@@ -50,9 +52,47 @@ pub struct Args {
     /// Compute backend: cpu, gpu or auto.
     #[arg(long, default_value = "auto", value_name = "cpu|gpu|auto")]
     backend: String,
+    #[command(flatten)]
+    kernel: KernelArgs,
     /// Output .npy file.
     #[arg(long, value_name = "FILE.npy")]
     out: PathBuf,
+}
+
+/// `--wavelet` and `--precision`, shared by `cwt` and `bench cwt`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct KernelArgs {
+    /// Wavelet (PyWavelets' name): morl, mexh, gaus1 … gaus8.
+    #[arg(long, default_value = "morl", value_name = "NAME")]
+    wavelet: String,
+    /// PyWavelets' `precision`: integrated-wavelet table of 2^P points.
+    /// 12 = PyWavelets >= 1.9 (default); 10 = PyWavelets <= 1.8 and MATLAB's
+    /// legacy cwt. 1 … 20.
+    #[arg(
+        long,
+        default_value_t = 12,
+        value_name = "P",
+        allow_negative_numbers = true
+    )]
+    precision: i64,
+}
+
+impl KernelArgs {
+    /// The validated [`KernelSpec`] (errors name `--wavelet` / `--precision`).
+    pub fn spec(&self) -> Result<KernelSpec> {
+        let wavelet: Wavelet = self.wavelet.parse().map_err(|e| match e {
+            Error::Invalid { value, allowed, .. } => Error::Invalid {
+                name: "--wavelet".into(),
+                value,
+                allowed,
+            },
+            other => other,
+        })?;
+        Ok(KernelSpec::new(
+            wavelet,
+            Precision::new("--precision", self.precision)?,
+        ))
+    }
 }
 
 fn parse_number(name: &str, raw: &str, what: &str) -> Result<f64> {
@@ -62,7 +102,7 @@ fn parse_number(name: &str, raw: &str, what: &str) -> Result<f64> {
 }
 
 /// The scales (samples) and their pseudo-frequencies (Hz) from `--scales` or `--freqs`.
-fn scales_and_freqs(args: &Args, fs: f64) -> Result<(Vec<f64>, Vec<f64>)> {
+fn scales_and_freqs(args: &Args, kernel: &KernelSpec, fs: f64) -> Result<(Vec<f64>, Vec<f64>)> {
     if let Some(spec) = &args.freqs {
         if args.fs.is_none() {
             return Err(Error::invalid(
@@ -100,7 +140,11 @@ fn scales_and_freqs(args: &Args, fs: f64) -> Result<(Vec<f64>, Vec<f64>)> {
             return Err(Error::invalid("--freqs", spec, "COUNT must be at least 1"));
         }
         let freqs = log_frequencies(fmin, fmax, count)?;
-        Ok((scales_for_frequencies(&freqs, fs), freqs))
+        let scales = freqs
+            .iter()
+            .map(|&f| kernel.frequency_to_scale(f, fs))
+            .collect();
+        Ok((scales, freqs))
     } else {
         let spec = args.scales.as_deref().unwrap_or_default();
         let scales: Vec<f64> = spec
@@ -118,7 +162,7 @@ fn scales_and_freqs(args: &Args, fs: f64) -> Result<(Vec<f64>, Vec<f64>)> {
         }
         let freqs = scales
             .iter()
-            .map(|&a| kernel::scale_to_frequency(a, fs))
+            .map(|&a| kernel.scale_to_frequency(a, fs))
             .collect();
         Ok((scales, freqs))
     }
@@ -134,6 +178,7 @@ fn sidecar(out: &Path, suffix: &str) -> PathBuf {
 /// Runs `driveby cwt`.
 pub fn run(args: Args) -> Result<()> {
     let kind: BackendKind = args.backend.parse()?;
+    let spec = args.kernel.spec()?;
     let fs = match &args.fs {
         Some(raw) => {
             let v = parse_number("--fs", raw, "a sampling rate in Hz")?;
@@ -141,7 +186,7 @@ pub fn run(args: Args) -> Result<()> {
         }
         None => 1.0,
     };
-    let (scales, freqs) = scales_and_freqs(&args, fs)?;
+    let (scales, freqs) = scales_and_freqs(&args, &spec, fs)?;
     crate::io::check_outputs_spare_inputs(
         &[("--input", &args.input)],
         &[
@@ -166,7 +211,7 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     let n = data.columns[0].len();
-    let plan = CwtPlanner::new().plan(n, &scales)?;
+    let plan = CwtPlanner::new().plan_for(spec, n, &scales)?;
     let mut backend = select_backend(kind)?;
     let name = backend.name();
     if name.starts_with("gpu") {
@@ -202,7 +247,10 @@ pub fn run(args: Args) -> Result<()> {
         "columns": data.names,
         "fs_hz": fs,
         "normalized": normalize,
-        "wavelet": "morl (PyWavelets discretisation, MODEL.md §8)",
+        "wavelet": spec.wavelet.name(),
+        "precision": spec.precision.get(),
+        "center_frequency": spec.center_frequency(),
+        "discretisation": "PyWavelets' pywt.cwt (MODEL.md §8)",
         "scales_samples": scales,
         "frequencies_hz": freqs,
         "backend": backend.name(),

@@ -1,70 +1,25 @@
-//! The Morlet kernels of MODEL.md §8, bit-for-bit PyWavelets' `morl`
-//! discretisation: a 2^12-point integrated-wavelet table on [−8, 8], sampled
-//! per scale at `floor(j / (a·Δ))`.
+//! The §8 kernels of MODEL.md, bit-for-bit PyWavelets' discretisation of a
+//! real wavelet ([`KernelSpec`]: the wavelet and `precision`): a
+//! `2^precision`-point integrated-wavelet table on the wavelet's support,
+//! sampled per scale at `floor(j / (a·Δ))`, reversed; and the differenced
+//! correlation taps every backend evaluates.
 
-use std::sync::OnceLock;
-
+use super::wavelet::KernelSpec;
 use crate::error::{Error, Result};
 
-/// Points in the integrated-wavelet table (PyWavelets' default precision 10 → 2^12).
+/// Points in the integrated-wavelet table at the default precision: 12 →
+/// 2^12 = 4096 (PyWavelets ≥ 1.9's default `precision=12`; PyWavelets ≤ 1.8
+/// hard-codes precision 10 → 2^10; see [`super::wavelet::Precision`]).
 pub const TABLE_LEN: usize = 1 << 12;
-/// Support of the `morl` wavelet in its own time unit: [−8, 8].
-pub const LOWER_BOUND: f64 = -8.0;
-/// Upper end of the support.
-pub const UPPER_BOUND: f64 = 8.0;
-/// PyWavelets' centre frequency of `morl` (cycles per unit time): f = 0.8125·fs/a.
-pub const CENTER_FREQUENCY: f64 = 0.8125;
 
-/// The real Morlet wavelet ψ(t) = exp(−t²/2)·cos(5t).
-pub fn morlet(t: f64) -> f64 {
-    (-t * t / 2.0).exp() * (5.0 * t).cos()
-}
-
-/// The integrated-wavelet table `cumsum(ψ(x_k))·Δ` and its step Δ, computed
-/// exactly as numpy does (linspace `start + k·step`, sequential cumsum).
-pub struct IntegratedTable {
-    /// `int_psi[k]`, k = 0 … 4095.
-    pub values: Vec<f64>,
-    /// `x[1] − x[0]`, as numpy computes it.
-    pub step: f64,
-}
-
-/// The shared table (computed once per process).
-pub fn table() -> &'static IntegratedTable {
-    static TABLE: OnceLock<IntegratedTable> = OnceLock::new();
-    TABLE.get_or_init(|| {
-        let div = (TABLE_LEN - 1) as f64;
-        let delta = UPPER_BOUND - LOWER_BOUND;
-        let lin_step = delta / div;
-        let x: Vec<f64> = (0..TABLE_LEN)
-            .map(|k| {
-                if k == TABLE_LEN - 1 {
-                    UPPER_BOUND
-                } else {
-                    k as f64 * lin_step + LOWER_BOUND
-                }
-            })
-            .collect();
-        let step = x[1] - x[0];
-        let mut acc = 0.0;
-        let values = x
-            .iter()
-            .map(|&t| {
-                acc += morlet(t);
-                acc * step
-            })
-            .collect();
-        IntegratedTable { values, step }
-    })
-}
-
-/// The convolution filter for one scale `a` (in samples): `int_psi[idx]`
-/// reversed, as PyWavelets builds it. Its length is ⌈16a + 1⌉ minus the
-/// indices that fall off the table.
+/// The convolution filter of `spec` for one scale `a` (in samples):
+/// `int_psi[idx]` reversed, as PyWavelets builds it. Its length is
+/// ⌈a·w + 1⌉ (w the support's width: 16 for morl and mexh, 10 for gausN)
+/// minus the indices that fall off the table.
 ///
 /// Errors when `a` is not finite and positive, or so small that PyWavelets
 /// rejects it (a filter shorter than 2 taps: "Selected scale too small").
-pub fn filter(scale: f64) -> Result<Vec<f64>> {
+pub fn filter_for(spec: &KernelSpec, scale: f64) -> Result<Vec<f64>> {
     if !(scale.is_finite() && scale > 0.0) {
         return Err(Error::invalid(
             "scale",
@@ -72,43 +27,70 @@ pub fn filter(scale: f64) -> Result<Vec<f64>> {
             "must be a finite number > 0 (samples)",
         ));
     }
-    let t = table();
-    let width = UPPER_BOUND - LOWER_BOUND;
+    let t = spec.table();
+    let len = t.values.len();
     // np.arange(scale * width + 1): ceil(stop) integers 0, 1, ...
-    let stop = scale * width + 1.0;
+    let stop = scale * t.width + 1.0;
     let count = stop.ceil() as usize;
     let denom = scale * t.step;
     let mut h: Vec<f64> = (0..count)
         .map(|j| (j as f64 / denom) as usize)
-        .filter(|&idx| idx < TABLE_LEN)
+        .filter(|&idx| idx < len)
         .map(|idx| t.values[idx])
         .collect();
     h.reverse();
     if h.len() < 2 {
         return Err(Error::Unsupported(format!(
-            "scale {scale} is too small: its Morlet filter has {} tap(s), PyWavelets needs at least 2 \
-             (smallest allowed scale is 1/16 = 0.0625 samples)",
-            h.len()
+            "scale {scale} is too small: its {} filter has {} tap(s), PyWavelets needs at least 2 \
+             (smallest allowed scale is about 1/{} = {} samples)",
+            spec.wavelet,
+            h.len(),
+            t.width,
+            1.0 / t.width
         )));
     }
     Ok(h)
 }
 
-/// Pseudo-frequency (Hz) of scale `a` at sampling rate `fs` (Hz): 0.8125·fs/a.
+/// [`filter_for`] of the default spec: `morl` at precision 12.
+pub fn filter(scale: f64) -> Result<Vec<f64>> {
+    filter_for(&KernelSpec::default(), scale)
+}
+
+/// The correlation taps of filter `h` (`L` taps) at scale `a` (samples):
+/// `e[k] = −√a · (h[k] − h[k−1])`, `k = 0 … L` (`h[−1] = h[L] = 0`); with
+/// `s = ⌊L/2⌋`, `out[b] = Σ_k e[k]·x[b + s − k]` is the §8 transform
+/// (see [`super::plan`]). The one place the difference and the `−√a` are
+/// folded into the kernel, for the CPU plan and the GPU kernel table alike.
+pub fn diff_taps(h: &[f64], scale: f64) -> Vec<f64> {
+    let l = h.len();
+    let sa = scale.sqrt();
+    (0..=l)
+        .map(|k| {
+            let hk = if k < l { h[k] } else { 0.0 };
+            let hk1 = if k > 0 { h[k - 1] } else { 0.0 };
+            -sa * (hk - hk1)
+        })
+        .collect()
+}
+
+/// Pseudo-frequency (Hz) of scale `a` at sampling rate `fs` (Hz) for the
+/// default spec (morl: 0.8125·fs/a); see [`KernelSpec::scale_to_frequency`].
 pub fn scale_to_frequency(scale: f64, fs: f64) -> f64 {
-    CENTER_FREQUENCY * fs / scale
+    KernelSpec::default().scale_to_frequency(scale, fs)
 }
 
-/// Scale (samples) whose pseudo-frequency is `f` (Hz) at sampling rate `fs` (Hz).
+/// Scale (samples) whose pseudo-frequency is `f` (Hz) at sampling rate `fs`
+/// (Hz), default spec (morl); see [`KernelSpec::frequency_to_scale`].
 pub fn frequency_to_scale(freq: f64, fs: f64) -> f64 {
-    CENTER_FREQUENCY * fs / freq
+    KernelSpec::default().frequency_to_scale(freq, fs)
 }
 
-/// The straightforward transform of MODEL.md §8 for one signal and one scale:
-/// full linear convolution, `−√a·diff`, centred trim. Slow (O(N·L)); kept as
-/// the reference the fast paths are tested against.
-pub fn naive_cwt_row(signal: &[f64], scale: f64) -> Result<Vec<f64>> {
-    let h = filter(scale)?;
+/// The straightforward transform of MODEL.md §8 for one signal and one
+/// scale: full linear convolution with [`filter_for`], `−√a·diff`, centred
+/// trim. Slow (O(N·L)); kept as the reference the fast paths are tested against.
+pub fn naive_cwt_row_for(spec: &KernelSpec, signal: &[f64], scale: f64) -> Result<Vec<f64>> {
+    let h = filter_for(spec, scale)?;
     let n = signal.len();
     let l = h.len();
     if n == 0 {
@@ -127,6 +109,11 @@ pub fn naive_cwt_row(signal: &[f64], scale: f64) -> Result<Vec<f64>> {
     let lo = d.floor() as usize;
     let hi = coef.len() - d.ceil() as usize;
     Ok(coef[lo..hi].to_vec())
+}
+
+/// [`naive_cwt_row_for`] of the default spec (morl, precision 12).
+pub fn naive_cwt_row(signal: &[f64], scale: f64) -> Result<Vec<f64>> {
+    naive_cwt_row_for(&KernelSpec::default(), signal, scale)
 }
 
 #[cfg(test)]

@@ -1,8 +1,12 @@
-//! Morlet continuous wavelet transform (MODEL.md §8): kernels, planner, CPU and GPU backends.
+//! Continuous wavelet transform (MODEL.md §8) with PyWavelets' real
+//! wavelets (Morlet by default): kernels, planner, CPU and GPU backends.
 //!
 //! # Layout
-//! - [`kernel`]: the exact PyWavelets `morl` filters and the slow reference
-//!   [`kernel::naive_cwt_row`].
+//! - [`wavelet`]: the wavelet seam — [`Wavelet`] (ψ, support, centre
+//!   frequency; `morl`, `mexh`, `gaus1` … `gaus8`) and [`KernelSpec`]
+//!   (wavelet + PyWavelets' `precision`).
+//! - [`kernel`]: the exact PyWavelets filters of a [`KernelSpec`], the
+//!   differenced taps, and the slow reference [`kernel::naive_cwt_row_for`].
 //! - [`plan`]: [`CwtPlanner`] / [`CwtPlan`] — everything that depends only on
 //!   (signal length, scales): the §8 kernels, the derived convolution taps, the
 //!   per-scale method (direct or FFT) chosen by a cost model, FFT sizes, block
@@ -13,8 +17,8 @@
 //! # Contract shared by every backend
 //! - Input `signals` is row-major `[batch × N]` with `N = plan.len()` samples
 //!   per signal; output is row-major `[batch × scales × N]`, caller-owned.
-//! - Row `(s, i)` of the output equals `pywt.cwt(x_s, plan.scales(), 'morl')[i]`
-//!   (MODEL.md §8) where `x_s` is signal `s`, divided by its population
+//! - Row `(s, i)` of the output equals `pywt.cwt(x_s, plan.scales(), wavelet,
+//!   precision=p)[i]` for the plan's [`KernelSpec`] (MODEL.md §8) where `x_s` is signal `s`, divided by its population
 //!   standard deviation (numpy `std`, ddof = 0) when `normalize` is true.
 //! - With `normalize`, a constant signal is an [`Error::Input`]; NaN or
 //!   infinity anywhere is an [`Error::Input`] naming the signal and sample.
@@ -35,9 +39,11 @@ pub mod gpu;
 pub mod kernel;
 pub mod maps;
 pub mod plan;
+pub mod wavelet;
 
 pub use cpu::CpuBackend;
 pub use plan::{CwtPlan, CwtPlanner, FftGroup, Method};
+pub use wavelet::{KernelSpec, Precision, Wavelet};
 
 use std::fmt;
 use std::str::FromStr;

@@ -39,6 +39,7 @@ use realfft::num_traits::{Float, FromPrimitive};
 use realfft::{FftNum, RealFftPlanner, RealToComplex};
 
 use super::kernel;
+use super::wavelet::KernelSpec;
 use crate::error::{Error, Result};
 
 /// How one scale is evaluated.
@@ -78,7 +79,7 @@ pub struct FftGroup {
 /// Per-scale data.
 #[derive(Debug, Clone)]
 struct ScaleEntry {
-    /// The §8 filter `h` (exactly [`kernel::filter`]).
+    /// The §8 filter `h` (exactly [`kernel::filter_for`]).
     filter: Vec<f64>,
     /// `e[k] = −√a (h[k] − h[k−1])`, `L + 1` taps.
     taps: Vec<f64>,
@@ -170,6 +171,7 @@ impl Real for f64 {
 /// Immutable after construction (FFT tables are built lazily, thread-safely,
 /// on first use per precision); share it as `Arc<CwtPlan>`.
 pub struct CwtPlan {
+    spec: KernelSpec,
     len: usize,
     scales: Vec<f64>,
     entries: Vec<ScaleEntry>,
@@ -182,6 +184,7 @@ pub struct CwtPlan {
 impl std::fmt::Debug for CwtPlan {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("CwtPlan")
+            .field("spec", &self.spec)
             .field("len", &self.len)
             .field("scales", &self.scales.len())
             .field("direct", &self.direct.len())
@@ -191,11 +194,18 @@ impl std::fmt::Debug for CwtPlan {
 }
 
 impl CwtPlan {
-    /// Plans the transform of signals of `len` samples at `scales` (samples,
-    /// in output row order). Errors on an empty signal, no scales, or a scale
-    /// that is not finite and positive or that PyWavelets rejects as too
-    /// small (< 1/16 sample; see [`kernel::filter`]).
+    /// Plans the default transform (`morl`, precision 12) of signals of
+    /// `len` samples at `scales`; see [`CwtPlan::with_spec`].
     pub fn new(len: usize, scales: &[f64]) -> Result<CwtPlan> {
+        Self::with_spec(KernelSpec::default(), len, scales)
+    }
+
+    /// Plans the transform with the wavelet and precision of `spec` of
+    /// signals of `len` samples at `scales` (samples, in output row order).
+    /// Errors on an empty signal, no scales, or a scale that is not finite
+    /// and positive or that PyWavelets rejects as too small (< 1/16 sample
+    /// for morl and mexh, < 1/10 for gausN; see [`kernel::filter_for`]).
+    pub fn with_spec(spec: KernelSpec, len: usize, scales: &[f64]) -> Result<CwtPlan> {
         if len == 0 {
             return Err(Error::Input(
                 "empty signal: the transform needs at least 1 sample".into(),
@@ -206,16 +216,9 @@ impl CwtPlan {
         }
         let mut entries = Vec::with_capacity(scales.len());
         for &a in scales {
-            let filter = kernel::filter(a)?;
+            let filter = kernel::filter_for(&spec, a)?;
             let l = filter.len();
-            let sa = a.sqrt();
-            let taps: Vec<f64> = (0..=l)
-                .map(|k| {
-                    let hk = if k < l { filter[k] } else { 0.0 };
-                    let hk1 = if k > 0 { filter[k - 1] } else { 0.0 };
-                    -sa * (hk - hk1)
-                })
-                .collect();
+            let taps = kernel::diff_taps(&filter, a);
             entries.push(ScaleEntry {
                 filter,
                 taps,
@@ -238,6 +241,7 @@ impl CwtPlan {
             }
         }
         Ok(CwtPlan {
+            spec,
             len,
             scales: scales.to_vec(),
             entries,
@@ -246,6 +250,11 @@ impl CwtPlan {
             tables_f32: OnceLock::new(),
             tables_f64: OnceLock::new(),
         })
+    }
+
+    /// The wavelet and precision of the kernels.
+    pub fn spec(&self) -> KernelSpec {
+        self.spec
     }
 
     /// Samples per signal `N`.
@@ -273,7 +282,7 @@ impl CwtPlan {
         self.scales.len() * self.len
     }
 
-    /// The §8 filter `h` of scale `i`, exactly [`kernel::filter`]`(scales()[i])`
+    /// The §8 filter `h` of scale `i`, exactly [`kernel::filter_for`]`(spec, scales()[i])`
     /// (`L` taps, dimensionless).
     pub fn kernel(&self, i: usize) -> &[f64] {
         &self.entries[i].filter
@@ -396,11 +405,11 @@ impl CwtPlan {
     }
 }
 
-/// Cache key of a plan: signal length and the scales' bit patterns.
-type PlanKey = (usize, Vec<u64>);
+/// Cache key of a plan: kernel spec, signal length and the scales' bit patterns.
+type PlanKey = (KernelSpec, usize, Vec<u64>);
 
-/// Caches [`CwtPlan`]s by (signal length, exact scale bit patterns); asking
-/// twice for the same transform returns the same `Arc`.
+/// Caches [`CwtPlan`]s by (kernel spec, signal length, exact scale bit
+/// patterns); asking twice for the same transform returns the same `Arc`.
 #[derive(Default)]
 pub struct CwtPlanner {
     cache: Mutex<HashMap<PlanKey, Arc<CwtPlan>>>,
@@ -412,14 +421,25 @@ impl CwtPlanner {
         Self::default()
     }
 
-    /// The plan for signals of `len` samples at `scales` (samples), built on
-    /// first request (see [`CwtPlan::new`] for the errors).
+    /// The default plan (`morl`, precision 12) for signals of `len` samples
+    /// at `scales` (samples); see [`CwtPlanner::plan_for`].
     pub fn plan(&self, len: usize, scales: &[f64]) -> Result<Arc<CwtPlan>> {
-        let key = (len, scales.iter().map(|a| a.to_bits()).collect::<Vec<_>>());
+        self.plan_for(KernelSpec::default(), len, scales)
+    }
+
+    /// The plan of `spec` for signals of `len` samples at `scales`
+    /// (samples), built on first request (see [`CwtPlan::with_spec`] for
+    /// the errors).
+    pub fn plan_for(&self, spec: KernelSpec, len: usize, scales: &[f64]) -> Result<Arc<CwtPlan>> {
+        let key = (
+            spec,
+            len,
+            scales.iter().map(|a| a.to_bits()).collect::<Vec<_>>(),
+        );
         if let Some(p) = self.cache.lock().expect("planner lock").get(&key) {
             return Ok(p.clone());
         }
-        let plan = Arc::new(CwtPlan::new(len, scales)?);
+        let plan = Arc::new(CwtPlan::with_spec(spec, len, scales)?);
         Ok(self
             .cache
             .lock()

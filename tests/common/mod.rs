@@ -44,8 +44,96 @@ pub const CASES: [Case; 5] = [
     },
 ];
 
-/// The fixture files that are not per-case arrays.
-const OTHER_FILES: [&str; 2] = ["meta.json", "too_small.json"];
+/// The fixture files that are not per-case arrays (the wavelet × precision
+/// set of [`WAVELET_SET`] included).
+const OTHER_FILES: [&str; 8] = [
+    "meta.json",
+    "too_small.json",
+    "wavelets.x.npy",
+    "wavelets.scales.npy",
+    "wavelets.json",
+    "wavelets.p10.npy",
+    "wavelets.p12.npy",
+    "wavelets.p14.npy",
+];
+
+/// The wavelet × precision set of the script: `wavelets.pP.npy` is
+/// `[wavelets, signals, scales, samples]` of `pywt.cwt(x, scales, name,
+/// precision=P)`, wavelets in this order (also listed in `wavelets.json`).
+pub const WAVELET_SET: [&str; 10] = [
+    "morl", "mexh", "gaus1", "gaus2", "gaus3", "gaus4", "gaus5", "gaus6", "gaus7", "gaus8",
+];
+/// The precisions of the wavelet set.
+pub const WAVELET_PRECISIONS: [u32; 3] = [10, 12, 14];
+
+/// One (wavelet, precision) reference of the wavelet set: its kernel spec,
+/// the input `[signals × n]`, the scales, and the float64 coefficients
+/// `[signals × scales × n]`.
+pub struct WaveletRef {
+    pub name: &'static str,
+    pub spec: driveby::cwt::KernelSpec,
+    pub n: usize,
+    pub x: Vec<f64>,
+    pub scales: Vec<f64>,
+    pub want: Vec<f64>,
+}
+
+/// Every (wavelet, precision) reference of the wavelet set.
+pub fn wavelet_refs() -> Vec<WaveletRef> {
+    let (xs, x) = load("wavelets.x.npy");
+    let (_, scales) = load("wavelets.scales.npy");
+    let listed: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture("wavelets.json")).expect("wavelets.json"),
+    )
+    .expect("wavelets.json parses");
+    let names: Vec<&str> = listed["wavelets"]
+        .as_array()
+        .expect("wavelets list")
+        .iter()
+        .map(|v| v.as_str().expect("name"))
+        .collect();
+    assert_eq!(names, WAVELET_SET, "wavelets.json order");
+    let mut out = Vec::new();
+    for p in WAVELET_PRECISIONS {
+        let (shape, all) = load(&format!("wavelets.p{p}.npy"));
+        assert_eq!(shape, vec![WAVELET_SET.len(), xs[0], scales.len(), xs[1]]);
+        let per = all.len() / WAVELET_SET.len();
+        for (w, name) in WAVELET_SET.iter().enumerate() {
+            let spec = driveby::cwt::KernelSpec::new(
+                name.parse().expect("wavelet name"),
+                driveby::cwt::Precision::new("precision", p as i64).expect("precision"),
+            );
+            out.push(WaveletRef {
+                name,
+                spec,
+                n: xs[1],
+                x: x.clone(),
+                scales: scales.clone(),
+                want: all[w * per..(w + 1) * per].to_vec(),
+            });
+        }
+    }
+    out
+}
+
+/// `pywt.central_frequency(name, precision=p)` and the frequencies (Hz)
+/// `pywt.cwt` returned with `sampling_period = 0.01` s, from `wavelets.json`.
+pub fn wavelet_frequencies(name: &str, p: u32) -> (f64, Vec<f64>) {
+    let v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture("wavelets.json")).expect("wavelets.json"),
+    )
+    .expect("wavelets.json parses");
+    let e = &v["central"][format!("{name}/{p}")];
+    (
+        e["central_frequency"].as_f64().expect("central_frequency"),
+        e["frequencies_hz"]
+            .as_array()
+            .expect("frequencies")
+            .iter()
+            .map(|f| f.as_f64().expect("frequency"))
+            .collect(),
+    )
+}
 
 impl Case {
     /// The reference variants of this case: `(suffix, normalize)`.

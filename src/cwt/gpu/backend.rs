@@ -9,7 +9,7 @@ use std::time::Instant;
 use wgpu::util::DeviceExt;
 
 use crate::cwt::gpu::context::{AdapterSummary, GpuContext};
-use crate::cwt::gpu::kernels::DiffKernels;
+use crate::cwt::gpu::kernels::{key_of, DiffKernels, KernelKey};
 use crate::cwt::gpu::types::{
     CwtParams, GpuPeak, MapsParams, CWT_TILE, MAPS_WORKGROUP, MAX_WORKGROUPS_PER_DIM,
 };
@@ -41,7 +41,7 @@ struct Chunk {
 
 /// Kernels of one set of scales, resident on the device.
 struct UploadedKernels {
-    key: Vec<u64>,
+    key: KernelKey,
     kernels: Arc<DiffKernels>,
     infos: wgpu::Buffer,
     taps: wgpu::Buffer,
@@ -175,42 +175,50 @@ impl GpuBackend {
         self.fallback = Some(e.to_string());
     }
 
-    /// The kernels of `scales`, built from [`crate::cwt::kernel::filter`] and
-    /// cached (the last set asked for stays resident on the device).
+    /// The default-spec kernels (morl, precision 12) of `scales`; see
+    /// [`kernels_for`](Self::kernels_for).
     pub fn kernels_for_scales(&mut self, scales: &[f64]) -> Result<Arc<DiffKernels>> {
-        let key: Vec<u64> = scales.iter().map(|a| a.to_bits()).collect();
-        if let Some(k) = &self.kernels {
-            if k.key == key {
-                return Ok(k.kernels.clone());
-            }
+        self.kernels_for(crate::cwt::KernelSpec::default(), scales)
+    }
+
+    /// The kernels of `spec` at `scales`, built from
+    /// [`crate::cwt::kernel::filter_for`] and cached (the last set asked
+    /// for stays resident on the device).
+    pub fn kernels_for(
+        &mut self,
+        spec: crate::cwt::KernelSpec,
+        scales: &[f64],
+    ) -> Result<Arc<DiffKernels>> {
+        if let Some(k) = self.resident(&key_of(spec, scales)) {
+            return Ok(k);
         }
-        let kernels = Arc::new(DiffKernels::from_scales(scales)?);
+        let kernels = Arc::new(DiffKernels::from_spec(spec, scales)?);
         self.upload_kernels(kernels.clone())?;
         Ok(kernels)
     }
 
-    /// The kernels of `scales` from filters the caller already has (a
-    /// plan's `kernel(i)`, which equal [`crate::cwt::kernel::filter`]),
-    /// cached like [`kernels_for_scales`](Self::kernels_for_scales).
-    pub fn kernels_for_filters(
-        &mut self,
-        scales: &[f64],
-        filters: &[&[f64]],
-    ) -> Result<Arc<DiffKernels>> {
-        let key: Vec<u64> = scales.iter().map(|a| a.to_bits()).collect();
-        if let Some(k) = &self.kernels {
-            if k.key == key {
-                return Ok(k.kernels.clone());
-            }
+    /// The kernels of a plan (its taps, [`crate::cwt::CwtPlan::taps`]),
+    /// cached like [`kernels_for`](Self::kernels_for).
+    pub fn kernels_for_plan(&mut self, plan: &crate::cwt::CwtPlan) -> Result<Arc<DiffKernels>> {
+        if let Some(k) = self.resident(&key_of(plan.spec(), plan.scales())) {
+            return Ok(k);
         }
-        let kernels = Arc::new(DiffKernels::from_filters(scales, filters)?);
+        let kernels = Arc::new(DiffKernels::from_plan(plan)?);
         self.upload_kernels(kernels.clone())?;
         Ok(kernels)
+    }
+
+    /// The resident kernels, if their key is `key`.
+    fn resident(&self, key: &KernelKey) -> Option<Arc<DiffKernels>> {
+        self.kernels
+            .as_ref()
+            .filter(|k| &k.key == key)
+            .map(|k| k.kernels.clone())
     }
 
     /// Makes `kernels` the resident set (uploads them unless they already are).
     pub fn upload_kernels(&mut self, kernels: Arc<DiffKernels>) -> Result<()> {
-        let key: Vec<u64> = kernels.scales.iter().map(|a| a.to_bits()).collect();
+        let key = kernels.key();
         if let Some(k) = &self.kernels {
             if k.key == key && Arc::ptr_eq(&k.kernels, &kernels) {
                 return Ok(());
@@ -1015,8 +1023,7 @@ impl crate::cwt::CwtBackend for GpuBackend {
         if self.fallback.is_some() {
             return self.cpu().transform_f32(plan, signals, normalize, out);
         }
-        let filters: Vec<&[f64]> = (0..plan.num_scales()).map(|i| plan.kernel(i)).collect();
-        let kernels = self.kernels_for_filters(plan.scales(), &filters)?;
+        let kernels = self.kernels_for_plan(plan)?;
         self.transform_kernels_f32(&kernels, plan.len(), signals, normalize, out)
     }
 
@@ -1037,8 +1044,7 @@ impl crate::cwt::CwtBackend for GpuBackend {
         if self.fallback.is_some() {
             return self.cpu().diff_maps_f32(plan, req);
         }
-        let filters: Vec<&[f64]> = (0..ns).map(|i| plan.kernel(i)).collect();
-        let kernels = self.kernels_for_filters(plan.scales(), &filters)?;
+        let kernels = self.kernels_for_plan(plan)?;
         let shape = MapShape { n_scales: ns, n };
         let len = shape.len();
         // Without coefficient maps, ΔW is the transform of the difference

@@ -30,6 +30,8 @@ pub struct GpuBenchReport {
     pub adapter: AdapterSummary,
     /// What was timed.
     pub mode: GpuBenchMode,
+    /// The wavelet and precision (e.g. `morl (precision 12)`).
+    pub kernel: String,
     /// Signals per batch.
     pub signals: usize,
     /// Samples per signal.
@@ -71,6 +73,7 @@ pub fn log_frequency_scales(f_lo: f64, f_hi: f64, count: usize, fs: f64) -> Vec<
 /// samples at `scales` scales (0.5–20 Hz at 100 Hz), after one warm-up.
 pub fn run_gpu_bench(
     backend: &mut GpuBackend,
+    spec: crate::cwt::KernelSpec,
     signals: usize,
     samples: usize,
     scales: usize,
@@ -85,7 +88,7 @@ pub fn run_gpu_bench(
         ));
     }
     let grid = log_frequency_scales(0.5, 20.0, scales, 100.0);
-    let kernels: Arc<DiffKernels> = backend.kernels_for_scales(&grid)?;
+    let kernels: Arc<DiffKernels> = backend.kernels_for(spec, &grid)?;
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let x: Vec<f32> = (0..signals * samples)
         .map(|_| rng.random_range(-1.0f32..1.0))
@@ -132,6 +135,7 @@ pub fn run_gpu_bench(
         backend: "gpu",
         adapter: backend.adapter().clone(),
         mode,
+        kernel: spec.to_string(),
         signals,
         samples,
         scales,

@@ -10,12 +10,18 @@
 
 use crate::cwt::gpu::types::ScaleInfo;
 use crate::cwt::kernel;
+use crate::cwt::{CwtPlan, KernelSpec};
 use crate::error::{Error, Result};
 
 /// The differenced kernels of a set of scales, in f64 (for the CPU mirror)
-/// and packed for upload (f32 taps plus a [`ScaleInfo`] table).
+/// and packed for upload (f32 taps plus a [`ScaleInfo`] table). The taps are
+/// [`kernel::diff_taps`] of the spec's filters: the same real taps as the
+/// CPU plan's [`CwtPlan::taps`], so any real wavelet runs on the GPU
+/// unchanged (`shaders/cwt.wgsl` only reads taps).
 #[derive(Debug, Clone)]
 pub struct DiffKernels {
+    /// The wavelet and precision the taps come from.
+    pub spec: KernelSpec,
     /// The scales (samples), in the plan's order.
     pub scales: Vec<f64>,
     /// Per scale: its taps g[0 … L] (f64) and its shift.
@@ -26,39 +32,34 @@ pub struct DiffKernels {
     pub packed: Vec<f32>,
 }
 
+/// What identifies a set of kernels: the spec and the scales' bit patterns.
+pub type KernelKey = (KernelSpec, Vec<u64>);
+
 impl DiffKernels {
-    /// Builds the differenced kernels from each scale's §8 filter `h`
-    /// (`filters[i]` belongs to `scales[i]`).
-    pub fn from_filters(scales: &[f64], filters: &[&[f64]]) -> Result<Self> {
-        if scales.is_empty() || scales.len() != filters.len() {
+    /// Packs per-scale taps `g[0 … L]` (`taps[i]` belongs to `scales[i]`);
+    /// the shift of a filter of `L` taps is `⌊L/2⌋`.
+    fn from_taps(spec: KernelSpec, scales: &[f64], taps: Vec<Vec<f64>>) -> Result<Self> {
+        if scales.is_empty() || scales.len() != taps.len() {
             return Err(Error::invalid(
                 "scales",
                 scales.len(),
                 format!(
                     "need at least one scale and one filter per scale ({} filters)",
-                    filters.len()
+                    taps.len()
                 ),
             ));
         }
         let mut rows = Vec::with_capacity(scales.len());
         let mut infos = Vec::with_capacity(scales.len());
         let mut packed = Vec::new();
-        for (&a, h) in scales.iter().zip(filters) {
-            let l = h.len();
+        for (&a, g) in scales.iter().zip(taps) {
+            let l = g.len().saturating_sub(1);
             if l < 2 {
                 return Err(Error::Unsupported(format!(
                     "scale {a} has a filter of {l} tap(s); at least 2 are needed"
                 )));
             }
-            let sa = a.sqrt();
-            let g: Vec<f64> = (0..=l)
-                .map(|j| {
-                    let cur = if j < l { h[j] } else { 0.0 };
-                    let prev = if j > 0 { h[j - 1] } else { 0.0 };
-                    -sa * (cur - prev)
-                })
-                .collect();
-            let shift = (l - 2) / 2 + 1;
+            let shift = l / 2;
             let offset = u32::try_from(packed.len())
                 .map_err(|_| Error::Unsupported("kernel table exceeds 2^32 taps".into()))?;
             infos.push(ScaleInfo {
@@ -71,6 +72,7 @@ impl DiffKernels {
             rows.push((g, shift));
         }
         Ok(DiffKernels {
+            spec,
             scales: scales.to_vec(),
             rows,
             infos,
@@ -78,14 +80,31 @@ impl DiffKernels {
         })
     }
 
-    /// Builds the differenced kernels straight from [`kernel::filter`].
-    pub fn from_scales(scales: &[f64]) -> Result<Self> {
-        let filters = scales
+    /// The kernels of a plan: its taps ([`CwtPlan::taps`]) and spec.
+    pub fn from_plan(plan: &CwtPlan) -> Result<Self> {
+        let taps = (0..plan.num_scales())
+            .map(|i| plan.taps(i).to_vec())
+            .collect();
+        Self::from_taps(plan.spec(), plan.scales(), taps)
+    }
+
+    /// The kernels of `spec` at `scales`, from [`kernel::filter_for`].
+    pub fn from_spec(spec: KernelSpec, scales: &[f64]) -> Result<Self> {
+        let taps = scales
             .iter()
-            .map(|&a| kernel::filter(a))
+            .map(|&a| Ok(kernel::diff_taps(&kernel::filter_for(&spec, a)?, a)))
             .collect::<Result<Vec<_>>>()?;
-        let refs: Vec<&[f64]> = filters.iter().map(|h| h.as_slice()).collect();
-        Self::from_filters(scales, &refs)
+        Self::from_taps(spec, scales, taps)
+    }
+
+    /// [`DiffKernels::from_spec`] of the default spec (morl, precision 12).
+    pub fn from_scales(scales: &[f64]) -> Result<Self> {
+        Self::from_spec(KernelSpec::default(), scales)
+    }
+
+    /// The cache key of these kernels.
+    pub fn key(&self) -> KernelKey {
+        key_of(self.spec, &self.scales)
     }
 
     /// Number of scales.
@@ -118,6 +137,11 @@ impl DiffKernels {
             *o = acc as f32;
         }
     }
+}
+
+/// The [`KernelKey`] of `spec` at `scales`.
+pub fn key_of(spec: KernelSpec, scales: &[f64]) -> KernelKey {
+    (spec, scales.iter().map(|a| a.to_bits()).collect())
 }
 
 #[cfg(test)]
