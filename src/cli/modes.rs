@@ -20,6 +20,28 @@ pub struct Args {
 
 /// Runs `driveby modes`.
 pub fn run(args: Args) -> Result<()> {
+    let v = report(&args)?;
+    if args.json {
+        println!("{v}");
+    } else {
+        let f = v["frequencies_hz"].as_array().into_iter().flatten();
+        let a = v["analytic_uniform_hz"].as_array().into_iter().flatten();
+        println!("mode  frequency_hz  analytic_uniform_hz");
+        for (i, (fe, fa)) in f.zip(a).enumerate() {
+            let (fe, fa) = (
+                fe.as_f64().unwrap_or(f64::NAN),
+                fa.as_f64().unwrap_or(f64::NAN),
+            );
+            println!("{:>4}  {:>12.6}  {:>19.6}", i + 1, fe, fa);
+        }
+    }
+    Ok(())
+}
+
+/// What `driveby modes --json` prints for `args` (validated first): the
+/// bridge, `frequencies_hz` (ascending, Hz) and `analytic_uniform_hz`. Also
+/// what the Python package's `driveby.modes` returns.
+pub fn report(args: &Args) -> Result<serde_json::Value> {
     let spec = args.bridge.to_spec()?;
     if args.count == 0 {
         return Err(Error::invalid("--count", 0, "must be >= 1"));
@@ -27,8 +49,7 @@ pub fn run(args: Args) -> Result<()> {
     let f = beam::natural_frequencies(&spec);
     let f = &f[..args.count.min(f.len())];
     let analytic: Vec<f64> = (1..=f.len()).map(|n| spec.analytic_frequency(n)).collect();
-    if args.json {
-        let v = serde_json::json!({
+    Ok(serde_json::json!({
             "bridge": args.bridge.bridge,
             "span_m": spec.span,
             "ej_nm2": spec.ej,
@@ -38,13 +59,5 @@ pub fn run(args: Args) -> Result<()> {
                 "element": spec.element_at(d.position)})),
             "frequencies_hz": f,
             "analytic_uniform_hz": analytic,
-        });
-        println!("{v}");
-    } else {
-        println!("mode  frequency_hz  analytic_uniform_hz");
-        for (i, (fe, fa)) in f.iter().zip(&analytic).enumerate() {
-            println!("{:>4}  {:>12.6}  {:>19.6}", i + 1, fe, fa);
-        }
-    }
-    Ok(())
+    }))
 }

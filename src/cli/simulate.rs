@@ -85,6 +85,34 @@ pub fn parse_road(s: &str, field: &str) -> Result<Option<RoadClass>> {
 
 /// Runs `driveby simulate`.
 pub fn run(args: Args) -> Result<()> {
+    let (out, f1) = simulate(&args)?;
+    match &args.out {
+        Some(path) => crate::io::write_atomic(path, |w| write_csv(w, &out))?,
+        None => {
+            let stdout = std::io::stdout();
+            let mut lock = stdout.lock();
+            if let Err(e) = write_csv(&mut lock, &out) {
+                if e.kind() != std::io::ErrorKind::BrokenPipe {
+                    return Err(Error::io("<stdout>", e));
+                }
+            }
+        }
+    }
+    eprintln!(
+        "driveby: {} samples at {} Hz, step {:.3e} s, {} axle(s), f1 = {:.3} Hz",
+        out.t.len(),
+        out.fs,
+        out.dt,
+        out.axle_acc.len(),
+        f1
+    );
+    Ok(())
+}
+
+/// The crossing `driveby simulate` computes for `args` (validated first,
+/// lift-off warnings on stderr) and the bridge's first natural frequency
+/// (Hz). Also what the Python package's `driveby.simulate` returns.
+pub fn simulate(args: &Args) -> Result<(Crossing, f64)> {
     let spec = args.bridge.to_spec()?;
     let vehicle = VehicleSpec {
         kind: Some(VehicleKind::parse(&args.vehicle, "--vehicle")?),
@@ -131,59 +159,49 @@ pub fn run(args: Args) -> Result<()> {
             l.min_load
         );
     }
-    match &args.out {
-        Some(path) => crate::io::write_atomic(path, |w| write_csv(w, &out))?,
-        None => {
-            let stdout = std::io::stdout();
-            let mut lock = stdout.lock();
-            if let Err(e) = write_csv(&mut lock, &out) {
-                if e.kind() != std::io::ErrorKind::BrokenPipe {
-                    return Err(Error::io("<stdout>", e));
-                }
-            }
-        }
-    }
-    eprintln!(
-        "driveby: {} samples at {} Hz, step {:.3e} s, {} axle(s), f1 = {:.3} Hz",
-        out.t.len(),
-        out.fs,
-        out.dt,
-        out.axle_acc.len(),
-        bridge.frequencies_hz()[0]
-    );
-    Ok(())
+    Ok((out, bridge.frequencies_hz()[0]))
 }
 
-/// Writes a crossing as CSV: `t,x_front,mid_disp,mid_acc,axle1_acc[,axle2_acc],
-/// axle1_force[,axle2_force],road1_m,road1_rate_m_s[,road2_m,road2_rate_m_s]`;
-/// the road columns are what the solver consumed under each axle.
+/// The columns of a crossing, in CSV order: `t,x_front,mid_disp,mid_acc,
+/// axle1_acc[,axle2_acc],axle1_force[,axle2_force],road1_m,road1_rate_m_s
+/// [,road2_m,road2_rate_m_s]` (s, m, m, m/s², m/s², N, m, m/s); the road
+/// columns are what the solver consumed under each axle. The one list of
+/// them: the CSV and the Python package's `driveby.simulate` use it.
+pub fn columns(c: &Crossing) -> Vec<(String, &[f64])> {
+    let mut cols: Vec<(String, &[f64])> = vec![
+        ("t".into(), &c.t),
+        ("x_front".into(), &c.x_front),
+        ("mid_disp".into(), &c.mid_disp),
+        ("mid_acc".into(), &c.mid_acc),
+    ];
+    for (i, a) in c.axle_acc.iter().enumerate() {
+        cols.push((format!("axle{}_acc", i + 1), a));
+    }
+    for (i, f) in c.contact_force.iter().enumerate() {
+        cols.push((format!("axle{}_force", i + 1), f));
+    }
+    for (i, (r, rd)) in c.road.iter().zip(&c.road_rate).enumerate() {
+        cols.push((format!("road{}_m", i + 1), r));
+        cols.push((format!("road{}_rate_m_s", i + 1), rd));
+    }
+    cols
+}
+
+/// Writes a crossing as CSV, the [`columns`] in order; time and position
+/// in plain notation, the responses in exponent notation (both the
+/// shortest text that reads back to the same f64).
 pub fn write_csv(w: &mut dyn Write, c: &Crossing) -> std::io::Result<()> {
-    let na = c.axle_acc.len();
-    let mut header = String::from("t,x_front,mid_disp,mid_acc");
-    for i in 1..=na {
-        header += &format!(",axle{i}_acc");
-    }
-    for i in 1..=na {
-        header += &format!(",axle{i}_force");
-    }
-    for i in 1..=na {
-        header += &format!(",road{i}_m,road{i}_rate_m_s");
-    }
-    writeln!(w, "{header}")?;
+    let cols = columns(c);
+    let header: Vec<&str> = cols.iter().map(|(name, _)| name.as_str()).collect();
+    writeln!(w, "{}", header.join(","))?;
     for k in 0..c.t.len() {
-        write!(
-            w,
-            "{},{},{:e},{:e}",
-            c.t[k], c.x_front[k], c.mid_disp[k], c.mid_acc[k]
-        )?;
-        for a in &c.axle_acc {
-            write!(w, ",{:e}", a[k])?;
-        }
-        for f in &c.contact_force {
-            write!(w, ",{:e}", f[k])?;
-        }
-        for (r, rd) in c.road.iter().zip(&c.road_rate) {
-            write!(w, ",{:e},{:e}", r[k], rd[k])?;
+        for (j, (_, v)) in cols.iter().enumerate() {
+            let sep = if j == 0 { "" } else { "," };
+            if j < 2 {
+                write!(w, "{sep}{}", v[k])?;
+            } else {
+                write!(w, "{sep}{:e}", v[k])?;
+            }
         }
         writeln!(w)?;
     }

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use realfft::num_complex::Complex;
 
 use super::plan::{paired_len, to_paired, CwtPlan, Real, Tables};
-use super::CwtBackend;
+use super::{CwtBackend, RowOrder};
 use crate::error::{Error, Result};
 
 /// Reused buffers of one thread in one precision.
@@ -123,6 +123,7 @@ impl CpuBackend {
         plan: &CwtPlan,
         signals: &[T],
         normalize: bool,
+        order: RowOrder,
         out: &mut [T],
     ) -> Result<()> {
         let n = plan.len();
@@ -153,7 +154,11 @@ impl CpuBackend {
 
         // Work list: each item owns the output rows it writes.
         let mut rows: Vec<Option<&mut [T]>> = out.chunks_mut(n).map(Some).collect();
-        let mut take = |sig: usize, i: usize| rows[sig * ns + i].take().expect("row used once");
+        let mut take = |sig: usize, i: usize| {
+            rows[order.row(sig, i, batch, ns)]
+                .take()
+                .expect("row used once")
+        };
         let threads = rayon::current_num_threads().max(1);
         let groups = plan.groups();
         let items = batch * (groups.len() + plan.direct_scales().len());
@@ -261,7 +266,7 @@ impl CwtBackend for CpuBackend {
         normalize: bool,
         out: &mut [f32],
     ) -> Result<()> {
-        self.transform(plan, signals, normalize, out)
+        self.transform(plan, signals, normalize, RowOrder::SignalMajor, out)
     }
 
     fn transform_f64(
@@ -271,7 +276,30 @@ impl CwtBackend for CpuBackend {
         normalize: bool,
         out: &mut [f64],
     ) -> Result<()> {
-        self.transform(plan, signals, normalize, out)
+        self.transform(plan, signals, normalize, RowOrder::SignalMajor, out)
+    }
+
+    /// Writes each row in place in either order (no reordering copy).
+    fn transform_ordered_f32(
+        &mut self,
+        plan: &CwtPlan,
+        signals: &[f32],
+        normalize: bool,
+        order: RowOrder,
+        out: &mut [f32],
+    ) -> Result<()> {
+        self.transform(plan, signals, normalize, order, out)
+    }
+
+    fn transform_ordered_f64(
+        &mut self,
+        plan: &CwtPlan,
+        signals: &[f64],
+        normalize: bool,
+        order: RowOrder,
+        out: &mut [f64],
+    ) -> Result<()> {
+        self.transform(plan, signals, normalize, order, out)
     }
 }
 
@@ -729,6 +757,29 @@ mod tests {
                 "n {n} scale {a} ({:?}): err {err} vs max {scale}",
                 plan.method(i)
             );
+        }
+    }
+
+    /// Scale-major output (pywt's layout) written in place holds exactly the
+    /// signal-major rows, moved: `out_sm[i][s] == out[s][i]`, bit for bit.
+    #[test]
+    fn scale_major_rows_are_the_signal_major_rows() {
+        let (n, batch) = (300, 3);
+        let scales = [0.5, 3.0, 40.0, 150.0];
+        let plan = CwtPlan::new(n, &scales).unwrap();
+        let x: Vec<f64> = (0..batch * n).map(|i| (i as f64 * 0.21).sin()).collect();
+        let mut be = CpuBackend::new();
+        let mut sig = vec![0.0; batch * scales.len() * n];
+        be.transform_f64(&plan, &x, false, &mut sig).unwrap();
+        let mut sm = vec![0.0; sig.len()];
+        be.transform_ordered_f64(&plan, &x, false, RowOrder::ScaleMajor, &mut sm)
+            .unwrap();
+        for s in 0..batch {
+            for i in 0..scales.len() {
+                let a = &sig[(s * scales.len() + i) * n..][..n];
+                let b = &sm[(i * batch + s) * n..][..n];
+                assert_eq!(a, b, "signal {s} scale {i}");
+            }
         }
     }
 

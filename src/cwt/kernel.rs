@@ -12,6 +12,11 @@ use crate::error::{Error, Result};
 /// hard-codes precision 10 → 2^10; see [`super::wavelet::Precision`]).
 pub const TABLE_LEN: usize = 1 << 12;
 
+/// Most taps one filter may have (2^24, 128 MiB of f64 per scale with its
+/// taps): scale ≤ 2^24/16 ≈ 1.05e6 samples for morl and mexh, ≈ 1.68e6 for
+/// gausN. PyWavelets has no bound (it runs out of memory instead).
+pub const MAX_FILTER_TAPS: usize = 1 << 24;
+
 /// The convolution filter of `spec` for one scale `a` (in samples):
 /// `int_psi[idx]` reversed, as PyWavelets builds it. Its length is
 /// ⌈a·w + 1⌉ (w the support's width: 16 for morl and mexh, 10 for gausN)
@@ -31,6 +36,17 @@ pub fn filter_for(spec: &KernelSpec, scale: f64) -> Result<Vec<f64>> {
     let len = t.values.len();
     // np.arange(scale * width + 1): ceil(stop) integers 0, 1, ...
     let stop = scale * t.width + 1.0;
+    if stop > MAX_FILTER_TAPS as f64 {
+        return Err(Error::invalid(
+            "scale",
+            scale,
+            format!(
+                "must be at most {} samples for {} (a filter of at most 2^24 taps)",
+                (MAX_FILTER_TAPS - 1) as f64 / t.width,
+                spec.wavelet
+            ),
+        ));
+    }
     let count = stop.ceil() as usize;
     let denom = scale * t.step;
     let mut h: Vec<f64> = (0..count)
@@ -128,6 +144,8 @@ mod tests {
         assert!(filter(0.05).is_err());
         assert!(filter(0.0).is_err());
         assert!(filter(f64::NAN).is_err());
+        assert!(filter(1e12).unwrap_err().to_string().contains("at most"));
+        assert!(filter(2.0e5).is_ok());
     }
 
     #[test]

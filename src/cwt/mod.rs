@@ -77,6 +77,49 @@ pub trait CwtBackend: Send {
         out: &mut [f64],
     ) -> Result<()>;
 
+    /// As [`CwtBackend::transform_f32`], the output rows in `order`
+    /// ([`RowOrder::ScaleMajor`] is `pywt.cwt`'s `[scales × batch × N]`).
+    /// The default transforms signal-major and reorders through a copy; the
+    /// CPU backend writes each row in place.
+    fn transform_ordered_f32(
+        &mut self,
+        plan: &CwtPlan,
+        signals: &[f32],
+        normalize: bool,
+        order: RowOrder,
+        out: &mut [f32],
+    ) -> Result<()> {
+        match order {
+            RowOrder::SignalMajor => self.transform_f32(plan, signals, normalize, out),
+            RowOrder::ScaleMajor => {
+                let mut tmp = vec![0.0f32; out.len()];
+                self.transform_f32(plan, signals, normalize, &mut tmp)?;
+                scale_major(&tmp, plan, out);
+                Ok(())
+            }
+        }
+    }
+
+    /// As [`CwtBackend::transform_ordered_f32`], in double precision.
+    fn transform_ordered_f64(
+        &mut self,
+        plan: &CwtPlan,
+        signals: &[f64],
+        normalize: bool,
+        order: RowOrder,
+        out: &mut [f64],
+    ) -> Result<()> {
+        match order {
+            RowOrder::SignalMajor => self.transform_f64(plan, signals, normalize, out),
+            RowOrder::ScaleMajor => {
+                let mut tmp = vec![0.0f64; out.len()];
+                self.transform_f64(plan, signals, normalize, &mut tmp)?;
+                scale_major(&tmp, plan, out);
+                Ok(())
+            }
+        }
+    }
+
     /// Difference maps ΔW = W(other) − W(reference) of a batch of signal
     /// pairs and what a study keeps of them ([`maps::DiffMap`]: peaks, the
     /// band peak's row, and the maps it asks for). The default transforms on
@@ -118,6 +161,39 @@ pub trait CwtBackend: Send {
     /// Why the backend left its device for the CPU, if it did (device loss).
     fn fell_back(&self) -> Option<String> {
         None
+    }
+}
+
+/// The order of a transform's output rows (each row is one signal at one
+/// scale, `N` samples).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RowOrder {
+    /// `[batch × scales × N]`: the CLI's `.npy` layout and the studies'.
+    #[default]
+    SignalMajor,
+    /// `[scales × batch × N]`: `pywt.cwt`'s layout (scales first).
+    ScaleMajor,
+}
+
+impl RowOrder {
+    /// Index of the row of signal `sig` at scale `i` among `batch` signals
+    /// and `scales` scales.
+    pub fn row(self, sig: usize, i: usize, batch: usize, scales: usize) -> usize {
+        match self {
+            RowOrder::SignalMajor => sig * scales + i,
+            RowOrder::ScaleMajor => i * batch + sig,
+        }
+    }
+}
+
+/// Copies signal-major rows `src` into scale-major `dst` (same length).
+fn scale_major<T: Copy>(src: &[T], plan: &CwtPlan, dst: &mut [T]) {
+    let (n, ns) = (plan.len(), plan.num_scales());
+    let batch = src.len() / (n * ns).max(1);
+    for (r, row) in src.chunks_exact(n).enumerate() {
+        let (sig, i) = (r / ns, r % ns);
+        let d = RowOrder::ScaleMajor.row(sig, i, batch, ns) * n;
+        dst[d..d + n].copy_from_slice(row);
     }
 }
 

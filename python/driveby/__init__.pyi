@@ -1,0 +1,36 @@
+# Type stubs of the public API (driveby/__init__.py has the docstrings).
+import os
+from typing import Any, Dict, List, Optional, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+__all__: List[str]
+
+_Path = Union[str, "os.PathLike[str]"]
+_Number = Union[int, float, np.integer, np.floating]
+
+def wavelist() -> List[str]: ...
+def central_frequency(wavelet: str, precision: int = 12) -> float: ...
+def cwt(
+    data: npt.ArrayLike,
+    scales: npt.ArrayLike,
+    wavelet: str = "morl",
+    sampling_period: float = 1.0,
+    method: str = "conv",
+    axis: int = -1,
+    *,
+    precision: int = 12,
+    backend: str = "cpu",
+) -> Tuple[np.ndarray, npt.NDArray[np.float64]]: ...
+def modes(**options: Union[_Number, str, bool, None]) -> Dict[str, Any]: ...
+def simulate(
+    **options: Union[_Number, str, bool, _Path, None]
+) -> Dict[str, npt.NDArray[np.float64]]: ...
+def run(
+    study: _Path,
+    out: Optional[_Path] = None,
+    backend: str = "auto",
+    **options: Union[_Number, str, bool, _Path, None],
+) -> Dict[str, np.ndarray]: ...

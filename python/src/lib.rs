@@ -1,0 +1,329 @@
+//! `driveby._driveby`: the native half of the Python package. Thin: it
+//! converts numpy arrays and keyword options into the library's types and
+//! calls the library (the same code paths as the CLI); the Python half
+//! (`driveby/__init__.py`) gives the functions pywt's and the CLI's
+//! signatures.
+//!
+//! Every entry point runs its work with the GIL released and under
+//! [`guarded`]: a library error becomes `ValueError` (bad input: the CLI's
+//! "invalid NAME = VALUE: ALLOWED" message), `OSError` (files) or
+//! `RuntimeError` (a backend), and a panic becomes `RuntimeError` instead
+//! of reaching Python.
+
+use std::collections::HashMap;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
+
+use clap::Parser;
+use numpy::{
+    Element, PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use driveby::cwt::{
+    select_backend, BackendKind, CwtBackend, CwtPlan, KernelSpec, Precision, RowOrder, Wavelet,
+};
+use driveby::Error;
+
+/// Most coefficients one `cwt` call may produce (2^34: 64 GiB of f32).
+const MAX_COEFFICIENTS: u128 = 1 << 34;
+/// Most scales in one call.
+const MAX_SCALES: usize = 1 << 16;
+/// Plans kept between calls (most recently used first).
+const PLAN_CACHE: usize = 16;
+
+/// The Python exception of a library error.
+fn to_py(e: Error) -> PyErr {
+    let text = e.to_string();
+    match e {
+        Error::Invalid { .. } | Error::Input(_) | Error::Unsupported(_) => {
+            PyValueError::new_err(text)
+        }
+        Error::Io { .. } => PyOSError::new_err(text),
+        Error::Backend(_) => PyRuntimeError::new_err(text),
+    }
+}
+
+/// Runs `f`, turning its error into the Python exception ([`to_py`]) and
+/// a panic into `RuntimeError`, so that no panic reaches Python.
+fn guarded<T>(f: impl FnOnce() -> driveby::Result<T>) -> PyResult<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(r) => r.map_err(to_py),
+        Err(p) => {
+            let msg = p
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| p.downcast_ref::<&str>().copied())
+                .unwrap_or("(no message)");
+            Err(PyRuntimeError::new_err(format!(
+                "driveby internal error (a bug, please report it): {msg}"
+            )))
+        }
+    }
+}
+
+/// A mutex whose poisoning (a caught panic while it was held) is ignored:
+/// the guarded data are caches and scratch, valid after any panic.
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Renames the field of an [`Error::Invalid`] (the library names CLI options).
+fn named(e: Error, name: &str) -> Error {
+    match e {
+        Error::Invalid { value, allowed, .. } => Error::Invalid {
+            name: name.into(),
+            value,
+            allowed,
+        },
+        other => other,
+    }
+}
+
+/// The validated kernel spec of `wavelet` and `precision`.
+fn kernel_spec(wavelet: &str, precision: i64) -> driveby::Result<KernelSpec> {
+    let w: Wavelet = wavelet.parse()?;
+    Ok(KernelSpec::new(w, Precision::new("precision", precision)?))
+}
+
+/// The backends, one per kind asked for, made on first use and kept.
+fn backend(kind: BackendKind) -> driveby::Result<Arc<Mutex<Box<dyn CwtBackend>>>> {
+    static BACKENDS: OnceLock<Mutex<HashMap<String, Arc<Mutex<Box<dyn CwtBackend>>>>>> =
+        OnceLock::new();
+    let all = BACKENDS.get_or_init(Default::default);
+    let key = kind.to_string();
+    if let Some(b) = lock(all).get(&key) {
+        return Ok(b.clone());
+    }
+    let b = Arc::new(Mutex::new(select_backend(kind)?));
+    Ok(lock(all).entry(key).or_insert(b).clone())
+}
+
+/// The plan of (spec, length, scales), from a small most-recently-used cache.
+fn plan(spec: KernelSpec, n: usize, scales: &[f64]) -> driveby::Result<Arc<CwtPlan>> {
+    static PLANS: OnceLock<Mutex<Vec<Arc<CwtPlan>>>> = OnceLock::new();
+    let plans = PLANS.get_or_init(Default::default);
+    let same = |p: &CwtPlan| {
+        p.spec() == spec
+            && p.len() == n
+            && p.scales().len() == scales.len()
+            && p.scales()
+                .iter()
+                .zip(scales)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+    };
+    {
+        let mut v = lock(plans);
+        if let Some(i) = v.iter().position(|p| same(p)) {
+            let p = v.remove(i);
+            v.insert(0, p.clone());
+            return Ok(p);
+        }
+    }
+    let p = Arc::new(CwtPlan::with_spec(spec, n, scales)?);
+    let mut v = lock(plans);
+    v.insert(0, p.clone());
+    v.truncate(PLAN_CACHE);
+    Ok(p)
+}
+
+/// One precision of the transform: how a backend computes `[scales × batch × N]`.
+trait CwtReal: Element + Copy + Send + Sync {
+    fn run(
+        b: &mut dyn CwtBackend,
+        plan: &CwtPlan,
+        x: &[Self],
+        out: &mut [Self],
+    ) -> driveby::Result<()>;
+}
+impl CwtReal for f32 {
+    fn run(
+        b: &mut dyn CwtBackend,
+        plan: &CwtPlan,
+        x: &[f32],
+        out: &mut [f32],
+    ) -> driveby::Result<()> {
+        b.transform_ordered_f32(plan, x, false, RowOrder::ScaleMajor, out)
+    }
+}
+impl CwtReal for f64 {
+    fn run(
+        b: &mut dyn CwtBackend,
+        plan: &CwtPlan,
+        x: &[f64],
+        out: &mut [f64],
+    ) -> driveby::Result<()> {
+        b.transform_ordered_f64(plan, x, false, RowOrder::ScaleMajor, out)
+    }
+}
+
+/// `pywt.cwt` of the rows of a C-contiguous `[batch × N]` array, returned
+/// as `[scales × batch × N]` in the input's precision. The input is read in
+/// place (no copy); the output is written in place by the backend, with the
+/// GIL released.
+fn cwt_impl<'py, T: CwtReal>(
+    py: Python<'py>,
+    data: PyReadonlyArray2<'py, T>,
+    scales: PyReadonlyArray1<'py, f64>,
+    wavelet: &str,
+    precision: i64,
+    backend_name: &str,
+) -> PyResult<Bound<'py, PyArray3<T>>> {
+    let (batch, n) = (data.shape()[0], data.shape()[1]);
+    let scales: Vec<f64> = scales.as_array().iter().copied().collect();
+    let (spec, kind) = guarded(|| {
+        let spec = kernel_spec(wavelet, precision)?;
+        let kind: BackendKind = backend_name.parse().map_err(|e| named(e, "backend"))?;
+        if scales.is_empty() || scales.len() > MAX_SCALES {
+            return Err(Error::invalid(
+                "scales",
+                format!("{} scales", scales.len()),
+                format!("must hold 1 … {MAX_SCALES} scales"),
+            ));
+        }
+        let total = scales.len() as u128 * batch as u128 * n as u128;
+        if total > MAX_COEFFICIENTS {
+            return Err(Error::invalid(
+                "data",
+                format!("{batch} signals × {n} samples at {} scales", scales.len()),
+                format!("the output may hold at most 2^34 coefficients ({total} asked for)"),
+            ));
+        }
+        Ok((spec, kind))
+    })?;
+    let x = data.as_slice().map_err(|_| {
+        PyValueError::new_err("invalid data: must be C-contiguous (the Python wrapper makes it so)")
+    })?;
+    // SAFETY: `new` leaves the array uninitialised; every element is written
+    // by the backend before Python can see it (on error the array is dropped).
+    let out = unsafe { PyArray3::<T>::new(py, [scales.len(), batch, n], false) };
+    // SAFETY: `out` was just created here: no other reference to its data exists.
+    let slice =
+        unsafe { out.as_slice_mut() }.map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.detach(|| {
+        guarded(|| {
+            let plan = plan(spec, n, &scales)?;
+            let b = backend(kind)?;
+            let mut b = lock(&b);
+            T::run(b.as_mut(), &plan, x, slice)
+        })
+    })?;
+    Ok(out)
+}
+
+/// float32 transform (see `driveby.cwt`).
+#[pyfunction]
+#[pyo3(signature = (data, scales, wavelet, precision, backend))]
+fn cwt_f32<'py>(
+    py: Python<'py>,
+    data: PyReadonlyArray2<'py, f32>,
+    scales: PyReadonlyArray1<'py, f64>,
+    wavelet: &str,
+    precision: i64,
+    backend: &str,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    cwt_impl(py, data, scales, wavelet, precision, backend)
+}
+
+/// float64 transform (see `driveby.cwt`).
+#[pyfunction]
+#[pyo3(signature = (data, scales, wavelet, precision, backend))]
+fn cwt_f64<'py>(
+    py: Python<'py>,
+    data: PyReadonlyArray2<'py, f64>,
+    scales: PyReadonlyArray1<'py, f64>,
+    wavelet: &str,
+    precision: i64,
+    backend: &str,
+) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    cwt_impl(py, data, scales, wavelet, precision, backend)
+}
+
+/// `pywt.central_frequency(wavelet, precision)`.
+#[pyfunction]
+fn central_frequency(py: Python<'_>, wavelet: &str, precision: i64) -> PyResult<f64> {
+    py.detach(|| guarded(|| Ok(kernel_spec(wavelet, precision)?.center_frequency())))
+}
+
+/// The wavelet names `cwt` accepts.
+#[pyfunction]
+fn wavelists() -> Vec<String> {
+    driveby::cwt::wavelet::ALL
+        .iter()
+        .map(|w| w.name())
+        .collect()
+}
+
+/// A subcommand's options parsed exactly as the CLI parses them, so that
+/// defaults, validation and messages are the CLI's.
+#[derive(Parser)]
+#[command(name = "driveby", no_binary_name = true)]
+struct Opts<A: clap::Args> {
+    #[command(flatten)]
+    args: A,
+}
+
+/// Parses `argv` (options only, e.g. `["--bridge", "25"]`) as subcommand
+/// `what`'s options; a clap error becomes `ValueError` with clap's message.
+fn parse<A: clap::Args>(what: &str, argv: Vec<String>) -> PyResult<A> {
+    Opts::<A>::try_parse_from(argv)
+        .map(|o| o.args)
+        .map_err(|e| {
+            let text = e.render().to_string();
+            let first = text
+                .lines()
+                .find(|l| !l.trim().is_empty())
+                .unwrap_or("invalid options")
+                .trim_start_matches("error: ");
+            PyValueError::new_err(format!("driveby {what}: {first}"))
+        })
+}
+
+/// `driveby modes --json` of `argv`, as JSON text.
+#[pyfunction]
+fn modes_json(py: Python<'_>, argv: Vec<String>) -> PyResult<String> {
+    let args: driveby::cli::modes::Args = parse("modes", argv)?;
+    py.detach(|| guarded(|| Ok(driveby::cli::modes::report(&args)?.to_string())))
+}
+
+/// `driveby simulate` of `argv`: a dict of float64 arrays, the CSV's columns.
+#[pyfunction]
+fn simulate<'py>(py: Python<'py>, argv: Vec<String>) -> PyResult<Bound<'py, PyDict>> {
+    let args: driveby::cli::simulate::Args = parse("simulate", argv)?;
+    let (crossing, _) = py.detach(|| guarded(|| driveby::cli::simulate::simulate(&args)))?;
+    let d = PyDict::new(py);
+    for (name, col) in driveby::cli::simulate::columns(&crossing) {
+        d.set_item(name, PyArray1::from_slice(py, col))?;
+    }
+    Ok(d)
+}
+
+/// `driveby run` of `argv` (the study path first, then options).
+#[pyfunction]
+fn run(py: Python<'_>, argv: Vec<String>) -> PyResult<()> {
+    let args: driveby::cli::run::Args = parse("run", argv)?;
+    py.detach(|| guarded(|| driveby::cli::run::run(args)))
+}
+
+/// The `name` of a study file (its default output folder is `out/<name>`).
+#[pyfunction]
+fn study_name(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
+    py.detach(|| guarded(|| Ok(driveby::study::spec::Study::load(&path)?.name)))
+}
+
+#[pymodule]
+fn _driveby(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(cwt_f32, m)?)?;
+    m.add_function(wrap_pyfunction!(cwt_f64, m)?)?;
+    m.add_function(wrap_pyfunction!(central_frequency, m)?)?;
+    m.add_function(wrap_pyfunction!(wavelists, m)?)?;
+    m.add_function(wrap_pyfunction!(modes_json, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(study_name, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
