@@ -194,7 +194,8 @@ def cwt(data, scales, wavelet="morl", sampling_period=1.0, method="conv", axis=-
     else:
         moved = _np.moveaxis(data, axis, -1)
         n = moved.shape[-1]
-        rows = _np.ascontiguousarray(moved.reshape(-1, n))  # a view when already C-contiguous
+        batch = int(_np.prod(moved.shape[:-1], dtype=_np.int64))
+        rows = _np.ascontiguousarray(moved.reshape(batch, n))  # a view when already C-contiguous
         fn = _driveby.cwt_f32 if dt == _np.float32 else _driveby.cwt_f64
         out = fn(rows, _np.asarray(scales, dtype=_np.float64), wavelet, precision, backend)
         out = out.reshape((scales.size,) + moved.shape)
