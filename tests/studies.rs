@@ -500,3 +500,60 @@ pictures = false
         "{e}"
     );
 }
+
+/// `transform.wavelet` and `transform.precision` reach the transform and
+/// the frequency axis: with `mexh` (centre frequency 0.25, not morl's
+/// 0.8125) every reported peak frequency is one of the study's requested
+/// frequencies, which holds only if the scales were made with mexh's
+/// centre frequency and turned back with it; the maps differ from morl's
+/// and from mexh at precision 10. Bad values are one-line errors naming the key.
+#[test]
+fn study_wavelet_and_precision_keys() {
+    let base = |transform: &str| {
+        format!(
+            "name = \"w\"\n[base]\nbridge = \"15\"\nseverity = 0.3\nspeed = 10.0\n[transform]\n\
+             frequencies = [0.8, 1.2, 1.8, 2.7, 4.0, 6.0]\n{transform}\n[output]\nchannels = [\"axle1\"]\npictures = false\n"
+        )
+    };
+    let summary = |text: &str| {
+        let study = Study::parse(text, "w").unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        run(&study, &opts(dir.path())).unwrap();
+        String::from_utf8(read(&dir.path().join("summary.csv"))).unwrap()
+    };
+    let column = |csv: &str, name: &str| -> f64 {
+        let mut lines = csv.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let j = head.iter().position(|c| *c == name).unwrap();
+        lines
+            .next()
+            .unwrap()
+            .split(',')
+            .nth(j)
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let mexh = summary(&base("wavelet = \"mexh\""));
+    let requested = [0.8, 1.2, 1.8, 2.7, 4.0, 6.0];
+    for col in ["peak_freq_hz", "band_peak_freq_hz"] {
+        let f = column(&mexh, col);
+        assert!(
+            requested.iter().any(|&r| (r - f).abs() <= 1e-12 * r),
+            "{col} = {f} Hz is not a requested frequency"
+        );
+    }
+    let morl = summary(&base(""));
+    let mexh10 = summary(&base("wavelet = \"mexh\"\nprecision = 10"));
+    let peak = |csv: &str| column(csv, "peak_abs_diff");
+    assert_ne!(peak(&mexh), peak(&morl));
+    assert_ne!(peak(&mexh), peak(&mexh10));
+    for (bad, needle) in [
+        ("wavelet = \"cmor\"", "transform.wavelet"),
+        ("precision = 0", "transform.precision"),
+        ("precision = 30", "transform.precision"),
+    ] {
+        let e = Study::parse(&base(bad), "w").unwrap_err().to_string();
+        assert!(e.contains(needle) && !e.contains('\n'), "{bad}: {e}");
+    }
+}

@@ -24,7 +24,7 @@
 
 use std::ops::Range;
 
-use crate::cwt::kernel::scale_to_frequency;
+use crate::cwt::KernelSpec;
 use crate::error::{Error, Result};
 
 /// The largest |ΔW| of one map (or of one band of it) and where it lies.
@@ -252,6 +252,7 @@ pub fn diff_reduce(
 /// frequencies span when the band holds none of them. The one band rule of
 /// the crate: maps, studies and benches use it.
 pub fn scale_band(
+    kernel: &KernelSpec,
     scales: &[f64],
     fs: f64,
     f_lo: f64,
@@ -270,7 +271,7 @@ pub fn scale_band(
         .iter()
         .enumerate()
         .filter(|(_, &a)| {
-            let f = scale_to_frequency(a, fs);
+            let f = kernel.scale_to_frequency(a, fs);
             f >= f_lo * (1.0 - 1e-12) && f <= f_hi * (1.0 + 1e-12)
         })
         .map(|(i, _)| i)
@@ -283,7 +284,7 @@ pub fn scale_band(
             "the transform's frequencies must be sorted so that the band is contiguous",
         )),
         _ => {
-            let freqs = scales.iter().map(|&a| scale_to_frequency(a, fs));
+            let freqs = scales.iter().map(|&a| kernel.scale_to_frequency(a, fs));
             let fmin = freqs.clone().fold(f64::INFINITY, f64::min);
             let fmax = freqs.fold(0.0, f64::max);
             Err(Error::invalid(
@@ -527,11 +528,25 @@ mod tests {
         // fs = 100 Hz: scale a has pseudo-frequency 81.25 / a Hz.
         let scales = [4.0625, 8.125, 16.25, 32.5, 81.25];
         // 20, 10, 5, 2.5, 1 Hz.
-        assert_eq!(scale_band(&scales, 100.0, 2.0, 10.0, "b").unwrap(), 1..4);
-        assert_eq!(scale_band(&scales, 100.0, 0.5, 1.5, "b").unwrap(), 4..5);
-        assert!(scale_band(&scales, 100.0, 30.0, 40.0, "b").is_err());
+        assert_eq!(
+            scale_band(&KernelSpec::default(), &scales, 100.0, 2.0, 10.0, "b").unwrap(),
+            1..4
+        );
+        assert_eq!(
+            scale_band(&KernelSpec::default(), &scales, 100.0, 0.5, 1.5, "b").unwrap(),
+            4..5
+        );
+        assert!(scale_band(&KernelSpec::default(), &scales, 100.0, 30.0, 40.0, "b").is_err());
         // 81.25, 27.1 and 40.6 Hz: [35, 90] holds rows 0 and 2, not 1.
-        let e = scale_band(&[1.0, 3.0, 2.0], 100.0, 35.0, 90.0, "b").unwrap_err();
+        let e = scale_band(
+            &KernelSpec::default(),
+            &[1.0, 3.0, 2.0],
+            100.0,
+            35.0,
+            90.0,
+            "b",
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("contiguous"), "{e}");
     }
 }

@@ -26,8 +26,8 @@ use std::ops::Range;
 
 use serde::{Deserialize, Serialize};
 
-use crate::cwt::kernel::scale_to_frequency;
 use crate::cwt::maps::{self, MapPeak, MapReductions};
+use crate::cwt::KernelSpec;
 use crate::error::{Error, Result};
 
 /// Indicators of one ΔW map. Times in s from bridge entry, positions in m
@@ -219,6 +219,8 @@ impl std::fmt::Display for Indicator {
 /// Geometry needed to turn samples into times and positions.
 #[derive(Debug, Clone)]
 pub struct MapGeometry<'a> {
+    /// The wavelet and precision (for the rows' frequencies).
+    pub kernel: KernelSpec,
     /// Scales (samples), one per row.
     pub scales: &'a [f64],
     /// Samples per row.
@@ -262,11 +264,15 @@ pub fn from_reductions(r: &MapReductions, band_row: &[f32], g: &MapGeometry) -> 
     Indicators {
         peak_abs_diff: r.peak.value as f64,
         peak_time_s: time(r.peak.sample),
-        peak_freq_hz: scale_to_frequency(g.scales[r.peak.scale_index], g.fs),
+        peak_freq_hz: g
+            .kernel
+            .scale_to_frequency(g.scales[r.peak.scale_index], g.fs),
         peak_position_m: g.speed * time(r.peak.sample),
         band_peak_abs_diff: r.band_peak.value as f64,
         band_peak_time_s: time(r.band_peak.sample),
-        band_peak_freq_hz: scale_to_frequency(g.scales[r.band_peak.scale_index], g.fs),
+        band_peak_freq_hz: g
+            .kernel
+            .scale_to_frequency(g.scales[r.band_peak.scale_index], g.fs),
         band_peak_position_m: g.speed * time(r.band_peak.sample),
         onset_time_s: t_onset,
         location_m: g.speed * t_onset - g.axle_offset,
@@ -375,6 +381,7 @@ mod tests {
         map[1] = -3.0; // row 0, sample 1
         map[2 * n + 3] = 2.0; // row 2, sample 3
         let g = MapGeometry {
+            kernel: KernelSpec::default(),
             scales: &scales,
             n,
             fs: 100.0,

@@ -9,7 +9,7 @@ use std::sync::OnceLock;
 
 use plotters::prelude::*;
 
-use crate::cwt::kernel::scale_to_frequency;
+use crate::cwt::KernelSpec;
 use crate::error::{Error, Result};
 
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
@@ -74,6 +74,8 @@ pub struct MapPicture<'a> {
     pub data: &'a [f32],
     /// Scales (samples) of the rows.
     pub scales: &'a [f64],
+    /// The wavelet and precision (for the rows' frequencies).
+    pub kernel: KernelSpec,
     /// Samples per row.
     pub n: usize,
     /// Sampling rate (Hz).
@@ -101,7 +103,7 @@ pub fn map_png(path: &Path, p: &MapPicture) -> Result<()> {
     let freqs: Vec<f64> = p
         .scales
         .iter()
-        .map(|&a| scale_to_frequency(a, p.fs))
+        .map(|&a| p.kernel.scale_to_frequency(a, p.fs))
         .collect();
     // Row bounds: geometric midpoints between neighbouring frequencies.
     let mut order: Vec<usize> = (0..ns).collect();

@@ -112,7 +112,14 @@ pub fn reduce_chunk(
         let vehicle = s.test.vehicle.build("")?;
         let vehicle_hz = vehicle.frequencies_hz();
         let band_hz = band_for(study, &vehicle_hz);
-        let band = scale_band(&scales, fs, band_hz[0], band_hz[1], "transform.band-hz")?;
+        let band = scale_band(
+            &study.kernel,
+            &scales,
+            fs,
+            band_hz[0],
+            band_hz[1],
+            "transform.band-hz",
+        )?;
         let g = match groups
             .iter()
             .position(|g| g.n == n && g.fs.to_bits() == fs.to_bits() && g.band == band)
@@ -178,7 +185,7 @@ pub fn reduce_chunk(
             band: g.band.clone(),
             keep: &g.keep,
         };
-        let maps = transformer.diff_maps(g.n, scales, &req)?;
+        let maps = transformer.diff_maps(study.kernel, g.n, scales, &req)?;
         for (&(ji, c, k), m) in g.slots.iter().zip(maps) {
             found[ji][c][k] = Some(m);
         }
@@ -192,6 +199,7 @@ pub fn reduce_chunk(
                 _ => 0.0,
             };
             let geo = MapGeometry {
+                kernel: study.kernel,
                 scales: &maps.scales,
                 n: maps.n,
                 fs: s.test.crossing.fs,

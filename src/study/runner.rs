@@ -104,6 +104,7 @@ fn preflight(study: &Study) -> Result<()> {
         let band = reduce::band_for(study, &v.frequencies_hz());
         let scales = study.scales(s.test.crossing.fs);
         scale_band(
+            &study.kernel,
             &scales,
             s.test.crossing.fs,
             band[0],

@@ -104,6 +104,7 @@ pub fn write_maps(study: &Study, s: &Scenario, dir: &Path, maps: &JobMaps) -> Re
                 &plot::MapPicture {
                     data,
                     scales,
+                    kernel: study.kernel,
                     n,
                     fs,
                     speed: s.test.crossing.speed,

@@ -25,6 +25,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::indicators::Indicator;
+use crate::cwt::{KernelSpec, Precision, Wavelet};
 use crate::error::{Error, Result};
 use crate::physics::beam::{BeamSpec, Damage, Preset};
 use crate::physics::crossing::CrossingSpec;
@@ -201,9 +202,14 @@ impl Position {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct TransformSpec {
-    /// Wavelet name; only `morl` (PyWavelets' real Morlet, MODEL.md §8).
+    /// Wavelet name (PyWavelets'): `morl` (default, MODEL.md §8), `mexh`,
+    /// `gaus1` … `gaus8`; frequencies follow its centre frequency.
     #[serde(default = "default_wavelet")]
     pub wavelet: String,
+    /// PyWavelets' `precision` (integrated table of 2^precision points):
+    /// 12 = PyWavelets >= 1.9 (default), 10 = PyWavelets <= 1.8 and
+    /// MATLAB's legacy cwt.
+    pub precision: Option<i64>,
     /// Pseudo-frequencies (Hz): a list, or `{ min, max, count }` log-spaced.
     pub frequencies: Option<FrequencySpec>,
     /// Scales (samples) instead of frequencies.
@@ -228,6 +234,7 @@ impl Default for TransformSpec {
     fn default() -> Self {
         TransformSpec {
             wavelet: default_wavelet(),
+            precision: None,
             frequencies: None,
             scales: None,
             normalize: true,
@@ -488,6 +495,9 @@ pub struct Study {
     pub scenarios: Vec<Scenario>,
     /// Monte-Carlo block, validated.
     pub montecarlo: Option<MonteCarloPlan>,
+    /// The wavelet and precision of the transform (`transform.wavelet`,
+    /// `transform.precision`).
+    pub kernel: KernelSpec,
     /// Transform frequencies (Hz), in row order.
     pub frequencies: Vec<f64>,
     /// Transform scales (samples) at each scenario's fs: stored per fs in the runner.
@@ -989,13 +999,20 @@ impl Study {
 
         // Transform.
         let t = &file.transform;
-        if t.wavelet != "morl" {
-            return Err(Error::invalid(
-                "transform.wavelet",
-                &t.wavelet,
-                "must be morl (PyWavelets' real Morlet)",
-            ));
-        }
+        let kernel = KernelSpec::new(
+            t.wavelet.parse::<Wavelet>().map_err(|e| match e {
+                Error::Invalid { value, allowed, .. } => Error::Invalid {
+                    name: "transform.wavelet".into(),
+                    value,
+                    allowed,
+                },
+                other => other,
+            })?,
+            Precision::new(
+                "transform.precision",
+                t.precision.unwrap_or(Precision::DEFAULT.get() as i64),
+            )?,
+        );
         let (frequencies, explicit_scales) = match (&t.frequencies, &t.scales) {
             (Some(_), Some(_)) => {
                 return Err(Error::invalid(
@@ -1170,6 +1187,7 @@ impl Study {
             has_cases: !file.case.is_empty(),
             scenarios,
             montecarlo,
+            kernel,
             frequencies,
             explicit_scales,
             normalize: t.normalize,
@@ -1186,7 +1204,7 @@ impl Study {
             None => self
                 .frequencies
                 .iter()
-                .map(|&f| crate::cwt::kernel::frequency_to_scale(f, fs))
+                .map(|&f| self.kernel.frequency_to_scale(f, fs))
                 .collect(),
         }
     }

@@ -8,7 +8,7 @@
 //! whatever adapter wgpu offers.
 
 use crate::cwt::maps::{DiffMap, DiffRequest};
-use crate::cwt::{select_backend, CwtBackend, CwtPlanner};
+use crate::cwt::{select_backend, CwtBackend, CwtPlanner, KernelSpec};
 use crate::error::Result;
 
 /// Which backend the user asked for (`--backend auto|cpu|gpu`).
@@ -39,30 +39,33 @@ impl Transformer {
         self.backend.adapter()
     }
 
-    /// Transforms `signals` (`[batch × n]`) at `scales` (samples) into `out`
-    /// (`[batch × scales × n]`), each signal divided by its standard deviation
-    /// first when `normalize`.
+    /// Transforms `signals` (`[batch × n]`) at `scales` (samples) with the
+    /// wavelet and precision of `kernel` into `out` (`[batch × scales × n]`),
+    /// each signal divided by its standard deviation first when `normalize`.
     pub fn transform(
         &mut self,
+        kernel: KernelSpec,
         n: usize,
         scales: &[f64],
         signals: &[f32],
         normalize: bool,
         out: &mut [f32],
     ) -> Result<()> {
-        let plan = self.planner.plan(n, scales)?;
+        let plan = self.planner.plan_for(kernel, n, scales)?;
         self.backend.transform_f32(&plan, signals, normalize, out)
     }
 
-    /// Difference maps of signal pairs of `n` samples at `scales` and what is
-    /// kept of them, through the backend ([`CwtBackend::diff_maps_f32`]).
+    /// Difference maps of signal pairs of `n` samples at `scales` (wavelet
+    /// and precision of `kernel`) and what is kept of them, through the
+    /// backend ([`CwtBackend::diff_maps_f32`]).
     pub fn diff_maps(
         &mut self,
+        kernel: KernelSpec,
         n: usize,
         scales: &[f64],
         req: &DiffRequest,
     ) -> Result<Vec<DiffMap>> {
-        let plan = self.planner.plan(n, scales)?;
+        let plan = self.planner.plan_for(kernel, n, scales)?;
         self.backend.diff_maps_f32(&plan, req)
     }
 

@@ -70,6 +70,7 @@ pub const WAVELET_PRECISIONS: [u32; 3] = [10, 12, 14];
 /// the input `[signals × n]`, the scales, and the float64 coefficients
 /// `[signals × scales × n]`.
 pub struct WaveletRef {
+    #[allow(dead_code)] // read by cwt_golden, not by gpu_vs_cpu
     pub name: &'static str,
     pub spec: driveby::cwt::KernelSpec,
     pub n: usize,
@@ -118,6 +119,7 @@ pub fn wavelet_refs() -> Vec<WaveletRef> {
 
 /// `pywt.central_frequency(name, precision=p)` and the frequencies (Hz)
 /// `pywt.cwt` returned with `sampling_period = 0.01` s, from `wavelets.json`.
+#[allow(dead_code)] // used by cwt_golden, not by gpu_vs_cpu
 pub fn wavelet_frequencies(name: &str, p: u32) -> (f64, Vec<f64>) {
     let v: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(fixture("wavelets.json")).expect("wavelets.json"),
