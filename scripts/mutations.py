@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Deliberate physics mutations that the oracle tests must catch.
+"""Deliberate physics and CWT mutations that the oracle tests must catch.
 
 Each mutation below is applied on its own to a scratch copy of the working
 tree (tracked and untracked-but-not-ignored files), the physics test binaries
@@ -39,10 +39,32 @@ TESTS = [
     "road_consumed",
     "cli_physics",
     "diff_maps",
+    "cwt_golden",
 ]
 
 # name -> (what it breaks, [(file, old, new, count)])
 MUTATIONS = {
+    "gaus2-sign": (
+        "gaus2 with the textbook sign instead of PyWavelets' (-2(2t^2-1)e^-t^2)",
+        [("src/cwt/wavelet.rs", "2 => -2.0 * (2.0 * p(2.0) - 1.0)", "2 => 2.0 * (2.0 * p(2.0) - 1.0)", 1)],
+    ),
+    "precision-ignored": (
+        "the integrated table always has 2^12 points, whatever the precision",
+        [(
+            "src/cwt/wavelet.rs",
+            "let x = grid(spec.wavelet.support(), spec.precision.table_len());",
+            "let x = grid(spec.wavelet.support(), Precision::DEFAULT.table_len());",
+            1,
+        )],
+    ),
+    "gaus-support": (
+        "gausN integrated over [-8, 8] (morl's support) instead of [-5, 5]",
+        [("src/cwt/wavelet.rs", "Wavelet::Gaus(_) => (-5.0, 5.0),", "Wavelet::Gaus(_) => (-8.0, 8.0),", 1)],
+    ),
+    "psi-square-by-multiply": (
+        "psi's powers folded into multiplications (t*t is not glibc's pow(t, 2))",
+        [("src/cwt/wavelet.rs", "t.powf(std::hint::black_box(k))", "t.powf(k)", 1)],
+    ),
     "damage-half-severity": (
         "Type 1 damage applied at half its severity (element stiffness)",
         [("src/physics/beam.rs", "spec.ej * (1.0 - s)", "spec.ej * (1.0 - 0.5 * s)", 1)],

@@ -15,9 +15,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use clap::Parser;
+use numpy::ndarray::ArrayView3;
 use numpy::{
-    Element, PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
-    PyUntypedArrayMethods,
+    Element, PyArray1, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -130,8 +130,89 @@ fn plan(spec: KernelSpec, n: usize, scales: &[f64]) -> driveby::Result<Arc<CwtPl
     Ok(p)
 }
 
+/// Output buffers handed back by arrays Python has freed, reused by the next
+/// `cwt` calls: a fresh 30 MB output costs more in page faults (the kernel
+/// zeroing and mapping its pages) than the transform itself, and numpy's
+/// allocator returns such blocks to the OS on every free. At most
+/// [`POOL_BUFFERS`] buffers and [`POOL_BYTES`] bytes are kept.
+struct Pool {
+    f32: Vec<Vec<f32>>,
+    f64: Vec<Vec<f64>>,
+}
+const POOL_BUFFERS: usize = 4;
+const POOL_BYTES: usize = 1 << 30;
+
+fn pool() -> &'static Mutex<Pool> {
+    static POOL: OnceLock<Mutex<Pool>> = OnceLock::new();
+    POOL.get_or_init(|| {
+        Mutex::new(Pool {
+            f32: Vec::new(),
+            f64: Vec::new(),
+        })
+    })
+}
+
+/// Takes the smallest pooled buffer of at least `len` values, or makes one.
+fn take<T: Copy + Default>(list: &mut Vec<Vec<T>>, len: usize) -> Vec<T> {
+    let best = (0..list.len())
+        .filter(|&i| list[i].len() >= len)
+        .min_by_key(|&i| list[i].len());
+    match best {
+        Some(i) => list.swap_remove(i),
+        None => vec![T::default(); len],
+    }
+}
+
+/// Keeps `buf` for reuse within the pool's limits.
+fn give<T>(list: &mut Vec<Vec<T>>, others_bytes: usize, buf: Vec<T>) {
+    let bytes = |l: &Vec<Vec<T>>| {
+        l.iter()
+            .map(|b| b.len() * std::mem::size_of::<T>())
+            .sum::<usize>()
+    };
+    if list.len() < POOL_BUFFERS
+        && others_bytes + bytes(list) + buf.len() * std::mem::size_of::<T>() <= POOL_BYTES
+    {
+        list.push(buf);
+    }
+}
+
+/// The owner of an output array's memory (the array's `base`): when Python
+/// frees the array, its buffer goes back to the [`Pool`].
+#[pyclass(frozen)]
+struct OutputBuffer {
+    data: Mutex<Option<Pooled>>,
+}
+
+enum Pooled {
+    F32(Vec<f32>),
+    F64(Vec<f64>),
+}
+
+impl Drop for OutputBuffer {
+    fn drop(&mut self) {
+        let data = self
+            .data
+            .get_mut()
+            .unwrap_or_else(|p| p.into_inner())
+            .take();
+        let mut p = lock(pool());
+        let bytes32: usize = p.f32.iter().map(|b| b.len() * 4).sum();
+        let bytes64: usize = p.f64.iter().map(|b| b.len() * 8).sum();
+        match data {
+            Some(Pooled::F32(v)) => give(&mut p.f32, bytes64, v),
+            Some(Pooled::F64(v)) => give(&mut p.f64, bytes32, v),
+            None => {}
+        }
+    }
+}
+
 /// One precision of the transform: how a backend computes `[scales × batch × N]`.
-trait CwtReal: Element + Copy + Send + Sync {
+trait CwtReal: Element + Copy + Send + Sync + Default {
+    /// A buffer of at least `len` values from the pool.
+    fn take(len: usize) -> Vec<Self>;
+    /// Wraps a buffer for its [`OutputBuffer`].
+    fn pooled(v: Vec<Self>) -> Pooled;
     fn run(
         b: &mut dyn CwtBackend,
         plan: &CwtPlan,
@@ -140,6 +221,12 @@ trait CwtReal: Element + Copy + Send + Sync {
     ) -> driveby::Result<()>;
 }
 impl CwtReal for f32 {
+    fn take(len: usize) -> Vec<f32> {
+        take(&mut lock(pool()).f32, len)
+    }
+    fn pooled(v: Vec<f32>) -> Pooled {
+        Pooled::F32(v)
+    }
     fn run(
         b: &mut dyn CwtBackend,
         plan: &CwtPlan,
@@ -150,6 +237,12 @@ impl CwtReal for f32 {
     }
 }
 impl CwtReal for f64 {
+    fn take(len: usize) -> Vec<f64> {
+        take(&mut lock(pool()).f64, len)
+    }
+    fn pooled(v: Vec<f64>) -> Pooled {
+        Pooled::F64(v)
+    }
     fn run(
         b: &mut dyn CwtBackend,
         plan: &CwtPlan,
@@ -197,20 +290,30 @@ fn cwt_impl<'py, T: CwtReal>(
     let x = data.as_slice().map_err(|_| {
         PyValueError::new_err("invalid data: must be C-contiguous (the Python wrapper makes it so)")
     })?;
-    // SAFETY: `new` leaves the array uninitialised; every element is written
-    // by the backend before Python can see it (on error the array is dropped).
-    let out = unsafe { PyArray3::<T>::new(py, [scales.len(), batch, n], false) };
-    // SAFETY: `out` was just created here: no other reference to its data exists.
-    let slice =
-        unsafe { out.as_slice_mut() }.map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let len = scales.len() * batch * n;
+    let mut buf = py.detach(|| T::take(len));
     py.detach(|| {
         guarded(|| {
             let plan = plan(spec, n, &scales)?;
             let b = backend(kind)?;
             let mut b = lock(&b);
-            T::run(b.as_mut(), &plan, x, slice)
+            T::run(b.as_mut(), &plan, x, &mut buf[..len])
         })
     })?;
+    let ptr = buf.as_ptr();
+    let owner = Bound::new(
+        py,
+        OutputBuffer {
+            data: Mutex::new(Some(T::pooled(buf))),
+        },
+    )?;
+    // SAFETY: `ptr` is the start of `buf`'s heap block of at least `len`
+    // values, which moved into `owner` unchanged (moving a Vec does not move
+    // its buffer) and lives as long as the array that borrows it.
+    let view = unsafe { ArrayView3::from_shape_ptr((scales.len(), batch, n), ptr) };
+    // SAFETY: `owner` keeps the memory alive and is never touched again but
+    // by its Drop, which runs only when the array (its only holder) is freed.
+    let out = unsafe { PyArray3::<T>::borrow_from_array(&view, owner.into_any()) };
     Ok(out)
 }
 
@@ -316,6 +419,7 @@ fn study_name(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
 
 #[pymodule]
 fn _driveby(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<OutputBuffer>()?;
     m.add_function(wrap_pyfunction!(cwt_f32, m)?)?;
     m.add_function(wrap_pyfunction!(cwt_f64, m)?)?;
     m.add_function(wrap_pyfunction!(central_frequency, m)?)?;

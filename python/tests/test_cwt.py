@@ -237,3 +237,27 @@ def test_gpu_backend_matches_pywt():
         assert row_error(want, got) <= 1e-4, w
     got, _ = driveby.cwt(x, sc, "morl", backend="auto")
     assert row_error(pywt.cwt(x.astype(np.float64), sc, "morl")[0], got) <= 1e-4
+
+
+def test_recycled_output_buffers_stay_independent():
+    """Outputs live in buffers recycled from freed results: a result kept
+    alive is never overwritten, results are writeable, and a recycled
+    buffer gives the same numbers as a fresh one."""
+    rng = np.random.default_rng(12)
+    x1, x2 = signal(rng, (4, 500)), signal(rng, (4, 500))
+    sc = np.geomspace(1, 80, 10)
+    a, _ = driveby.cwt(x1, sc)
+    keep = a.copy()
+    for _ in range(6):  # more results than the pool keeps, freed at once
+        b, _ = driveby.cwt(x2, sc)
+        del b
+    c, _ = driveby.cwt(x1, sc)
+    np.testing.assert_array_equal(a, keep)
+    np.testing.assert_array_equal(c, keep)
+    assert a.flags.writeable and c.flags.c_contiguous
+    c[...] = 0.0
+    np.testing.assert_array_equal(a, keep)
+    # Different sizes and dtypes draw from the same pool.
+    small, _ = driveby.cwt(x1[:, :100].astype(np.float32), sc[:3])
+    want, _ = pywt.cwt(x1[:, :100].astype(np.float32).astype(np.float64), sc[:3], "morl")
+    assert row_error(want, small) <= F32_TOL
