@@ -186,7 +186,7 @@ fn bad_study_files_name_the_key() {
         ("[montecarlo]\nruns = 10\nseed = 1\nsnr-db = 30.0\n", &["base.road", "smooth", "road class"]),
         ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\n", &["montecarlo.snr-db"]),
         ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\npairing = \"twin\"\nsnr-db = 3.0\n", &["montecarlo.pairing", "twin"]),
-        ("[transform]\nwavelet = \"mexh\"\n", &["transform.wavelet", "mexh"]),
+        ("[transform]\nwavelet = \"cmor\"\n", &["transform.wavelet", "cmor"]),
         ("[transform]\nband-hz = [3.0, 1.0]\n", &["transform.band-hz"]),
         ("[output]\nchannels = [\"axle3\"]\n", &["output.channels[0]", "axle3"]),
         ("[output]\nheatmap = [{ x = \"speed\", y = \"span\" }]\n", &["output.heatmap.x", "speed"]),
