@@ -89,10 +89,12 @@ fn kernel_spec(wavelet: &str, precision: i64) -> driveby::Result<KernelSpec> {
     Ok(KernelSpec::new(w, Precision::new("precision", precision)?))
 }
 
+/// A backend shared between calls (and Python threads).
+type SharedBackend = Arc<Mutex<Box<dyn CwtBackend>>>;
+
 /// The backends, one per kind asked for, made on first use and kept.
-fn backend(kind: BackendKind) -> driveby::Result<Arc<Mutex<Box<dyn CwtBackend>>>> {
-    static BACKENDS: OnceLock<Mutex<HashMap<String, Arc<Mutex<Box<dyn CwtBackend>>>>>> =
-        OnceLock::new();
+fn backend(kind: BackendKind) -> driveby::Result<SharedBackend> {
+    static BACKENDS: OnceLock<Mutex<HashMap<String, SharedBackend>>> = OnceLock::new();
     let all = BACKENDS.get_or_init(Default::default);
     let key = kind.to_string();
     if let Some(b) = lock(all).get(&key) {
