@@ -14,24 +14,62 @@ pub fn write_atomic(
     path: &Path,
     fill: impl FnOnce(&mut BufWriter<&mut File>) -> std::io::Result<()>,
 ) -> Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".driveby-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(|e| Error::io(dir, e))?;
-    {
-        let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file_mut());
-        fill(&mut w).map_err(|e| Error::io(path, e))?;
-        w.flush().map_err(|e| Error::io(path, e))?;
+    let mut set = OutputSet::default();
+    set.stage(path, fill)?;
+    set.commit()
+}
+
+/// Files that appear together or not at all (an `.npy` and its sidecars):
+/// each is written to a temporary file beside its target first; only when
+/// every one is written are they renamed into place, and a rename that fails
+/// removes the files of the set already renamed. Dropped uncommitted, the
+/// temporaries are deleted.
+#[derive(Default)]
+pub struct OutputSet {
+    staged: Vec<(tempfile::NamedTempFile, std::path::PathBuf)>,
+}
+
+impl OutputSet {
+    /// Writes `path`'s content into a temporary file beside it.
+    pub fn stage(
+        &mut self,
+        path: &Path,
+        fill: impl FnOnce(&mut BufWriter<&mut File>) -> std::io::Result<()>,
+    ) -> Result<()> {
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        let mut tmp = tempfile::Builder::new()
+            .prefix(".driveby-")
+            .suffix(".tmp")
+            .tempfile_in(dir)
+            .map_err(|e| Error::io(dir, e))?;
+        {
+            let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file_mut());
+            fill(&mut w).map_err(|e| Error::io(path, e))?;
+            w.flush().map_err(|e| Error::io(path, e))?;
+        }
+        tmp.as_file().sync_data().map_err(|e| Error::io(path, e))?;
+        make_readable(tmp.as_file(), path)?;
+        self.staged.push((tmp, path.to_path_buf()));
+        Ok(())
     }
-    tmp.as_file().sync_data().map_err(|e| Error::io(path, e))?;
-    make_readable(tmp.as_file(), path)?;
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-    Ok(())
+
+    /// Renames every staged file into place.
+    pub fn commit(self) -> Result<()> {
+        let mut done: Vec<std::path::PathBuf> = Vec::new();
+        for (tmp, path) in self.staged {
+            if let Err(e) = tmp.persist(&path) {
+                for p in &done {
+                    let _ = std::fs::remove_file(p);
+                }
+                return Err(Error::io(&path, e.error));
+            }
+            done.push(path);
+        }
+        Ok(())
+    }
 }
 
 /// Temporary files are created private (0600); an output is world-readable
@@ -93,6 +131,18 @@ impl NpyElement for f64 {}
 
 /// Writes a C-ordered array of the given shape as `.npy`, atomically.
 pub fn write_npy<T: NpyElement>(path: &Path, shape: &[usize], data: &[T]) -> Result<()> {
+    let mut set = OutputSet::default();
+    stage_npy(&mut set, path, shape, data)?;
+    set.commit()
+}
+
+/// Stages a C-ordered array of the given shape as `.npy` in `set`.
+pub fn stage_npy<T: NpyElement>(
+    set: &mut OutputSet,
+    path: &Path,
+    shape: &[usize],
+    data: &[T],
+) -> Result<()> {
     let n: usize = shape.iter().product();
     if n != data.len() {
         return Err(Error::Input(format!(
@@ -101,7 +151,7 @@ pub fn write_npy<T: NpyElement>(path: &Path, shape: &[usize], data: &[T]) -> Res
         )));
     }
     let shape64: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
-    write_atomic(path, |w| {
+    set.stage(path, |w| {
         use npyz::WriterBuilder;
         let mut npy = npyz::WriteOptions::<T>::new()
             .default_dtype()
@@ -116,6 +166,29 @@ pub fn write_npy<T: NpyElement>(path: &Path, shape: &[usize], data: &[T]) -> Res
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_output_set_appears_whole_or_not_at_all() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        // The third target is a folder: nothing of the set remains.
+        std::fs::create_dir(d.join("o.json")).unwrap();
+        let mut set = OutputSet::default();
+        for name in ["o.npy", "o.scales.csv", "o.json"] {
+            set.stage(&d.join(name), |w| w.write_all(b"x")).unwrap();
+        }
+        assert!(set.commit().is_err());
+        let left: Vec<_> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("o.json")], "{left:?}");
+        // Dropped uncommitted: no temporaries.
+        let mut set = OutputSet::default();
+        set.stage(&d.join("p.npy"), |w| w.write_all(b"x")).unwrap();
+        drop(set);
+        assert_eq!(std::fs::read_dir(d).unwrap().count(), 1);
+    }
 
     #[test]
     fn npy_roundtrip_shape_and_values() {

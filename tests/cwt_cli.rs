@@ -471,3 +471,51 @@ fn bench_sizes_are_bounded() {
         );
     }
 }
+
+#[test]
+fn an_output_set_appears_whole_or_not_at_all_and_sizes_are_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_csv(dir.path(), "in.csv", &signal_csv(64));
+    // The third file of the set cannot be written (a folder has its name):
+    // neither the .npy nor the scales sidecar is left behind.
+    std::fs::create_dir(dir.path().join("o.json")).unwrap();
+    let out = dir.path().join("o.npy");
+    let o = driveby(&[
+        "cwt",
+        "--input",
+        &input,
+        "--scales",
+        "1,4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let mut left: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["in.csv", "o.json"], "a partial output set was left");
+    // Too many scales or coefficients are refused before any work.
+    let many: Vec<String> = (1..=5000).map(|i| i.to_string()).collect();
+    rejects(
+        &signal_csv(64),
+        &["--scales", &many.join(",")],
+        "at most 4096",
+    );
+    rejects(
+        &signal_csv(64),
+        &["--freqs", "0.5:10:100000", "--fs", "100"],
+        "COUNT must be 1 to 4096",
+    );
+    rejects(
+        &signal_csv(64),
+        &["--freqs", "0.5:60:8", "--fs", "100"],
+        "Nyquist",
+    );
+}

@@ -664,3 +664,21 @@ fn study_wavelet_and_precision_keys() {
         assert!(e.contains(needle) && !e.contains('\n'), "{bad}: {e}");
     }
 }
+
+#[test]
+fn frequencies_above_nyquist_are_refused_as_on_the_command_line() {
+    let text = SMALL.replace(
+        "frequencies = { min = 0.5, max = 10.0, count = 24 }",
+        "frequencies = { min = 0.5, max = 60.0, count = 24 }",
+    );
+    let study = Study::parse(&text, "small").unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let e = run(&study, &opts(&tmp.path().join("o")))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("transform.frequencies") && e.contains("Nyquist") && e.contains("fs = 100 Hz"),
+        "{e}"
+    );
+    assert!(!tmp.path().join("o").exists());
+}

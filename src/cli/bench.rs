@@ -162,10 +162,7 @@ fn time_repeated(min_time: f64, skip: bool, mut f: impl FnMut() -> Result<()>) -
 const MAX_SIGNALS: usize = 1 << 16;
 /// Most samples per signal.
 const MAX_SAMPLES: usize = 1 << 20;
-/// Most scales.
-const MAX_SCALES: usize = 4096;
-/// Most coefficients in one batch (f32: 1 GiB).
-const MAX_COEFFICIENTS: usize = 1 << 28;
+use crate::cwt::{MAX_COEFFICIENTS, MAX_SCALES};
 
 fn bench_cwt(a: CwtArgs) -> Result<()> {
     for (name, v, max) in [

@@ -16,7 +16,7 @@ use crate::cwt::{
     log_frequencies, select_backend, BackendKind, CwtPlanner, KernelSpec, Precision, Wavelet,
 };
 use crate::error::{Error, Result};
-use crate::io::{write_atomic, write_npy};
+use crate::io::{stage_npy, OutputSet};
 
 /// Options of `driveby cwt`.
 #[derive(Debug, clap::Args)]
@@ -119,7 +119,6 @@ fn scales_and_freqs(args: &Args, kernel: &KernelSpec, fs: f64) -> Result<(Vec<f6
         let fmin = parts[0].trim().parse::<f64>().map_err(|_| bad())?;
         let fmax = parts[1].trim().parse::<f64>().map_err(|_| bad())?;
         let count = parts[2].trim().parse::<usize>().map_err(|_| bad())?;
-        let nyquist = fs / 2.0;
         for (what, f) in [("FMIN", fmin), ("FMAX", fmax)] {
             if !(f.is_finite() && f > 0.0) {
                 return Err(Error::invalid(
@@ -128,16 +127,14 @@ fn scales_and_freqs(args: &Args, kernel: &KernelSpec, fs: f64) -> Result<(Vec<f6
                     format!("{what} must be a finite frequency > 0 Hz"),
                 ));
             }
-            if f > nyquist {
-                return Err(Error::invalid(
-                    "--freqs",
-                    spec,
-                    format!("{what} = {f} Hz is above the Nyquist frequency fs/2 = {nyquist} Hz"),
-                ));
-            }
+            crate::cwt::check_nyquist("--freqs", spec, f, fs)?;
         }
-        if count == 0 {
-            return Err(Error::invalid("--freqs", spec, "COUNT must be at least 1"));
+        if count == 0 || count > crate::cwt::MAX_SCALES {
+            return Err(Error::invalid(
+                "--freqs",
+                spec,
+                format!("COUNT must be 1 to {}", crate::cwt::MAX_SCALES),
+            ));
         }
         let freqs = log_frequencies(fmin, fmax, count)?;
         let scales = freqs
@@ -151,6 +148,13 @@ fn scales_and_freqs(args: &Args, kernel: &KernelSpec, fs: f64) -> Result<(Vec<f6
             .split(',')
             .map(|s| parse_number("--scales", s, "comma-separated numbers (samples)"))
             .collect::<Result<_>>()?;
+        if scales.len() > crate::cwt::MAX_SCALES {
+            return Err(Error::invalid(
+                "--scales",
+                format!("{} scales", scales.len()),
+                format!("at most {}", crate::cwt::MAX_SCALES),
+            ));
+        }
         for &a in &scales {
             if !(a.is_finite() && a > 0.0) {
                 return Err(Error::invalid(
@@ -220,18 +224,30 @@ pub fn run(args: Args) -> Result<()> {
     }
     let shape = [data.columns.len(), scales.len(), n];
     let total = shape.iter().product::<usize>();
+    if total > crate::cwt::MAX_COEFFICIENTS {
+        return Err(Error::invalid(
+            "--scales",
+            format!("{} scales", scales.len()),
+            format!(
+                "with {} signals of {n} samples gives {total} coefficients; at most {} (1 GiB of f32) per command",
+                data.columns.len(),
+                crate::cwt::MAX_COEFFICIENTS
+            ),
+        ));
+    }
+    let mut set = OutputSet::default();
     if args.f64 {
         let x: Vec<f64> = data.columns.concat();
         let mut out = vec![0.0f64; total];
         backend.transform_f64(&plan, &x, normalize, &mut out)?;
-        write_npy(&args.out, &shape, &out)?;
+        stage_npy(&mut set, &args.out, &shape, &out)?;
     } else {
         let x: Vec<f32> = data.columns.iter().flatten().map(|&v| v as f32).collect();
         let mut out = vec![0.0f32; total];
         backend.transform_f32(&plan, &x, normalize, &mut out)?;
-        write_npy(&args.out, &shape, &out)?;
+        stage_npy(&mut set, &args.out, &shape, &out)?;
     }
-    write_atomic(&sidecar(&args.out, ".scales.csv"), |w| {
+    set.stage(&sidecar(&args.out, ".scales.csv"), |w| {
         writeln!(w, "index,scale_samples,frequency_hz")?;
         for (i, (a, f)) in scales.iter().zip(&freqs).enumerate() {
             writeln!(w, "{i},{a},{f}")?;
@@ -255,11 +271,12 @@ pub fn run(args: Args) -> Result<()> {
         "frequencies_hz": freqs,
         "backend": backend.name(),
     });
-    write_atomic(&sidecar(&args.out, ".json"), |w| {
+    set.stage(&sidecar(&args.out, ".json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &meta)?;
         writeln!(w)
     })?;
-    Ok(())
+    // The three files appear together or not at all.
+    set.commit()
 }
 
 #[cfg(test)]

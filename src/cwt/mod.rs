@@ -283,6 +283,28 @@ pub fn prepare_signal(index: usize, x: &[f32], normalize: bool) -> Result<Vec<f6
     Ok(v.into_iter().map(|s| s / std).collect())
 }
 
+/// Most scales in one transform (rows of a map).
+pub const MAX_SCALES: usize = 4096;
+/// Most coefficients one command computes at once (f32: 1 GiB).
+pub const MAX_COEFFICIENTS: usize = 1 << 28;
+
+/// The one rule for frequencies above Nyquist: a transform frequency `f`
+/// (Hz) must not exceed fs/2 at the sampling rate `fs` (Hz) it is applied
+/// to; `name` and `value` name the option or key in the error.
+pub fn check_nyquist(name: &str, value: &str, f: f64, fs: f64) -> Result<()> {
+    if f > fs / 2.0 {
+        return Err(Error::invalid(
+            name,
+            value,
+            format!(
+                "{f} Hz is above the Nyquist frequency fs/2 = {} Hz",
+                fs / 2.0
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// `count` log-spaced frequencies from `fmin` to `fmax` inclusive (Hz), in
 /// that order (numpy `geomspace(fmin, fmax, count)`).
 pub fn log_frequencies(fmin: f64, fmax: f64, count: usize) -> Result<Vec<f64>> {

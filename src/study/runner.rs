@@ -217,7 +217,16 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunReport> {
 /// Checks, before any crossing runs, that every scenario's band holds at
 /// least one of the transform's frequencies and that its vehicle builds.
 fn preflight(study: &Study) -> Result<()> {
+    budget::check_size(study)?;
     for s in &study.scenarios {
+        // The one Nyquist rule, as on the command line.
+        if study.explicit_scales.is_none() {
+            let fs = s.test.crossing.fs;
+            for &f in &study.frequencies {
+                let what = format!("{f} Hz (scenario {}: {}, fs = {fs} Hz)", s.id, s.label());
+                crate::cwt::check_nyquist("transform.frequencies", &what, f, fs)?;
+            }
+        }
         let v = s.test.vehicle.build("")?;
         let band = reduce::band_for(study, &v.frequencies_hz());
         let scales = study.scales(s.test.crossing.fs);
