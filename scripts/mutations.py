@@ -37,6 +37,7 @@ TESTS = [
     "oracles_vehicle",
     "road_psd",
     "road_consumed",
+    "oracles_supports",
     "cli_physics",
     "diff_maps",
 ]
@@ -107,6 +108,58 @@ MUTATIONS = {
                 "src/physics/road.rs",
                 "(h[i - 1] * del[i] + h[i] * del[i - 1])",
                 "(h[i] * del[i] + h[i - 1] * del[i - 1])",
+                1,
+            )
+        ],
+    ),
+    "support-spring-dropped": (
+        "support springs not added to the beam's stiffness (issue 16)",
+        [("src/physics/beam.rs", "k[(g, g)] += ks;", "k[(g, g)] += 0.0 * ks;", 1)],
+    ),
+    "support-rotation-not-clamped": (
+        "a rigid rotational restraint leaves the rotation free",
+        [
+            (
+                "src/physics/beam.rs",
+                "fixed[2 * n + 1] |= s.rotational == Restraint::Rigid;",
+                "fixed[2 * n + 1] |= false;",
+                1,
+            )
+        ],
+    ),
+    "spans-interior-pins-dropped": (
+        "a bridge given as spans gets pins at its two ends only",
+        [
+            (
+                "src/physics/supports.rs",
+                "        x += s;\n        out.push(Support::pin(x));",
+                "        x += s;\n        if x >= spans.iter().sum::<f64>() {\n            out.push(Support::pin(x));\n        }",
+                1,
+            )
+        ],
+    ),
+    "interval-partial-half": (
+        "damage over a length: the loss in partly covered elements at half its severity",
+        [("src/physics/damage.rs", "                    f *= 1.0 - severity;", "                    f *= 1.0 - 0.5 * severity;", 1)],
+    ),
+    "ej-table-step": (
+        "EJ table read as steps (the row value) instead of linearly between rows",
+        [
+            (
+                "src/physics/damage.rs",
+                "self.ej[i] + t * (self.ej[i + 1] - self.ej[i])",
+                "self.ej[i] + 0.0 * t * (self.ej[i + 1] - self.ej[i])",
+                1,
+            )
+        ],
+    ),
+    "damage-list-element-shift": (
+        "a damage list's element item hits the next element",
+        [
+            (
+                "src/physics/damage.rs",
+                "if (site.element_at)(*position) == e => {",
+                "if (site.element_at)(*position) + 1 == e => {",
                 1,
             )
         ],

@@ -33,6 +33,19 @@ pub struct BridgeArgs {
     /// Mass added at midspan (kg), e.g. 17.8 for lab scenarios C and ABCDE.
     #[arg(long = "midspan-mass")]
     pub midspan_mass: Option<f64>,
+    /// Continuous bridge: span lengths (m), comma-separated, e.g. 15,15; the
+    /// preset's EJ and µ, a rigid pin at every span end, 30 elements per span.
+    #[arg(long, value_delimiter = ',', conflicts_with = "span")]
+    pub spans: Vec<f64>,
+    /// A support X[:V[:R]] (repeatable; replaces the default pins): position
+    /// (m or aL/b, on a node), vertical and rotational restraint, each rigid,
+    /// free or a stiffness (N/m, N m/rad); default V rigid, R free.
+    #[arg(long = "support", value_name = "X[:V[:R]]")]
+    pub supports: Vec<String>,
+    /// A damage item (repeatable): element:X:S, interval:A:B:S,
+    /// support:X:V[:R] or ej:FILE.csv (columns x_m, ej_nm2); see docs/bridges.md.
+    #[arg(long = "damage", value_name = "ITEM")]
+    pub damages: Vec<String>,
 }
 
 impl BridgeArgs {
@@ -61,8 +74,30 @@ impl BridgeArgs {
             }
             s
         };
+        if !self.spans.is_empty() {
+            crate::physics::supports::check_spans(&self.spans, "--spans")?;
+            spec = spec.with_spans(&self.spans);
+        }
         if let Some(n) = self.elements {
             spec.elements = n;
+        }
+        if !self.supports.is_empty() {
+            let len = spec.span;
+            let pos = |t: &str| crate::physics::position::parse_position(t, len, "--support");
+            spec.supports = self
+                .supports
+                .iter()
+                .map(|s| crate::physics::supports::Support::parse(s, "--support", &pos))
+                .collect::<Result<_>>()?;
+        }
+        let load = |name: &str| {
+            crate::physics::damage::EjProfile::load_for(std::path::Path::new(name), "--damage")
+        };
+        for d in &self.damages {
+            spec.damages
+                .extend(crate::physics::damage::DamageItem::parse_list(
+                    d, spec.span, "--damage", &load,
+                )?);
         }
         if let Some(xi) = self.bridge_damping {
             spec.damping = in_range_open("--bridge-damping", xi, 0.0, 1.0)?;

@@ -26,7 +26,13 @@ pub fn run(args: Args) -> Result<()> {
     }
     let f = beam::natural_frequencies(&spec);
     let f = &f[..args.count.min(f.len())];
-    let analytic: Vec<f64> = (1..=f.len()).map(|n| spec.analytic_frequency(n)).collect();
+    // The analytic f_n are those of the simply supported span only.
+    let analytic: Vec<Option<f64>> = (1..=f.len())
+        .map(|n| {
+            spec.is_simply_supported()
+                .then(|| spec.analytic_frequency(n))
+        })
+        .collect();
     if args.json {
         let v = serde_json::json!({
             "bridge": args.bridge.bridge,
@@ -38,12 +44,17 @@ pub fn run(args: Args) -> Result<()> {
                 "element": spec.element_at(d.position)})),
             "frequencies_hz": f,
             "analytic_uniform_hz": analytic,
+            "supports": spec.supports_in_effect(true).iter().map(|s| s.text()).collect::<Vec<_>>(),
+            "damage_items": spec.damages.len(),
         });
         println!("{v}");
     } else {
         println!("mode  frequency_hz  analytic_uniform_hz");
         for (i, (fe, fa)) in f.iter().zip(&analytic).enumerate() {
-            println!("{:>4}  {:>12.6}  {:>19.6}", i + 1, fe, fa);
+            match fa {
+                Some(fa) => println!("{:>4}  {:>12.6}  {:>19.6}", i + 1, fe, fa),
+                None => println!("{:>4}  {:>12.6}  {:>19}", i + 1, fe, "-"),
+            }
         }
     }
     Ok(())

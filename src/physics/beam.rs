@@ -5,6 +5,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::damage::{self, DamageItem, ElementSite};
+use super::supports::{self, Restraint, Support};
 use crate::error::{in_range, in_range_open, non_negative, Error, Result};
 
 /// Gravity (m/s²).
@@ -101,6 +103,11 @@ pub struct BeamSpec {
     pub damage: Option<Damage>,
     /// Lumped masses (position m, mass kg) added to the deflection DOF of the nearest node.
     pub point_masses: Vec<(f64, f64)>,
+    /// Supports, each at a node; empty: rigid pins at both ends (the simply
+    /// supported span of the paper). See [`super::supports`].
+    pub supports: Vec<Support>,
+    /// Damage list, on top of the single-element `damage` (see [`super::damage`]).
+    pub damages: Vec<DamageItem>,
 }
 
 impl BeamSpec {
@@ -133,6 +140,8 @@ impl BeamSpec {
             damping,
             damage: None,
             point_masses: Vec::new(),
+            supports: Vec::new(),
+            damages: Vec::new(),
         })
     }
 
@@ -146,7 +155,76 @@ impl BeamSpec {
             damping: 0.03,
             damage: None,
             point_masses: Vec::new(),
+            supports: Vec::new(),
+            damages: Vec::new(),
         }
+    }
+
+    /// Makes the beam continuous over consecutive `spans` (m): its length
+    /// becomes their sum, with a rigid pin at every span end, and the fewest
+    /// equal elements, at least [`DEFAULT_ELEMENTS`] per span, that put
+    /// every support on a node (two equal spans: 60). Where no count up to
+    /// [`MAX_ELEMENTS`] does, validation names the support off the nodes.
+    pub fn with_spans(mut self, spans: &[f64]) -> Self {
+        let (sup, length) = supports::pins_for_spans(spans);
+        let first = DEFAULT_ELEMENTS * spans.len();
+        self.elements = (first..=MAX_ELEMENTS.max(first))
+            .find(|&n| {
+                let l = length / n as f64;
+                sup.iter()
+                    .all(|s| ((s.position / l) - (s.position / l).round()).abs() <= 1e-6)
+            })
+            .unwrap_or(first);
+        self.span = length;
+        self.supports = sup;
+        self
+    }
+
+    /// The supports in effect: the given ones, or pins at both ends; with
+    /// `damaged`, the damage list's support changes applied.
+    pub fn supports_in_effect(&self, damaged: bool) -> Vec<Support> {
+        let base = if self.supports.is_empty() {
+            vec![Support::pin(0.0), Support::pin(self.span)]
+        } else {
+            self.supports.clone()
+        };
+        if damaged {
+            damage::apply_to_supports(&self.damages, &base, self.span)
+        } else {
+            base
+        }
+    }
+
+    /// Whether the beam is the paper's simply supported span: rigid pins at
+    /// both ends and nowhere else (the analytic `f_n` hold for it).
+    pub fn is_simply_supported(&self) -> bool {
+        self.supports.is_empty()
+            || self.supports_in_effect(false) == [Support::pin(0.0), Support::pin(self.span)]
+    }
+
+    /// Whether any damage (single-element or list) is given.
+    pub fn is_damaged(&self) -> bool {
+        self.damage.is_some() || !self.damages.is_empty()
+    }
+
+    /// Identity bits of the supports and the damage list (empty when none), for caches.
+    pub fn extra_key_bits(&self) -> Vec<u64> {
+        let mut v = Vec::new();
+        for s in &self.supports {
+            v.push(20);
+            v.push(s.position.to_bits());
+            for r in [s.vertical, s.rotational] {
+                v.extend(match r {
+                    Restraint::Free => [1, 0],
+                    Restraint::Rigid => [2, 0],
+                    Restraint::Spring(k) => [3, k.to_bits()],
+                });
+            }
+        }
+        for d in &self.damages {
+            d.key_bits(&mut v);
+        }
+        v
     }
 
     /// Element length l (m).
@@ -164,13 +242,21 @@ impl BeamSpec {
         (idx.max(0.0) as usize).min(self.elements - 1)
     }
 
-    /// Start and end (m) of the damaged element, if any.
+    /// Start and end (m) of the damaged element (single-element damage), or
+    /// of the one local loss (an element or an interval) of a damage list
+    /// holding nothing else; `None` otherwise (no damage, or several).
     pub fn damaged_element_range(&self) -> Option<(f64, f64)> {
-        self.damage.map(|d| {
-            let e = self.element_at(d.position) as f64;
-            let l = self.element_length();
+        let l = self.element_length();
+        let element = |x: f64| {
+            let e = self.element_at(x) as f64;
             (e * l, (e + 1.0) * l)
-        })
+        };
+        match (self.damage, self.damages.as_slice()) {
+            (Some(d), []) => Some(element(d.position)),
+            (None, [DamageItem::Element { position, .. }]) => Some(element(*position)),
+            (None, [DamageItem::Interval { from, to, .. }]) => Some((*from, *to)),
+            _ => self.damage.map(|d| element(d.position)),
+        }
     }
 
     /// Checks every parameter; `prefix` names the fields (e.g. `--` or `bridge.`).
@@ -215,6 +301,21 @@ impl BeamSpec {
             }
             in_range_open(&format!("{prefix}severity"), d.severity, 0.0, 1.0)?;
         }
+        let l = self.element_length();
+        let healthy = self.supports_in_effect(false);
+        supports::check(&healthy, self.span, l, &format!("{prefix}support"))?;
+        damage::validate(
+            &self.damages,
+            self.span,
+            &healthy,
+            &format!("{prefix}damage"),
+        )?;
+        supports::check(
+            &self.supports_in_effect(true),
+            self.span,
+            l,
+            &format!("{prefix}damage support"),
+        )?;
         for &(x, m) in &self.point_masses {
             if !(x.is_finite() && (0.0..=self.span).contains(&x)) {
                 return Err(Error::invalid(
@@ -247,18 +348,6 @@ pub fn shape_functions(xi: f64, l: f64) -> [f64; 4] {
     ]
 }
 
-/// Element stiffness matrix k_e (N/m, N, N m).
-fn element_stiffness(ej: f64, l: f64) -> [[f64; 4]; 4] {
-    let c = ej / (l * l * l);
-    let l2 = l * l;
-    [
-        [12.0 * c, 6.0 * l * c, -12.0 * c, 6.0 * l * c],
-        [6.0 * l * c, 4.0 * l2 * c, -6.0 * l * c, 2.0 * l2 * c],
-        [-12.0 * c, -6.0 * l * c, 12.0 * c, -6.0 * l * c],
-        [6.0 * l * c, 2.0 * l2 * c, -6.0 * l * c, 4.0 * l2 * c],
-    ]
-}
-
 /// Element consistent mass matrix m_e (kg, kg m, kg m²).
 fn element_mass(mu: f64, l: f64) -> [[f64; 4]; 4] {
     let c = mu * l / 420.0;
@@ -273,8 +362,9 @@ fn element_mass(mu: f64, l: f64) -> [[f64; 4]; 4] {
 
 /// Assembled beam: free-DOF stiffness and mass matrices plus the DOF map.
 ///
-/// Full DOFs: node i has deflection `2i` and rotation `2i+1`; the supports
-/// restrain deflection at nodes 0 and `n_e`, which are removed.
+/// Full DOFs: node i has deflection `2i` and rotation `2i+1`; rigid
+/// restraints remove their DOFs (the default pins: deflection at nodes 0
+/// and `n_e`), springs add to the diagonal of K.
 #[derive(Debug, Clone)]
 pub struct AssembledBeam {
     /// Stiffness on the free DOFs.
@@ -285,15 +375,24 @@ pub struct AssembledBeam {
     pub free_index: Vec<Option<usize>>,
 }
 
-/// Assembles K and M; `damaged` selects whether the Type 1 damage is applied.
+/// Assembles K and M of a validated spec; `damaged` selects whether the
+/// damage (single-element and list, support changes included) is applied.
 pub fn assemble(spec: &BeamSpec, damaged: bool) -> AssembledBeam {
     let ne = spec.elements;
     let l = spec.element_length();
     let nfull = 2 * (ne + 1);
+    let sup = spec.supports_in_effect(damaged);
+    let node_of = |x: f64| ((x / l).round() as usize).min(ne);
+    let mut fixed = vec![false; nfull];
+    for s in &sup {
+        let n = node_of(s.position);
+        fixed[2 * n] |= s.vertical == Restraint::Rigid;
+        fixed[2 * n + 1] |= s.rotational == Restraint::Rigid;
+    }
     let mut free_index = vec![None; nfull];
     let mut nfree = 0;
     for (d, slot) in free_index.iter_mut().enumerate() {
-        if d != 0 && d != 2 * ne {
+        if !fixed[d] {
             *slot = Some(nfree);
             nfree += 1;
         }
@@ -304,15 +403,24 @@ pub fn assemble(spec: &BeamSpec, damaged: bool) -> AssembledBeam {
     } else {
         None
     };
+    let items: &[DamageItem] = if damaged { &spec.damages } else { &[] };
+    let element_at = |x: f64| spec.element_at(x);
     let mut k = DMatrix::zeros(nfree, nfree);
     let mut m = DMatrix::zeros(nfree, nfree);
     let me = element_mass(spec.mu, l);
     for e in 0..ne {
-        let ej = match damaged_el {
-            Some((de, s)) if de == e => spec.ej * (1.0 - s),
-            _ => spec.ej,
+        let site = ElementSite {
+            index: e,
+            start: e as f64 * l,
+            length: l,
+            ej: spec.ej,
+            legacy: match damaged_el {
+                Some((de, s)) if de == e => Some(s),
+                _ => None,
+            },
+            element_at: &element_at,
         };
-        let ke = element_stiffness(ej, l);
+        let ke = damage::element_stiffness(&site, items);
         for a in 0..4 {
             let Some(ga) = free_index[2 * e + a] else {
                 continue;
@@ -323,6 +431,14 @@ pub fn assemble(spec: &BeamSpec, damaged: bool) -> AssembledBeam {
                 };
                 k[(ga, gb)] += ke[a][b];
                 m[(ga, gb)] += me[a][b];
+            }
+        }
+    }
+    for s in &sup {
+        let n = node_of(s.position);
+        for (d, r) in [(2 * n, s.vertical), (2 * n + 1, s.rotational)] {
+            if let (Restraint::Spring(ks), Some(g)) = (r, free_index[d]) {
+                k[(g, g)] += ks;
             }
         }
     }

@@ -38,7 +38,7 @@ impl BridgeModel {
         let healthy = beam::assemble(spec, false);
         let (w_healthy, _) = beam::modes(&healthy);
         let rayleigh = beam::rayleigh(spec.damping, w_healthy[0], w_healthy[1]);
-        let assembled = if spec.damage.is_some() {
+        let assembled = if spec.is_damaged() {
             beam::assemble(spec, true)
         } else {
             healthy

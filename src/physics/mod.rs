@@ -7,6 +7,9 @@
 pub mod beam;
 pub mod bridge;
 pub mod crossing;
+pub mod damage;
+pub mod position;
 pub mod road;
+pub mod supports;
 pub mod vehicle;
 pub mod wilson;

@@ -40,6 +40,7 @@ impl BridgeKey {
         for &(x, m) in &b.point_masses {
             v.extend([x.to_bits(), m.to_bits()]);
         }
+        v.extend(b.extra_key_bits());
         BridgeKey(v)
     }
 }

@@ -101,6 +101,27 @@ pub struct Params {
     /// Road profile from a CSV file (`x_m, r_m`), relative to the study
     /// file's folder; replaces the class.
     pub road_file: Option<String>,
+    /// Continuous bridge: span lengths (m), `"15,15"` or `[15, 15]`; rigid
+    /// pins at every span end, 30 elements per span unless `elements` is given.
+    pub spans: Option<SpanList>,
+    /// Supports replacing the default pins, `;`-separated `X[:V[:R]]`
+    /// (see `physics::supports`).
+    pub supports: Option<String>,
+    /// Damage list, `;`-separated items (see `physics::damage`), on top of
+    /// `damage-at`/`severity`; `"none"` clears it (the default reference does).
+    pub damage: Option<String>,
+}
+
+/// Span lengths (m) as a study file writes them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SpanList {
+    /// One span (m).
+    One(f64),
+    /// A list (m).
+    List(Vec<f64>),
+    /// Comma-separated text, sweepable.
+    Text(String),
 }
 
 /// Road files named by a study, read once each and resolved against the
@@ -117,6 +138,11 @@ impl RoadFiles {
             base: base.to_path_buf(),
             cache: Default::default(),
         }
+    }
+
+    /// The EJ(x) table `name`, relative to the study's folder; errors name the study key.
+    fn ej_profile(&self, name: &str, key: &str) -> Result<Arc<crate::physics::damage::EjProfile>> {
+        crate::physics::damage::EjProfile::load_for(&self.base.join(name), key)
     }
 
     /// The file `name` (read on first use); errors name the study key.
@@ -159,40 +185,7 @@ impl Position {
     pub fn metres(&self, span: f64, key: &str) -> Result<f64> {
         match self {
             Position::Metres(x) => Ok(*x),
-            Position::Text(s) => {
-                let bad = || {
-                    Error::invalid(
-                        key,
-                        format!("{s:?}"),
-                        "must be metres (a number) or a fraction of the span such as \"L/2\", \"5L/8\", \"0.3L\"",
-                    )
-                };
-                let t = s.replace(' ', "");
-                if let Some(i) = t.find(['L', 'l']) {
-                    let (num, rest) = t.split_at(i);
-                    let coef = if num.is_empty() {
-                        1.0
-                    } else {
-                        num.trim_end_matches('*')
-                            .parse::<f64>()
-                            .map_err(|_| bad())?
-                    };
-                    let rest = &rest[1..];
-                    let den = if rest.is_empty() {
-                        1.0
-                    } else if let Some(d) = rest.strip_prefix('/') {
-                        d.parse::<f64>().map_err(|_| bad())?
-                    } else {
-                        return Err(bad());
-                    };
-                    if !(den.is_finite() && den > 0.0 && coef.is_finite()) {
-                        return Err(bad());
-                    }
-                    Ok(coef * span / den)
-                } else {
-                    t.parse::<f64>().map_err(|_| bad())
-                }
-            }
+            Position::Text(s) => crate::physics::position::parse_position(s, span, key),
         }
     }
 }
@@ -570,6 +563,23 @@ impl Params {
             }
             b
         };
+        if let Some(sp) = &self.spans {
+            let key = name_of("spans");
+            let list = match sp {
+                SpanList::One(x) => vec![*x],
+                SpanList::List(v) => v.clone(),
+                SpanList::Text(t) => t
+                    .split(',')
+                    .map(|p| {
+                        p.trim().parse::<f64>().map_err(|_| {
+                            Error::invalid(&key, t, "must be span lengths (m) separated by commas")
+                        })
+                    })
+                    .collect::<Result<_>>()?,
+            };
+            crate::physics::supports::check_spans(&list, &key)?;
+            beam = beam.with_spans(&list);
+        }
         if let Some(e) = self.elements {
             let max = crate::physics::beam::MAX_ELEMENTS as i64;
             if !(2..=max).contains(&e) {
@@ -631,6 +641,22 @@ impl Params {
                 ));
             }
             beam.point_masses.push((x, pm));
+        }
+        if let Some(t) = &self.supports {
+            let key = name_of("supports");
+            let len = beam.span;
+            let pos = |p: &str| crate::physics::position::parse_position(p, len, &key);
+            beam.supports = t
+                .split(';')
+                .filter(|p| !p.trim().is_empty())
+                .map(|p| crate::physics::supports::Support::parse(p, &key, &pos))
+                .collect::<Result<_>>()?;
+        }
+        if let Some(t) = &self.damage {
+            let key = name_of("damage");
+            let load = |n: &str| roads.ej_profile(n, &key);
+            beam.damages =
+                crate::physics::damage::DamageItem::parse_list(t, beam.span, &key, &load)?;
         }
         beam.validate("").map_err(|e| rename(e, name_of))?;
 
@@ -700,6 +726,8 @@ fn rename(e: Error, name_of: &dyn Fn(&str) -> String) -> Error {
         } => {
             let key = match name.as_str() {
                 "point-mass position" => "point-mass-at",
+                n if n.starts_with("support") => "supports",
+                n if n.starts_with("damage ") => "damage",
                 other => other,
             };
             Error::Invalid {
@@ -868,6 +896,7 @@ impl Study {
         let reference_table = file.reference.clone().unwrap_or_else(|| {
             let mut t = toml::Table::new();
             t.insert("severity".into(), toml::Value::Float(0.0));
+            t.insert("damage".into(), toml::Value::String("none".into()));
             t
         });
         Params::from_table(&reference_table, "reference")?;
@@ -1303,6 +1332,12 @@ pub fn param_keys() -> BTreeMap<&'static str, &'static str> {
         ("n-min", "cycle/m"),
         ("n-max", "cycle/m"),
         ("road-file", "CSV x_m,r_m"),
+        ("spans", "m, comma-separated"),
+        ("supports", "X[:V[:R]];..."),
+        (
+            "damage",
+            "element:X:S;interval:A:B:S;support:X:V[:R];ej:FILE",
+        ),
     ]
     .into_iter()
     .collect()

@@ -1,0 +1,112 @@
+//! Bridges with supports and damage lists through the binary and study
+//! files (issue 16): option and key names, and bad input as one-line
+//! errors with exit code 2.
+
+use std::process::Command;
+
+use driveby::physics::damage::DamageItem;
+use driveby::study::spec::Study;
+
+fn driveby() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_driveby"))
+}
+
+fn modes(args: &[&str]) -> (bool, serde_json::Value, String) {
+    let out = driveby()
+        .args(["modes", "--json"])
+        .args(args)
+        .output()
+        .unwrap();
+    let v = serde_json::from_slice(&out.stdout).unwrap_or(serde_json::Value::Null);
+    (
+        out.status.success(),
+        v,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn modes_of_continuous_and_damaged_bridges() {
+    let (ok, v, _) = modes(&["--spans", "15,15"]);
+    assert!(ok);
+    let f1 = v["frequencies_hz"][0].as_f64().unwrap();
+    let f2 = v["frequencies_hz"][1].as_f64().unwrap();
+    // Two equal spans: f1 of one span, f2/f1 = (3.9266/π)² (tested closely in oracles_supports).
+    assert!(
+        (f1 - 5.656).abs() < 2e-3 && (f2 / f1 - 1.5622).abs() < 2e-3,
+        "{v}"
+    );
+    assert!(v["analytic_uniform_hz"][0].is_null());
+    assert_eq!(v["elements"], 60);
+    // Supports on springs, a damage list, and the element rule agree where they should.
+    let (ok, v, _) = modes(&["--support", "0:1e9", "--support", "L:1e9"]);
+    assert!(ok);
+    assert!(v["frequencies_hz"][0].as_f64().unwrap() < 5.6559);
+    let (_, a, _) = modes(&["--damage", "element:L/2:0.4"]);
+    let (_, b, _) = modes(&["--damage-at", "7.5", "--severity", "0.4"]);
+    assert_eq!(a["frequencies_hz"], b["frequencies_hz"]);
+    let (ok, c, _) = modes(&[
+        "--damage",
+        "interval:7.2:8.3:0.2",
+        "--damage",
+        "support:15:5e9",
+    ]);
+    assert!(
+        ok && c["frequencies_hz"][0].as_f64().unwrap()
+            < a["frequencies_hz"][0].as_f64().unwrap() + 1.0
+    );
+}
+
+#[test]
+fn bad_supports_and_damages_exit_2() {
+    for (args, want) in [
+        (vec!["--support", "7.3"], "--support position"),
+        (vec!["--support", "7.5"], "must hold the beam"),
+        (vec!["--damage", "interval:3:2:0.1"], "--damage end"),
+        (vec!["--damage", "element:20:0.1"], "--damage position"),
+        (vec!["--damage", "ej:/nonexistent.csv"], "nonexistent"),
+        (vec!["--spans", "15,0.1"], "--spans"),
+    ] {
+        let out = driveby().args(["modes"]).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(want) && err.lines().count() == 1,
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn study_keys_spans_supports_damage() {
+    let s = Study::parse(
+        r#"
+[base]
+spans = "15,15"
+supports = "0;15;30:1e10"
+[sweep]
+damage = ["element:L/4:0.1", "interval:7.1:8.2:0.2;support:15:1e9"]
+"#,
+        "t",
+    )
+    .unwrap();
+    assert_eq!(s.scenarios.len(), 2);
+    let b = &s.scenarios[1].test.beam;
+    assert_eq!((b.span, b.elements, b.supports.len()), (30.0, 60, 3));
+    assert_eq!(b.damages.len(), 2);
+    assert!(matches!(b.damages[0], DamageItem::Interval { .. }));
+    // The default reference is the healthy bridge: the list is cleared.
+    assert!(s.scenarios[1].reference.beam.damages.is_empty());
+    assert_eq!(
+        s.scenarios[0].test.beam.damaged_element_range(),
+        Some((7.5, 8.0))
+    );
+    let e = Study::parse("[base]\ndamage = \"interval:9:8:0.1\"\n", "t")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("base.damage"), "{e}");
+    let e = Study::parse("[base]\nsupports = \"7.3;15\"\n", "t")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("base.supports"), "{e}");
+}
