@@ -164,6 +164,10 @@ MUTATIONS = {
             )
         ],
     ),
+    "sine-road-slope-sign": (
+        "sine road shape: the slope r'(x) of the wrong sign",
+        [("src/physics/road.rs", "(amplitude * s, amplitude * k * c)", "(amplitude * s, -amplitude * k * c)", 1)],
+    ),
     "difference-sign": (
         "difference signal formed as reference - other (ΔW of the wrong sign)",
         [("src/cwt/maps.rs", ".map(|(a, b)| (a - b) as f32)", ".map(|(a, b)| (b - a) as f32)", 1)],

@@ -110,3 +110,43 @@ damage = ["element:L/4:0.1", "interval:7.1:8.2:0.2;support:15:1e9"]
         .to_string();
     assert!(e.contains("base.supports"), "{e}");
 }
+
+#[test]
+fn simulate_takes_road_shapes() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("x.csv");
+    let out = driveby()
+        .args([
+            "simulate",
+            "--road",
+            "ramp:-1:3:0.01",
+            "--approach",
+            "2",
+            "--out",
+        ])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&p).unwrap();
+    let last = text.lines().last().unwrap();
+    // road1_m is the 9th column (after 2 accelerations and 2 forces); the ramp has ended.
+    let r: f64 = last.split(',').nth(8).unwrap().parse().unwrap();
+    assert_eq!(r, 0.01);
+    for bad in ["sine:0:0.01", "step:1:5", "ramp:2:1:0.1", "steps:1:1"] {
+        let out = driveby()
+            .args(["simulate", "--road", bad])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(
+            err.contains("--road") && err.lines().count() == 1,
+            "{bad}: {err}"
+        );
+    }
+}

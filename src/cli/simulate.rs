@@ -8,7 +8,7 @@ use super::bridge_args::BridgeArgs;
 use crate::error::{Error, Result};
 use crate::physics::bridge::BridgeModel;
 use crate::physics::crossing::{self, Crossing, CrossingSpec};
-use crate::physics::road::{RoadClass, RoadFile, RoadSpec};
+use crate::physics::road::{RoadClass, RoadFile, RoadShape, RoadSpec};
 use crate::physics::vehicle::{VehicleKind, VehicleSpec};
 
 /// Options of `driveby simulate`.
@@ -50,7 +50,8 @@ pub struct Args {
     /// Vehicle speed (m/s).
     #[arg(long, default_value_t = 2.0)]
     speed: f64,
-    /// Road: smooth, or ISO 8608 class A..H.
+    /// Road: smooth, ISO 8608 class A..H, or a shape for verification:
+    /// step:X:H, ramp:X1:X2:H, sine:WAVELENGTH:AMPLITUDE (m, x from the bridge entry).
     #[arg(long, default_value = "smooth")]
     road: String,
     /// Seed of the road profile.
@@ -105,7 +106,11 @@ pub fn run(args: Args) -> Result<()> {
         fs: args.fs,
         approach: args.approach,
         road: RoadSpec {
-            class: parse_road(&args.road, "--road")?,
+            shape: RoadShape::parse(&args.road, "--road")?,
+            class: match RoadShape::parse(&args.road, "--road")? {
+                Some(_) => None,
+                None => parse_road(&args.road, "--road")?,
+            },
             seed: args.seed,
             file: args
                 .road_file

@@ -1,5 +1,6 @@
 //! Road profiles: smooth, ISO 8608 classes A–H synthesised from a seed
-//! (MODEL.md §5), or samples read from a file.
+//! (MODEL.md §5), samples read from a file, or a deterministic shape for
+//! verification (a step, a ramp, a sine; [`RoadShape`]).
 //!
 //! A synthetic road is a function of (class, seed, n_min, n_max) and the
 //! position x alone, with x = 0 at the bridge entry: a sum of cosines
@@ -80,7 +81,154 @@ impl RoadClass {
         let up = s.trim().to_ascii_uppercase();
         ALL.into_iter()
             .find(|c| up.len() == 1 && up.starts_with(c.letter()))
-            .ok_or_else(|| Error::invalid(field, s, "must be smooth or an ISO 8608 class A..H"))
+            .ok_or_else(|| Error::invalid(field, s, ROAD_CHOICES))
+    }
+}
+
+/// What a road may be, for messages.
+pub const ROAD_CHOICES: &str =
+    "must be smooth, an ISO 8608 class A..H, step:X:H, ramp:X1:X2:H or sine:WAVELENGTH:AMPLITUDE (m)";
+
+/// Largest height or amplitude of a road shape (m).
+pub const MAX_SHAPE_HEIGHT: f64 = 1.0;
+/// Wavelength range of a sine road (m): 1 cm to 10 km.
+pub const SINE_WAVELENGTH_RANGE: (f64, f64) = (0.01, 1e4);
+/// Largest |position| of a step or ramp (m, from the bridge entry).
+pub const MAX_SHAPE_POSITION: f64 = 1e5;
+
+/// A deterministic road for verification, x from the bridge entry (m),
+/// r upwards (m), flat (r = 0) where not stated otherwise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RoadShape {
+    /// r = 0 for x < `at`, `height` from there on (slope 0: the rate term of
+    /// an ideal step is a Dirac pulse, which the damper does not see).
+    Step {
+        /// Position of the step (m).
+        at: f64,
+        /// Height (m; negative: a drop).
+        height: f64,
+    },
+    /// r rising linearly from 0 at `from` to `height` at `to`, constant after.
+    Ramp {
+        /// Start (m).
+        from: f64,
+        /// End (m).
+        to: f64,
+        /// Height at the end (m).
+        height: f64,
+    },
+    /// r = `amplitude` · sin(2π x / `wavelength`) everywhere.
+    Sine {
+        /// Wavelength (m).
+        wavelength: f64,
+        /// Amplitude (m).
+        amplitude: f64,
+    },
+}
+
+impl RoadShape {
+    /// Parses `step:X:H`, `ramp:X1:X2:H` or `sine:WAVELENGTH:AMPLITUDE`
+    /// (m); `None` for any other text (a class or `smooth`).
+    pub fn parse(s: &str, field: &str) -> Result<Option<Self>> {
+        let t = s.trim();
+        let Some((kind, rest)) = t.split_once(':') else {
+            return Ok(None);
+        };
+        let nums: Vec<f64> = rest
+            .split(':')
+            .map(|p| p.trim().parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| Error::invalid(field, s, ROAD_CHOICES))?;
+        let shape = match (kind.trim(), nums.as_slice()) {
+            ("step", &[at, height]) => RoadShape::Step { at, height },
+            ("ramp", &[from, to, height]) => RoadShape::Ramp { from, to, height },
+            ("sine", &[wavelength, amplitude]) => RoadShape::Sine {
+                wavelength,
+                amplitude,
+            },
+            _ => return Err(Error::invalid(field, s, ROAD_CHOICES)),
+        };
+        shape.validate(field)?;
+        Ok(Some(shape))
+    }
+
+    /// Checks heights, positions and wavelength; `field` names it in errors.
+    pub fn validate(&self, field: &str) -> Result<()> {
+        let height = |h: f64, what: &str| {
+            crate::error::in_range(
+                &format!("{field} {what}"),
+                h,
+                -MAX_SHAPE_HEIGHT,
+                MAX_SHAPE_HEIGHT,
+                "m",
+            )
+        };
+        let pos = |x: f64, what: &str| {
+            crate::error::in_range(
+                &format!("{field} {what}"),
+                x,
+                -MAX_SHAPE_POSITION,
+                MAX_SHAPE_POSITION,
+                "m",
+            )
+        };
+        match *self {
+            RoadShape::Step { at, height: h } => {
+                pos(at, "position")?;
+                height(h, "height")?;
+            }
+            RoadShape::Ramp {
+                from,
+                to,
+                height: h,
+            } => {
+                pos(from, "start")?;
+                pos(to, "end")?;
+                if to <= from {
+                    return Err(Error::invalid(
+                        format!("{field} end"),
+                        to,
+                        format!("must be greater than the start {from} m"),
+                    ));
+                }
+                height(h, "height")?;
+            }
+            RoadShape::Sine {
+                wavelength,
+                amplitude,
+            } => {
+                let (lo, hi) = SINE_WAVELENGTH_RANGE;
+                crate::error::in_range(&format!("{field} wavelength"), wavelength, lo, hi, "m")?;
+                height(amplitude, "amplitude")?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Elevation (m) and slope (–) at x (m).
+    #[inline]
+    pub fn eval(&self, x: f64) -> (f64, f64) {
+        match *self {
+            RoadShape::Step { at, height } => (if x >= at { height } else { 0.0 }, 0.0),
+            RoadShape::Ramp { from, to, height } => {
+                if x < from {
+                    (0.0, 0.0)
+                } else if x > to {
+                    (height, 0.0)
+                } else {
+                    let g = height / (to - from);
+                    (g * (x - from), g)
+                }
+            }
+            RoadShape::Sine {
+                wavelength,
+                amplitude,
+            } => {
+                let k = std::f64::consts::TAU / wavelength;
+                let (s, c) = (k * x).sin_cos();
+                (amplitude * s, amplitude * k * c)
+            }
+        }
     }
 }
 
@@ -208,6 +356,8 @@ pub struct RoadSpec {
     pub n_max: f64,
     /// A profile from file instead of a class.
     pub file: Option<Arc<RoadFile>>,
+    /// A deterministic shape instead of a class or a file.
+    pub shape: Option<RoadShape>,
 }
 
 impl Default for RoadSpec {
@@ -218,6 +368,7 @@ impl Default for RoadSpec {
             n_min: DEFAULT_N_MIN,
             n_max: DEFAULT_N_MAX,
             file: None,
+            shape: None,
         }
     }
 }
@@ -254,12 +405,22 @@ impl RoadSpec {
                 format!("cannot be combined with road class {}", c.letter()),
             ));
         }
+        if let Some(sh) = &self.shape {
+            sh.validate(&format!("{prefix}road"))?;
+            if self.class.is_some() || self.file.is_some() {
+                return Err(Error::invalid(
+                    format!("{prefix}road"),
+                    format!("{sh:?}"),
+                    "a road shape cannot be combined with a road class or a road file",
+                ));
+            }
+        }
         Ok(())
     }
 
     /// Whether the road is anything but smooth.
     pub fn is_rough(&self) -> bool {
-        self.class.is_some() || self.file.is_some()
+        self.class.is_some() || self.file.is_some() || self.shape.is_some()
     }
 
     /// Period L_p of a synthetic road (m): max(2/n_min, 200 m), so the
@@ -332,6 +493,8 @@ enum Shape {
         cells: Vec<[f64; 4]>,
         name: String,
     },
+    /// A deterministic shape.
+    Analytic(RoadShape),
 }
 
 /// A profile ready to be read with [`RoadProfile::eval`].
@@ -352,6 +515,11 @@ impl RoadProfile {
     pub fn new(spec: &RoadSpec) -> Self {
         if let Some(f) = &spec.file {
             return Self::from_file(f);
+        }
+        if let Some(sh) = spec.shape {
+            return RoadProfile {
+                shape: Shape::Analytic(sh),
+            };
         }
         match spec.class {
             None => Self::smooth(),
@@ -468,6 +636,7 @@ impl RoadProfile {
     pub fn eval(&self, x: f64) -> (f64, f64) {
         match &self.shape {
             Shape::Smooth => (0.0, 0.0),
+            Shape::Analytic(sh) => sh.eval(x),
             Shape::Periodic { dx, cells, .. } => {
                 let s = x / dx;
                 let f = s.floor();

@@ -90,7 +90,8 @@ pub struct Params {
     /// Approach length before the bridge (m); default 0 on a smooth road,
     /// max(10 m, 6 s × speed) on a rough one.
     pub approach: Option<f64>,
-    /// Road: `"smooth"` (default) or an ISO 8608 class `"A"`…`"H"`.
+    /// Road: `"smooth"` (default), an ISO 8608 class `"A"`…`"H"`, or a
+    /// shape `"step:X:H"`, `"ramp:X1:X2:H"`, `"sine:WAVELENGTH:AMPLITUDE"` (m).
     pub road: Option<String>,
     /// Seed of the road profile (ignored by Monte-Carlo runs, which derive their own).
     pub road_seed: Option<i64>,
@@ -678,8 +679,13 @@ impl Params {
         };
         vehicle.build("").map_err(|e| rename(e, name_of))?;
 
+        let shape = match self.road.as_deref() {
+            Some(s) => crate::physics::road::RoadShape::parse(s, &name_of("road"))?,
+            None => None,
+        };
         let class = match self.road.as_deref() {
             None | Some("smooth") => None,
+            Some(_) if shape.is_some() => None,
             Some(s) => Some(RoadClass::parse(s, &name_of("road"))?),
         };
         let seed = self.road_seed.unwrap_or(0);
@@ -688,6 +694,7 @@ impl Params {
         }
         let mut road = RoadSpec {
             class,
+            shape,
             seed: seed as u64,
             ..RoadSpec::default()
         };
@@ -1327,7 +1334,7 @@ pub fn param_keys() -> BTreeMap<&'static str, &'static str> {
         ("dt", "s"),
         ("fs", "Hz"),
         ("approach", "m"),
-        ("road", "smooth|A..H"),
+        ("road", "smooth|A..H|step:X:H|ramp:X1:X2:H|sine:L:A"),
         ("road-seed", "integer"),
         ("n-min", "cycle/m"),
         ("n-max", "cycle/m"),
