@@ -23,6 +23,7 @@ fn reference(seed: u64) -> CrossingSpec {
             seed,
             ..Default::default()
         },
+        ..Default::default()
     }
 }
 

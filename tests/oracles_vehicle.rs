@@ -509,6 +509,7 @@ fn suspension_damper_against_rigid_ground_ode() {
                     fs: FS,
                     approach: Some(approach),
                     road: file_road(file.clone()),
+                    ..Default::default()
                 },
             )
             .unwrap()
@@ -858,6 +859,7 @@ fn halfcar_rough_road_against_independent_coupled_solution() {
                 fs: FS,
                 approach: Some(approach),
                 road: road_spec.clone(),
+                ..Default::default()
             },
         )
         .unwrap()

@@ -70,6 +70,11 @@ pub struct Args {
     /// Output sampling rate (Hz).
     #[arg(long, default_value_t = crossing::DEFAULT_FS)]
     fs: f64,
+    /// Wheel contact: linear (the paper's; the spring also pulls) or
+    /// unilateral (wheels leave the road and land again; vehicles with axle
+    /// masses: quarter-car, sprung-mass, halfcar/lab with --unsprung-mass and --tyre-stiffness).
+    #[arg(long, default_value = "linear")]
+    contact: String,
     /// Output CSV file (default: standard output).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -120,6 +125,7 @@ pub fn run(args: Args) -> Result<()> {
                 .map(Arc::new),
             ..Default::default()
         },
+        contact: crate::physics::crossing::Contact::parse(&args.contact, "--contact")?,
     };
     cs.validate("--")?;
     if let (Some(out), Some(road)) = (&args.out, &args.road_file) {

@@ -93,6 +93,24 @@ impl BridgeModel {
         Some((nv, &self.phi_rows[2 * e * s..(2 * e + 4) * s]))
     }
 
+    /// Element index and shape-function values under `x` (m); `None` off the bridge.
+    #[inline]
+    pub fn element_under(&self, x: f64) -> Option<(usize, [f64; 4])> {
+        (0.0..=self.spec.span)
+            .contains(&x)
+            .then(|| self.locate(x))
+    }
+
+    /// The mode-shape row of full DOF `d` ([`Self::stride`] long; zero on a restrained DOF).
+    pub fn phi_row(&self, d: usize) -> &[f64] {
+        &self.phi_rows[d * self.stride..(d + 1) * self.stride]
+    }
+
+    /// Number of full DOFs (2 per node).
+    pub fn full_dofs(&self) -> usize {
+        self.assembled.free_index.len()
+    }
+
     /// Span (m).
     pub fn span(&self) -> f64 {
         self.spec.span

@@ -4,6 +4,7 @@
 
 use super::bridge::BridgeModel;
 use super::road::{RoadProfile, RoadSpec};
+use super::traffic::{self, check_contact, Flight, Grid, Motion};
 use super::vehicle::{static_state_on_road, Vehicle, MAX_AXLES};
 use super::wilson::{
     AxleInput, CoupledSolver, DenseSolver, ModalSolver, Observation, StepInput, THETA,
@@ -46,6 +47,60 @@ pub struct CrossingSpec {
     pub approach: Option<f64>,
     /// The road.
     pub road: RoadSpec,
+    /// Wheel contact law (default linear, as in the paper).
+    pub contact: Contact,
+}
+
+/// The law of the wheel–road contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Contact {
+    /// The contact spring also pulls (the paper's linear model); a negative
+    /// wheel load is reported as a lift-off, not modelled.
+    #[default]
+    Linear,
+    /// No tension: the wheel leaves the road and lands again (vehicles
+    /// with axle masses only; see [`super::fleet`]).
+    Unilateral,
+}
+
+impl Contact {
+    /// Parses `linear` or `unilateral`; `field` names it in errors.
+    pub fn parse(s: &str, field: &str) -> Result<Self> {
+        match s {
+            "linear" => Ok(Contact::Linear),
+            "unilateral" => Ok(Contact::Unilateral),
+            _ => Err(Error::invalid(field, s, "must be linear or unilateral")),
+        }
+    }
+}
+
+/// Checks a step `dt` (s) against an output rate `fs` (Hz); `prefix` names the fields.
+pub fn check_sampling(dt: f64, fs: f64, prefix: &str) -> Result<()> {
+    in_range(&format!("{prefix}fs"), fs, FS_RANGE.0, FS_RANGE.1, "Hz")?;
+    positive(&format!("{prefix}dt"), dt, "s")?;
+    if dt > 1.0 / fs {
+        return Err(Error::invalid(
+            format!("{prefix}dt"),
+            dt,
+            format!("must be <= 1/fs = {} s", 1.0 / fs),
+        ));
+    }
+    if dt < 1e-6 {
+        return Err(Error::invalid(
+            format!("{prefix}dt"),
+            dt,
+            "must be >= 1e-6 s",
+        ));
+    }
+    Ok(())
+}
+
+/// Integration sub-steps per output sample and the step used (s): the
+/// largest step ≤ `dt` that divides 1/`fs`.
+pub fn substeps(dt: f64, fs: f64) -> (usize, f64) {
+    let period = 1.0 / fs;
+    let m = ((period / dt) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+    (m, period / m as f64)
 }
 
 impl Default for CrossingSpec {
@@ -56,6 +111,7 @@ impl Default for CrossingSpec {
             fs: DEFAULT_FS,
             approach: None,
             road: RoadSpec::default(),
+            contact: Contact::Linear,
         }
     }
 }
@@ -70,28 +126,7 @@ impl CrossingSpec {
             SPEED_RANGE.1,
             "m/s",
         )?;
-        in_range(
-            &format!("{prefix}fs"),
-            self.fs,
-            FS_RANGE.0,
-            FS_RANGE.1,
-            "Hz",
-        )?;
-        positive(&format!("{prefix}dt"), self.dt, "s")?;
-        if self.dt > 1.0 / self.fs {
-            return Err(Error::invalid(
-                format!("{prefix}dt"),
-                self.dt,
-                format!("must be <= 1/fs = {} s", 1.0 / self.fs),
-            ));
-        }
-        if self.dt < 1e-6 {
-            return Err(Error::invalid(
-                format!("{prefix}dt"),
-                self.dt,
-                "must be >= 1e-6 s",
-            ));
-        }
+        check_sampling(self.dt, self.fs, prefix)?;
         if let Some(a) = self.approach {
             non_negative(&format!("{prefix}approach"), a, "m")?;
             if a > 10_000.0 {
@@ -116,20 +151,19 @@ impl CrossingSpec {
 
     /// Integration sub-steps per output sample and the step used (s).
     pub fn substeps(&self) -> (usize, f64) {
-        let period = 1.0 / self.fs;
-        let m = ((period / self.dt) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
-        (m, period / m as f64)
+        substeps(self.dt, self.fs)
     }
 }
 
-/// A wheel that lost contact: the total wheel load P_i − F_i became negative.
+/// A wheel that lost contact: the total wheel load P_i − F_i became
+/// negative (linear contact), or the wheel left the road (unilateral).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LiftOff {
     /// Axle index (0 = front).
     pub axle: usize,
-    /// First time the load was negative (s, t = 0 at bridge entry).
+    /// First time the load was negative, or the wheel left the road (s, t = 0 at bridge entry).
     pub time: f64,
-    /// Smallest wheel load over the crossing (N, negative).
+    /// Smallest wheel load over the crossing (N; negative with linear contact).
     pub min_load: f64,
 }
 
@@ -162,8 +196,11 @@ pub struct Crossing {
     pub dof_acc: Vec<Vec<f64>>,
     /// Per axle: smallest total wheel load P_i − F_i over the whole run, approach included (N).
     pub min_wheel_load: Vec<f64>,
-    /// Wheels that lifted off, if any.
+    /// Wheels that lifted off, if any (first time per axle).
     pub liftoff: Vec<LiftOff>,
+    /// With unilateral contact: every interval a wheel spent off the road,
+    /// approach included (times in s from the bridge entry); empty otherwise.
+    pub flights: Vec<Flight>,
 }
 
 /// Which solver integrates the crossing.
@@ -173,6 +210,9 @@ pub enum SolverKind {
     Modal,
     /// The dense refactorise-every-step reference.
     Dense,
+    /// The general multi-vehicle solver ([`super::fleet`]), which also
+    /// runs every crossing with unilateral contact.
+    Fleet,
 }
 
 /// Simulates one crossing with the fast solver.
@@ -196,7 +236,7 @@ pub fn simulate_with(
         ));
     }
     let c = spec.speed;
-    let steps = Steps::of(bridge.span(), vehicle.wheelbase(), spec);
+    let steps = crossing_grid(bridge.span(), vehicle.wheelbase(), spec);
     let dt = steps.dt;
     if steps.n_out < MIN_SAMPLES {
         return Err(Error::invalid(
@@ -222,8 +262,12 @@ pub fn simulate_with(
         ));
     }
     let road = RoadProfile::new(&spec.road);
-    let (lo, hi) = steps.travel(c, vehicle.wheelbase());
+    let (lo, hi) = grid_travel(&steps, c, vehicle.wheelbase());
     road.require(lo, hi)?;
+    if spec.contact == Contact::Unilateral || kind == SolverKind::Fleet {
+        check_contact(vehicle, spec.contact, "--contact")?;
+        return Ok(by_fleet(bridge, vehicle, &road, &steps, c, spec.contact));
+    }
     let na = vehicle.axles.len();
     let axle_at = |t: f64| -> [AxleInput; MAX_AXLES] {
         let mut out = [AxleInput::default(); MAX_AXLES];
@@ -245,14 +289,59 @@ pub fn simulate_with(
     let solver: Box<dyn CoupledSolver + '_> = match kind {
         SolverKind::Modal => Box::new(ModalSolver::new(bridge, vehicle, dt, v0, &start)),
         SolverKind::Dense => Box::new(DenseSolver::new(bridge, vehicle, dt, v0, &start)),
+        SolverKind::Fleet => unreachable!("handled above"),
     };
     Ok(drive(solver, bridge, vehicle, spec, &steps, &axle_at))
+}
+
+/// One vehicle at constant speed `c` by the general driver, recorded as a [`Crossing`].
+fn by_fleet(
+    bridge: &BridgeModel,
+    vehicle: &Vehicle,
+    road: &RoadProfile,
+    steps: &Grid,
+    c: f64,
+    contact: Contact,
+) -> Crossing {
+    let motion = Motion {
+        start: 0.0,
+        speed: c,
+        accel: 0.0,
+    };
+    let tr = traffic::run(bridge, &[vehicle], &[motion], road, steps, contact);
+    let mut liftoff = Vec::new();
+    for (i, a) in tr.axles.iter().enumerate() {
+        if let Some(f) = tr.flights.iter().find(|f| f.axle == i) {
+            liftoff.push(LiftOff {
+                axle: i,
+                time: f.start,
+                min_load: a.min_wheel_load,
+            });
+        }
+    }
+    Crossing {
+        fs: tr.fs,
+        dt: tr.dt,
+        x_front: tr.x_front.into_iter().next().unwrap_or_default(),
+        t: tr.t,
+        mid_disp: tr.mid_disp,
+        mid_acc: tr.mid_acc,
+        min_wheel_load: tr.axles.iter().map(|a| a.min_wheel_load).collect(),
+        axle_acc: tr.axles.iter().map(|a| a.acc.clone()).collect(),
+        contact_force: tr.axles.iter().map(|a| a.contact_force.clone()).collect(),
+        road: tr.axles.iter().map(|a| a.road.clone()).collect(),
+        road_rate: tr.axles.iter().map(|a| a.road_rate.clone()).collect(),
+        dof_acc: tr.dof_acc.into_iter().next().unwrap_or_default(),
+        liftoff,
+        flights: tr.flights,
+    }
 }
 
 /// Positions (m, x = 0 at the bridge entry) the axles of `vehicle` travel
 /// over in a crossing of a span of `span` m: the road must cover them.
 pub fn travel(span: f64, vehicle: &Vehicle, spec: &CrossingSpec) -> (f64, f64) {
-    Steps::of(span, vehicle.wheelbase(), spec).travel(spec.speed, vehicle.wheelbase())
+    let g = crossing_grid(span, vehicle.wheelbase(), spec);
+    grid_travel(&g, spec.speed, vehicle.wheelbase())
 }
 
 /// The interaction force on the bridge (or ground) at axle `i`, F_i − P_i
@@ -261,53 +350,25 @@ fn contact_force(vehicle: &Vehicle, o: &Observation, i: usize) -> f64 {
     o.suspension_force[i] - vehicle.axles[i].static_load
 }
 
-/// The time grid of a crossing: `m` steps of `dt` (s) per output sample at
-/// `fs` (Hz), `n_pre` samples' worth of approach, `n_out` samples kept.
-#[derive(Clone, Copy)]
-struct Steps {
-    dt: f64,
-    fs: f64,
-    m: usize,
-    n_pre: usize,
-    n_out: usize,
+/// The time grid of a crossing of a span (m) by a vehicle of this
+/// wheelbase (m): the approach before t = 0, samples until the rear axle leaves.
+fn crossing_grid(span: f64, wheelbase: f64, spec: &CrossingSpec) -> Grid {
+    let (m, dt) = spec.substeps();
+    let c = spec.speed;
+    let t_end = (span + wheelbase) / c;
+    Grid {
+        dt,
+        fs: spec.fs,
+        m,
+        n_pre: (spec.approach_length() / c * spec.fs).ceil() as usize,
+        n_out: (t_end * spec.fs + 1e-9).floor() as usize + 1,
+    }
 }
 
-impl Steps {
-    /// The grid of a crossing of a span (m) by a vehicle of this wheelbase (m).
-    fn of(span: f64, wheelbase: f64, spec: &CrossingSpec) -> Self {
-        let (m, dt) = spec.substeps();
-        let c = spec.speed;
-        let t_end = (span + wheelbase) / c;
-        Steps {
-            dt,
-            fs: spec.fs,
-            m,
-            n_pre: (spec.approach_length() / c * spec.fs).ceil() as usize,
-            n_out: (t_end * spec.fs + 1e-9).floor() as usize + 1,
-        }
-    }
-
-    /// Positions (m) every axle covers, from the rear axle at the start of
-    /// the approach to the front axle at the last sample.
-    fn travel(&self, speed: f64, wheelbase: f64) -> (f64, f64) {
-        (
-            speed * self.time(0) - wheelbase,
-            speed * self.time(self.total()),
-        )
-    }
-
-    /// Integration steps in all.
-    fn total(&self) -> usize {
-        (self.n_pre + self.n_out - 1) * self.m
-    }
-
-    /// Time (s, 0 when the front axle enters) after `step` steps. Output
-    /// samples fall exactly on k/fs, so the road the solver consumes there
-    /// is the road at the recorded positions, bit for bit.
-    fn time(&self, step: usize) -> f64 {
-        let (k, j) = (step / self.m, step % self.m);
-        (k as f64 - self.n_pre as f64) / self.fs + j as f64 * self.dt
-    }
+/// Positions (m) every axle covers, from the rear axle at the start of
+/// the approach to the front axle at the last sample.
+fn grid_travel(g: &Grid, speed: f64, wheelbase: f64) -> (f64, f64) {
+    (speed * g.time(0) - wheelbase, speed * g.time(g.total()))
 }
 
 fn drive(
@@ -315,10 +376,10 @@ fn drive(
     bridge: &BridgeModel,
     vehicle: &Vehicle,
     spec: &CrossingSpec,
-    grid: &Steps,
+    grid: &Grid,
     axle_at: &dyn Fn(f64) -> [AxleInput; MAX_AXLES],
 ) -> Crossing {
-    let Steps {
+    let Grid {
         dt,
         m,
         n_pre,
@@ -342,6 +403,7 @@ fn drive(
         dof_acc: vec![Vec::with_capacity(n_out); nv],
         min_wheel_load: vec![f64::INFINITY; na],
         liftoff: Vec::new(),
+        flights: Vec::new(),
     };
     let mut first_lift: [Option<f64>; MAX_AXLES] = [None; MAX_AXLES];
     let record = |out: &mut Crossing, solver: &dyn CoupledSolver, t: f64, at: &[AxleInput]| {

@@ -317,6 +317,40 @@ fn half_car(name: &str, m: f64, inertia: f64, k: [f64; 2], c: [f64; 2], d: [f64;
     }
 }
 
+/// A 2-DOF half-car (bounce, pitch) given a wheel under each axle: DOFs
+/// (y_s, θ_s, y_w1, y_w2). Each suspension (k_i, c_i) becomes internal,
+/// between the body point above axle i and wheel i of mass `m_u` (kg),
+/// which stands on a tyre of stiffness `k_t` (N/m) and damping `c_t`
+/// (N s/m), the new contact spring. Axle loads grow by m_u g.
+pub fn with_wheels(v: Vehicle, m_u: f64, k_t: f64, c_t: f64) -> Vehicle {
+    let nb = v.n_dof;
+    let mut out = v.clone();
+    out.n_dof = nb + v.axles.len();
+    for (i, a) in v.axles.iter().enumerate() {
+        let w = nb + i;
+        out.mass[w][w] = m_u;
+        // b = e_body − e_wheel: suspension extension is b·v.
+        let mut b = a.e;
+        b[w] = -1.0;
+        for p in 0..out.n_dof {
+            for q in 0..out.n_dof {
+                out.k_int[p][q] += a.k * b[p] * b[q];
+                out.c_int[p][q] += a.c * b[p] * b[q];
+            }
+        }
+        let mut e = [0.0; MAX_DOF];
+        e[w] = 1.0;
+        out.axles[i] = Axle {
+            offset: a.offset,
+            k: k_t,
+            c: c_t,
+            static_load: a.static_load + m_u * G,
+            e,
+        };
+    }
+    out
+}
+
 /// Pitch inertia (kg m²) that gives an uncoupled pitch frequency `f` (Hz):
 /// I = Σ K_i D_i² / (2πf)².
 pub fn inertia_for_pitch(k: [f64; 2], d: [f64; 2], f: f64) -> f64 {
@@ -378,7 +412,42 @@ impl VehicleSpec {
             "N/m",
         )?;
         let tyre_c = chk0("tyre-damping", self.tyre_damping, limits::DAMPING, "N s/m")?;
-        if kind != VehicleKind::QuarterCar {
+        let wheeled = matches!(
+            kind,
+            VehicleKind::HalfCar | VehicleKind::LabV1 | VehicleKind::LabV2 | VehicleKind::LabV3
+        );
+        if wheeled {
+            // Unsprung masses come with their tyres: both or neither.
+            match (unsprung, tyre_k) {
+                (Some(_), None) => {
+                    return Err(Error::invalid(
+                        format!("{prefix}tyre-stiffness"),
+                        "(missing)",
+                        format!("required with {prefix}unsprung-mass for vehicle {}", kind.name()),
+                    ))
+                }
+                (None, Some(k)) => {
+                    return Err(Error::invalid(
+                        format!("{prefix}unsprung-mass"),
+                        "(missing)",
+                        format!("required with {prefix}tyre-stiffness {k} for vehicle {}", kind.name()),
+                    ))
+                }
+                (None, None) if tyre_c.is_some() => {
+                    return Err(Error::invalid(
+                        format!("{prefix}tyre-damping"),
+                        tyre_c.unwrap_or_default(),
+                        format!("needs {prefix}unsprung-mass and {prefix}tyre-stiffness for vehicle {}", kind.name()),
+                    ))
+                }
+                _ => {}
+            }
+        }
+        let wheels = |v: Vehicle| match (unsprung, tyre_k) {
+            (Some(m), Some(k)) if wheeled => with_wheels(v, m, k, tyre_c.unwrap_or(0.0)),
+            _ => v,
+        };
+        if kind != VehicleKind::QuarterCar && !wheeled {
             for (name, v) in [
                 ("unsprung-mass", unsprung),
                 ("tyre-stiffness", tyre_k),
@@ -453,14 +522,14 @@ impl VehicleSpec {
                 let k = stiffness.unwrap_or(paper::STIFFNESS);
                 let c = damping.unwrap_or(paper::DAMPING);
                 let d = axle_distance.unwrap_or(paper::AXLE_DISTANCE);
-                half_car(
+                wheels(half_car(
                     kind.name(),
                     mass.unwrap_or(paper::MASS),
                     inertia.unwrap_or(paper::INERTIA),
                     [k, k],
                     [c, c],
                     [d, d],
-                )
+                ))
             }
             VehicleKind::QuarterCar => {
                 unused("force", force)?;
@@ -529,7 +598,7 @@ impl VehicleSpec {
                         a.c = c;
                     }
                 }
-                v
+                wheels(v)
             }
         })
     }

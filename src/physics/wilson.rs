@@ -38,15 +38,15 @@ pub struct Coefs {
     pub theta: f64,
     /// τ = θΔt (s).
     pub tau: f64,
-    a0: f64,
-    a1: f64,
-    a2: f64,
-    a3: f64,
-    a4: f64,
-    a5: f64,
-    a6: f64,
-    a7: f64,
-    a8: f64,
+    pub(crate) a0: f64,
+    pub(crate) a1: f64,
+    pub(crate) a2: f64,
+    pub(crate) a3: f64,
+    pub(crate) a4: f64,
+    pub(crate) a5: f64,
+    pub(crate) a6: f64,
+    pub(crate) a7: f64,
+    pub(crate) a8: f64,
 }
 
 impl Coefs {

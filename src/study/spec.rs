@@ -111,6 +111,8 @@ pub struct Params {
     /// Damage list, `;`-separated items (see `physics::damage`), on top of
     /// `damage-at`/`severity`; `"none"` clears it (the default reference does).
     pub damage: Option<String>,
+    /// Wheel contact: `"linear"` (default, the paper's) or `"unilateral"`.
+    pub contact: Option<String>,
 }
 
 /// Span lengths (m) as a study file writes them.
@@ -713,6 +715,10 @@ impl Params {
             fs: self.fs.unwrap_or(crate::physics::crossing::DEFAULT_FS),
             approach: self.approach,
             road,
+            contact: match &self.contact {
+                Some(c) => crate::physics::crossing::Contact::parse(c, &name_of("contact"))?,
+                None => Default::default(),
+            },
         };
         crossing.validate("").map_err(|e| rename(e, name_of))?;
         Ok(CrossingSetup {
@@ -1345,6 +1351,7 @@ pub fn param_keys() -> BTreeMap<&'static str, &'static str> {
             "damage",
             "element:X:S;interval:A:B:S;support:X:V[:R];ej:FILE",
         ),
+        ("contact", "linear|unilateral"),
     ]
     .into_iter()
     .collect()

@@ -1,0 +1,551 @@
+//! Wilson-θ for several vehicles on one bridge, with any number of axles
+//! and optionally unilateral wheel contact (issue 16).
+//!
+//! The same equations and elimination as [`super::wilson::ModalSolver`]
+//! (see there), written for vectors of vehicles and axles instead of the
+//! fixed one-vehicle, two-axle form that the fast path keeps:
+//!
+//! * the beam in its exact modal basis (mass I, stiffness and damping
+//!   diagonal), each axle a rank-one coupling through `u_i = Φᵀ N(x_i)`;
+//! * per step, the small dense system in (all vehicle DOFs, one relative
+//!   displacement per axle) and O(axles × modes) vector work. The axle
+//!   Gram matrix `G_ij = u_iᵀ D⁻¹ u_j` is read from `H = Φ D⁻¹ Φᵀ` on the
+//!   full DOFs (built once per crossing) as `N_iᵀ H N_j` (16 products a
+//!   pair), so no step costs modes × axles²;
+//! * **unilateral contact** (optional): an axle whose wheel load
+//!   `P_i − F_i` would turn negative leaves the road: its tyre spring and
+//!   damper are removed from the system and the vehicle carries its share
+//!   of weight `P_i` alone, until the wheel comes back down into the road
+//!   (spring force compressive again). A step that ends with a wheel in a
+//!   state its contact law forbids is undone and taken again with the
+//!   state switched, so no recorded wheel load is negative: the law, not
+//!   a clamp of the output, keeps it so.
+
+use super::bridge::BridgeModel;
+use super::vehicle::{Vehicle, MAX_DOF};
+use super::wilson::{initial_acceleration, AxleInput, Coefs};
+
+/// One axle as the solver sees it.
+#[derive(Debug, Clone)]
+struct AxleRef {
+    /// First vehicle DOF of its vehicle in the stacked state.
+    off: usize,
+    /// DOFs of its vehicle.
+    n: usize,
+    k: f64,
+    c: f64,
+    /// Static load P (N, downwards).
+    p: f64,
+    e: [f64; MAX_DOF],
+}
+
+/// One vehicle's constant Wilson blocks.
+#[derive(Debug, Clone)]
+struct VehBlock {
+    off: usize,
+    n: usize,
+    mass: [[f64; MAX_DOF]; MAX_DOF],
+    c_int: [[f64; MAX_DOF]; MAX_DOF],
+    /// `K_int + a0 M + a1 C_int`.
+    a_v: [[f64; MAX_DOF]; MAX_DOF],
+}
+
+/// The state that a step changes, kept to undo a step.
+#[derive(Debug, Clone, Default)]
+struct State {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    v: Vec<f64>,
+    vd: Vec<f64>,
+    vdd: Vec<f64>,
+    w_axle: Vec<(f64, f64)>,
+    active: bool,
+}
+
+/// The multi-vehicle solver (see the module documentation).
+pub struct FleetSolver<'a> {
+    bridge: &'a BridgeModel,
+    co: Coefs,
+    np: usize,
+    d_inv: Vec<f64>,
+    cq: Vec<f64>,
+    /// `H = Φ D⁻¹ Φᵀ` by full DOF, row-major.
+    h: Vec<f64>,
+    nfull: usize,
+    veh: Vec<VehBlock>,
+    ax: Vec<AxleRef>,
+    nv: usize,
+    st: State,
+    saved: State,
+    /// Shapes at t + Δt and t + τ, `np` per axle; the element under each.
+    u_next: Vec<f64>,
+    u_tau: Vec<f64>,
+    u_cur: Vec<f64>,
+    loc_next: Vec<Option<(usize, [f64; 4])>>,
+    loc_tau: Vec<Option<(usize, [f64; 4])>>,
+    loc_cur: Vec<Option<(usize, [f64; 4])>>,
+    /// Axle inputs at t.
+    cur: Vec<AxleInput>,
+    /// Whether each wheel touches the road.
+    contact: Vec<bool>,
+    unilateral: bool,
+    // Scratch.
+    wq: Vec<f64>,
+    base: Vec<f64>,
+    db: Vec<f64>,
+    small: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+/// Wilson vectors `w = a1 u + 2u̇ + a3 ü` and `g = a0 u + a2 u̇ + 2ü`.
+#[inline(always)]
+fn wg(co: &Coefs, u: f64, ud: f64, udd: f64) -> (f64, f64) {
+    (
+        co.a1 * u + 2.0 * ud + co.a3 * udd,
+        co.a0 * u + co.a2 * ud + 2.0 * udd,
+    )
+}
+
+/// Wilson update of one DOF from its value at τ.
+#[inline(always)]
+fn advance(co: &Coefs, ut: f64, u: &mut f64, ud: &mut f64, udd: &mut f64) {
+    let acc = co.a4 * (ut - *u) + co.a5 * *ud + co.a6 * *udd;
+    let vel = *ud + co.a7 * (acc + *udd);
+    let dis = *u + co.dt * *ud + co.a8 * (acc + 2.0 * *udd);
+    *udd = acc;
+    *ud = vel;
+    *u = dis;
+}
+
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    // Four partial sums: vectorisable, and deterministic (fixed order).
+    let mut s = [0.0; 4];
+    for (ca, cb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+        for l in 0..4 {
+            s[l] += ca[l] * cb[l];
+        }
+    }
+    (s[0] + s[1]) + (s[2] + s[3])
+}
+
+impl<'a> FleetSolver<'a> {
+    /// A solver at rest: bridge undeformed, each vehicle at its `v0` (stacked
+    /// in vehicle order) with zero velocity, axles (all vehicles' axles in
+    /// order, front first) at `start`, every wheel on the road.
+    pub fn new(
+        bridge: &'a BridgeModel,
+        vehicles: &[&Vehicle],
+        dt: f64,
+        v0: &[[f64; MAX_DOF]],
+        start: &[AxleInput],
+        unilateral: bool,
+    ) -> Self {
+        let co = Coefs::new(dt);
+        let n = bridge.n_modes();
+        let np = bridge.stride();
+        let mut d_inv = vec![0.0; np];
+        let mut cq = vec![0.0; np];
+        for j in 0..n {
+            let w = bridge.omega[j];
+            cq[j] = bridge.modal_damping[j];
+            d_inv[j] = 1.0 / (w * w + co.a0 + co.a1 * cq[j]);
+        }
+        let nfull = bridge.full_dofs();
+        let mut h = vec![0.0; nfull * nfull];
+        let mut scaled = vec![0.0; np];
+        for d1 in 0..nfull {
+            let r1 = bridge.phi_row(d1);
+            for j in 0..np {
+                scaled[j] = r1[j] * d_inv[j];
+            }
+            for d2 in d1..nfull {
+                let v = dot(&scaled, bridge.phi_row(d2));
+                h[d1 * nfull + d2] = v;
+                h[d2 * nfull + d1] = v;
+            }
+        }
+        let mut veh = Vec::new();
+        let mut ax = Vec::new();
+        let mut st = State::default();
+        let mut off = 0;
+        let mut a_idx = 0;
+        for (vi, v) in vehicles.iter().enumerate() {
+            let nvd = v.n_dof;
+            let mut a_v = [[0.0; MAX_DOF]; MAX_DOF];
+            for i in 0..nvd {
+                for j in 0..nvd {
+                    a_v[i][j] = v.k_int[i][j] + co.a0 * v.mass[i][j] + co.a1 * v.c_int[i][j];
+                }
+            }
+            veh.push(VehBlock {
+                off,
+                n: nvd,
+                mass: v.mass,
+                c_int: v.c_int,
+                a_v,
+            });
+            let na = v.axles.len();
+            let vdd0 = initial_acceleration(v, &v0[vi], &start[a_idx..a_idx + na]);
+            st.v.extend_from_slice(&v0[vi][..nvd]);
+            st.vd.extend(std::iter::repeat_n(0.0, nvd));
+            st.vdd.extend_from_slice(&vdd0[..nvd]);
+            for a in &v.axles {
+                ax.push(AxleRef {
+                    off,
+                    n: nvd,
+                    k: a.k,
+                    c: a.c,
+                    p: a.static_load,
+                    e: a.e,
+                });
+            }
+            a_idx += na;
+            off += nvd;
+        }
+        let na = ax.len();
+        st.q = vec![0.0; np];
+        st.qd = vec![0.0; np];
+        st.qdd = vec![0.0; np];
+        st.w_axle = vec![(0.0, 0.0); na];
+        let m = off + na;
+        let mut s = FleetSolver {
+            bridge,
+            co,
+            np,
+            d_inv,
+            cq,
+            h,
+            nfull,
+            veh,
+            ax,
+            nv: off,
+            saved: st.clone(),
+            st,
+            u_next: vec![0.0; na * np],
+            u_tau: vec![0.0; na * np],
+            u_cur: vec![0.0; na * np],
+            loc_next: vec![None; na],
+            loc_tau: vec![None; na],
+            loc_cur: vec![None; na],
+            cur: start.to_vec(),
+            contact: vec![true; na],
+            unilateral,
+            wq: vec![0.0; np],
+            base: vec![0.0; np],
+            db: vec![0.0; np],
+            small: vec![0.0; m * m],
+            rhs: vec![0.0; m],
+        };
+        for i in 0..na {
+            s.loc_cur[i] = Self::fill_shape(bridge, start[i].x, &mut s.u_cur[i * np..(i + 1) * np]);
+            s.st.active |= s.loc_cur[i].is_some();
+        }
+        s
+    }
+
+    /// `u = Φᵀ N(x)` into `out`; the element and shape values, `None` off the bridge.
+    fn fill_shape(
+        bridge: &BridgeModel,
+        x: f64,
+        out: &mut [f64],
+    ) -> Option<(usize, [f64; 4])> {
+        match bridge.element_under(x) {
+            None => {
+                out.fill(0.0);
+                None
+            }
+            Some((e, nv)) => {
+                let s = bridge.stride();
+                let rows: Vec<&[f64]> = (0..4).map(|k| bridge.phi_row(2 * e + k)).collect();
+                for j in 0..s {
+                    out[j] = nv[0] * rows[0][j]
+                        + nv[1] * rows[1][j]
+                        + nv[2] * rows[2][j]
+                        + nv[3] * rows[3][j];
+                }
+                Some((e, nv))
+            }
+        }
+    }
+
+    /// Number of axles.
+    pub fn axles(&self) -> usize {
+        self.ax.len()
+    }
+
+    /// Whether each wheel touches the road.
+    pub fn contact(&self) -> &[bool] {
+        &self.contact
+    }
+
+    /// Stacked vehicle displacements, velocities and accelerations.
+    pub fn vehicle_state(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.st.v, &self.st.vd, &self.st.vdd)
+    }
+
+    /// Bridge deflection (m) and acceleration (m/s²) at `x` (m).
+    pub fn bridge_response(&self, x: f64) -> (f64, f64) {
+        (
+            self.bridge.modal_dot(x, &self.st.q),
+            self.bridge.modal_dot(x, &self.st.qdd),
+        )
+    }
+
+    /// The linear suspension (tyre) force law of axle `i` at the current
+    /// time, `k(ρ − w − r) + c(ρ̇ − ẇ − ṙ)` (N), and its spring part.
+    fn law(&self, i: usize) -> (f64, f64) {
+        let a = &self.ax[i];
+        let (wq, wqd) = self.st.w_axle[i];
+        let ev: f64 = (0..a.n).map(|k| a.e[k] * self.st.v[a.off + k]).sum();
+        let evd: f64 = (0..a.n).map(|k| a.e[k] * self.st.vd[a.off + k]).sum();
+        let spring = a.k * (ev - wq - self.cur[i].r);
+        (spring + a.c * (evd - wqd - self.cur[i].rdot), spring)
+    }
+
+    /// Suspension force F_i of axle `i` (N): the linear law in contact, the
+    /// static load P_i (zero wheel load) in flight.
+    pub fn suspension_force(&self, i: usize) -> f64 {
+        if self.contact[i] {
+            self.law(i).0
+        } else {
+            self.ax[i].p
+        }
+    }
+
+    /// Advances from t to t + Δt; `next` and `tau` hold every axle at t + Δt
+    /// and t + τ. With unilateral contact, returns the axles whose contact
+    /// state changed in this step (empty otherwise).
+    pub fn step(&mut self, next: &[AxleInput], tau: &[AxleInput]) -> Vec<usize> {
+        if !self.unilateral {
+            self.step_once(next, tau);
+            return Vec::new();
+        }
+        self.saved.clone_from(&self.st);
+        let saved_cur = self.cur.clone();
+        self.step_once(next, tau);
+        let flips: Vec<usize> = (0..self.ax.len())
+            .filter(|&i| {
+                let (f, spring) = self.law(i);
+                let p = self.ax[i].p;
+                if self.contact[i] {
+                    p - f < 0.0
+                } else {
+                    p - spring > 0.0 && p - f > 0.0
+                }
+            })
+            .collect();
+        if flips.is_empty() {
+            return flips;
+        }
+        // Undo and take the step again with the switched wheels.
+        self.st.clone_from(&self.saved);
+        self.cur = saved_cur;
+        std::mem::swap(&mut self.u_cur, &mut self.u_next);
+        std::mem::swap(&mut self.loc_cur, &mut self.loc_next);
+        for &i in &flips {
+            self.contact[i] = !self.contact[i];
+        }
+        self.step_once(next, tau);
+        flips
+    }
+
+    fn step_once(&mut self, next: &[AxleInput], tau: &[AxleInput]) {
+        let co = self.co;
+        let np = self.np;
+        let na = self.ax.len();
+        let nv = self.nv;
+        let theta = co.theta;
+        let bridge = self.bridge;
+        let mut any_on = false;
+        for i in 0..na {
+            let sl = i * np..(i + 1) * np;
+            self.loc_next[i] = Self::fill_shape(bridge, next[i].x, &mut self.u_next[sl.clone()]);
+            self.loc_tau[i] = Self::fill_shape(bridge, tau[i].x, &mut self.u_tau[sl]);
+            any_on |= self.loc_next[i].is_some() || self.loc_tau[i].is_some();
+        }
+        let active = self.st.active || any_on;
+        self.st.active = active;
+
+        // Loads of the step's contact states at t and t + Δt: on the vehicle
+        // (e_iᵀ times it on the right-hand side) and on the bridge.
+        let load = |a: &AxleRef, on: bool, inp: &AxleInput| -> (f64, f64) {
+            if on {
+                let road = a.k * inp.r + a.c * inp.rdot;
+                (road, a.p + road)
+            } else {
+                (-a.p, 0.0)
+            }
+        };
+        let mut s_eff = vec![0.0; na];
+        let mut c_eff = vec![0.0; na];
+        let mut veh_tau = vec![0.0; na];
+        let mut fc = vec![0.0; na];
+        let mut fnx = vec![0.0; na];
+        for (i, a) in self.ax.iter().enumerate() {
+            let on = self.contact[i];
+            let (vc, bc) = load(a, on, &self.cur[i]);
+            let (vn, bn) = load(a, on, &next[i]);
+            veh_tau[i] = (1.0 - theta) * vc + theta * vn;
+            fc[i] = -(1.0 - theta) * bc;
+            fnx[i] = -theta * bn;
+            if on {
+                s_eff[i] = a.k + co.a1 * a.c;
+                c_eff[i] = a.c;
+            }
+        }
+
+        // Vehicle Wilson vectors.
+        let mut wv = vec![0.0; nv];
+        let mut gv = vec![0.0; nv];
+        for k in 0..nv {
+            (wv[k], gv[k]) = wg(&co, self.st.v[k], self.st.vd[k], self.st.vdd[k]);
+        }
+
+        // Bridge pass: base = C_q w_q + g_q + Σ (fc u_cur + fn u_next); u_i·w_q; u_i·D⁻¹ base; G.
+        let mut uw = vec![0.0; na];
+        let mut ub = vec![0.0; na];
+        let mut g = vec![0.0; na * na];
+        if active {
+            for j in 0..np {
+                let (w, gq) = wg(&co, self.st.q[j], self.st.qd[j], self.st.qdd[j]);
+                self.wq[j] = w;
+                self.base[j] = self.cq[j] * w + gq;
+            }
+            for i in 0..na {
+                let sl = i * np..(i + 1) * np;
+                if self.loc_cur[i].is_some() {
+                    for (b, u) in self.base.iter_mut().zip(&self.u_cur[sl.clone()]) {
+                        *b += fc[i] * u;
+                    }
+                }
+                if self.loc_next[i].is_some() {
+                    for (b, u) in self.base.iter_mut().zip(&self.u_next[sl]) {
+                        *b += fnx[i] * u;
+                    }
+                }
+            }
+            for j in 0..np {
+                self.db[j] = self.d_inv[j] * self.base[j];
+            }
+            for i in 0..na {
+                let Some((ei, ni)) = self.loc_tau[i] else {
+                    continue;
+                };
+                let u = &self.u_tau[i * np..(i + 1) * np];
+                uw[i] = dot(u, &self.wq);
+                ub[i] = dot(u, &self.db);
+                for j in 0..=i {
+                    let Some((ej, nj)) = self.loc_tau[j] else {
+                        continue;
+                    };
+                    let mut s = 0.0;
+                    for (p, &np_) in ni.iter().enumerate() {
+                        let row = &self.h[(2 * ei + p) * self.nfull + 2 * ej..];
+                        s += np_ * (nj[0] * row[0] + nj[1] * row[1] + nj[2] * row[2] + nj[3] * row[3]);
+                    }
+                    g[i * na + j] = s;
+                    g[j * na + i] = s;
+                }
+            }
+        }
+
+        // The small system in (v_τ, ρ).
+        let m = nv + na;
+        let a = &mut self.small;
+        a.fill(0.0);
+        let rhs = &mut self.rhs;
+        for b in &self.veh {
+            for r in 0..b.n {
+                let mut acc = 0.0;
+                for k in 0..b.n {
+                    acc += b.mass[r][k] * gv[b.off + k] + b.c_int[r][k] * wv[b.off + k];
+                    a[(b.off + r) * m + b.off + k] = b.a_v[r][k];
+                }
+                rhs[b.off + r] = acc;
+            }
+        }
+        let mut delta = vec![0.0; na];
+        for (i, x) in self.ax.iter().enumerate() {
+            let ew: f64 = (0..x.n).map(|k| x.e[k] * wv[x.off + k]).sum();
+            delta[i] = ew - uw[i];
+            for r in 0..x.n {
+                rhs[x.off + r] += x.e[r] * (veh_tau[i] + c_eff[i] * delta[i]);
+                a[(x.off + r) * m + nv + i] = s_eff[i] * x.e[r];
+            }
+        }
+        for j in 0..na {
+            let row = nv + j;
+            let mut hj = ub[j];
+            for i in 0..na {
+                hj -= c_eff[i] * delta[i] * g[j * na + i];
+                a[row * m + nv + i] = g[j * na + i] * s_eff[i];
+            }
+            a[row * m + nv + j] += 1.0;
+            let x = &self.ax[j];
+            for k in 0..x.n {
+                a[row * m + x.off + k] = -x.e[k];
+            }
+            rhs[row] = -hj;
+        }
+        // Gaussian elimination without pivoting (see `wilson::solve_small`:
+        // the Schur complements are I + (PSD)(diagonal ≥ 0), never singular).
+        for col in 0..m {
+            let inv = 1.0 / a[col * m + col];
+            for r in col + 1..m {
+                let f = a[r * m + col] * inv;
+                if f == 0.0 {
+                    continue;
+                }
+                for c in col + 1..m {
+                    a[r * m + c] -= f * a[col * m + c];
+                }
+                rhs[r] -= f * rhs[col];
+            }
+        }
+        for r in (0..m).rev() {
+            let mut s = rhs[r];
+            for c in r + 1..m {
+                s -= a[r * m + c] * rhs[c];
+            }
+            rhs[r] = s / a[r * m + r];
+        }
+
+        for k in 0..nv {
+            let vt = rhs[k];
+            let st = &mut self.st;
+            advance(&co, vt, &mut st.v[k], &mut st.vd[k], &mut st.vdd[k]);
+        }
+
+        if active {
+            // q_τ = D⁻¹(base + Σ (s_i ρ_i − c_i δ_i) u_i), then Wilson.
+            for i in 0..na {
+                if self.loc_tau[i].is_none() {
+                    continue;
+                }
+                let coef = s_eff[i] * rhs[nv + i] - c_eff[i] * delta[i];
+                for (b, u) in self.base.iter_mut().zip(&self.u_tau[i * np..(i + 1) * np]) {
+                    *b += coef * u;
+                }
+            }
+            let st = &mut self.st;
+            for j in 0..np {
+                let qt = self.d_inv[j] * self.base[j];
+                advance(&co, qt, &mut st.q[j], &mut st.qd[j], &mut st.qdd[j]);
+            }
+            for i in 0..na {
+                st.w_axle[i] = match self.loc_next[i] {
+                    Some(_) => {
+                        let u = &self.u_next[i * np..(i + 1) * np];
+                        (dot(u, &st.q), dot(u, &st.qd))
+                    }
+                    None => (0.0, 0.0),
+                };
+            }
+        }
+        std::mem::swap(&mut self.u_cur, &mut self.u_next);
+        std::mem::swap(&mut self.loc_cur, &mut self.loc_next);
+        self.cur.copy_from_slice(next);
+    }
+}

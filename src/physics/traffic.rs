@@ -1,0 +1,424 @@
+//! Traffic (issue 16): several vehicles in one event, each with its own
+//! start position, speed and constant acceleration, integrated together
+//! by the [`FleetSolver`]; and the general driver that also runs a single
+//! vehicle with unilateral contact.
+//!
+//! Vehicle k's front axle is at `x_k(t) = x0_k + v0_k t + a_k t²/2` (m,
+//! x = 0 at the bridge entry), its axles `offset` behind it; the record
+//! starts at t = 0 with every vehicle at its start (at or before the
+//! bridge, which starts at rest) and ends when the last rear axle leaves
+//! the bridge. The road rate under an axle is `ṙ = ẋ_k(t) r'(x)`.
+
+use super::bridge::BridgeModel;
+use super::crossing::{check_sampling, Contact, MAX_STEPS, MIN_SAMPLES, SPEED_RANGE};
+use super::fleet::FleetSolver;
+use super::road::{RoadProfile, RoadSpec};
+use super::vehicle::{static_state_on_road, Vehicle, MAX_DOF};
+use super::wilson::{AxleInput, THETA};
+use crate::error::{in_range, Error, Result};
+
+/// Most vehicles in one event.
+pub const MAX_VEHICLES: usize = 16;
+/// Most axles in one event, all vehicles together.
+pub const MAX_TOTAL_AXLES: usize = 32;
+/// Acceleration range (m/s²): ±1 g.
+pub const ACCEL_RANGE: (f64, f64) = (-9.81, 9.81);
+/// Farthest start before the bridge (m).
+pub const MAX_START_DISTANCE: f64 = 10_000.0;
+
+/// How one vehicle moves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    /// Front-axle position at t = 0 (m, ≤ 0: at or before the bridge entry).
+    pub start: f64,
+    /// Speed at t = 0 (m/s).
+    pub speed: f64,
+    /// Constant acceleration (m/s²).
+    pub accel: f64,
+}
+
+impl Motion {
+    /// Front-axle position (m) at time t (s).
+    #[inline]
+    pub fn x(&self, t: f64) -> f64 {
+        self.start + self.speed * t + 0.5 * self.accel * t * t
+    }
+
+    /// Speed (m/s) at time t (s).
+    #[inline]
+    pub fn v(&self, t: f64) -> f64 {
+        self.speed + self.accel * t
+    }
+
+    /// First time ≥ 0 (s) at which the front axle reaches `x` (m), if it does.
+    pub fn time_at(&self, x: f64) -> Option<f64> {
+        let d = x - self.start;
+        if d <= 0.0 {
+            return Some(0.0);
+        }
+        if self.accel == 0.0 {
+            return Some(d / self.speed);
+        }
+        let disc = self.speed * self.speed + 2.0 * self.accel * d;
+        if disc <= 0.0 {
+            return None;
+        }
+        // The smaller positive root, written to avoid cancellation.
+        Some(2.0 * d / (self.speed + disc.sqrt()))
+    }
+}
+
+/// An event with several vehicles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrafficSpec {
+    /// One motion per vehicle, in the order of the vehicles.
+    pub motions: Vec<Motion>,
+    /// Largest integration step (s); the step used divides 1/fs.
+    pub dt: f64,
+    /// Output rate (Hz).
+    pub fs: f64,
+    /// The road (shared by all vehicles).
+    pub road: RoadSpec,
+    /// Wheel contact law.
+    pub contact: Contact,
+}
+
+/// A wheel's time off the road.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Flight {
+    /// Vehicle index (0-based).
+    pub vehicle: usize,
+    /// Axle of that vehicle (0 = front).
+    pub axle: usize,
+    /// Time the wheel left the road (s).
+    pub start: f64,
+    /// Time it landed again (s); `None` if still in flight at the end.
+    pub end: Option<f64>,
+}
+
+/// One axle's record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxleTrace {
+    /// Vehicle index.
+    pub vehicle: usize,
+    /// Axle of that vehicle (0 = front).
+    pub axle: usize,
+    /// Acceleration of the DOF the contact spring holds, e_i·v̈ (m/s²).
+    pub acc: Vec<f64>,
+    /// Interaction force on the bridge (or ground), F_i − P_i (N, upwards).
+    pub contact_force: Vec<f64>,
+    /// Road elevation under the axle (m).
+    pub road: Vec<f64>,
+    /// Road rate ṙ under the axle (m/s).
+    pub road_rate: Vec<f64>,
+    /// Smallest wheel load P_i − F_i over the whole run (N).
+    pub min_wheel_load: f64,
+}
+
+/// The record of an event, sampled at `fs`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Traffic {
+    /// Output rate (Hz).
+    pub fs: f64,
+    /// Integration step used (s).
+    pub dt: f64,
+    /// Time (s).
+    pub t: Vec<f64>,
+    /// Per vehicle: front-axle position (m).
+    pub x_front: Vec<Vec<f64>>,
+    /// Bridge deflection at the middle of its length (m).
+    pub mid_disp: Vec<f64>,
+    /// Bridge acceleration there (m/s²).
+    pub mid_acc: Vec<f64>,
+    /// Every axle of every vehicle, vehicle by vehicle, front first.
+    pub axles: Vec<AxleTrace>,
+    /// Per vehicle, per DOF: acceleration (m/s² or rad/s²).
+    pub dof_acc: Vec<Vec<Vec<f64>>>,
+    /// Wheels that left the road (unilateral contact), in time order.
+    pub flights: Vec<Flight>,
+}
+
+/// The time grid of a record: `m` steps of `dt` (s) per output sample at
+/// `fs` (Hz), `n_pre` samples before t = 0 (a crossing's approach),
+/// `n_out` samples recorded from t = 0.
+#[derive(Debug, Clone, Copy)]
+pub struct Grid {
+    /// Step (s).
+    pub dt: f64,
+    /// Output rate (Hz).
+    pub fs: f64,
+    /// Steps per sample.
+    pub m: usize,
+    /// Samples before t = 0.
+    pub n_pre: usize,
+    /// Samples recorded.
+    pub n_out: usize,
+}
+
+impl Grid {
+    /// Steps in all.
+    pub fn total(&self) -> usize {
+        (self.n_pre + self.n_out - 1) * self.m
+    }
+
+    /// Time (s) after `step` steps. Output samples fall exactly on k/fs,
+    /// so the road the solver consumes there is the road at the recorded
+    /// positions, bit for bit.
+    pub fn time(&self, step: usize) -> f64 {
+        let (k, j) = (step / self.m, step % self.m);
+        (k as f64 - self.n_pre as f64) / self.fs + j as f64 * self.dt
+    }
+}
+
+/// Whether every axle of `v` holds a mass of its own (the contact spring
+/// acts on one DOF alone), so that its wheel can fly.
+pub fn has_axle_masses(v: &Vehicle) -> bool {
+    !v.axles.is_empty()
+        && v.axles.iter().all(|a| {
+            let nz: Vec<usize> = (0..v.n_dof).filter(|&k| a.e[k] != 0.0).collect();
+            nz.len() == 1 && a.e[nz[0]] == 1.0 && v.mass[nz[0]][nz[0]] > 0.0 && a.k > 0.0
+        })
+}
+
+/// Refuses unilateral contact for a vehicle without axle masses.
+pub fn check_contact(v: &Vehicle, contact: Contact, field: &str) -> Result<()> {
+    if contact == Contact::Unilateral && !has_axle_masses(v) {
+        return Err(Error::invalid(
+            field,
+            "unilateral",
+            format!(
+                "needs a vehicle whose wheels have masses and tyre springs: quarter-car, sprung-mass, \
+                 or halfcar/lab with unsprung-mass and tyre-stiffness (got {})",
+                v.name
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl TrafficSpec {
+    /// Checks the event against `vehicles` on a bridge `length` m long and
+    /// returns its time grid.
+    pub fn grid(&self, vehicles: &[Vehicle], length: f64) -> Result<Grid> {
+        check_sampling(self.dt, self.fs, "--")?;
+        self.road.validate("--")?;
+        if self.motions.is_empty() || self.motions.len() > MAX_VEHICLES {
+            return Err(Error::invalid(
+                "--traffic",
+                self.motions.len(),
+                format!("must list 1 to {MAX_VEHICLES} vehicles"),
+            ));
+        }
+        if vehicles.len() != self.motions.len() {
+            return Err(Error::invalid(
+                "--traffic",
+                vehicles.len(),
+                format!("vehicles given for {} motions", self.motions.len()),
+            ));
+        }
+        let axles: usize = vehicles.iter().map(|v| v.axles.len()).sum();
+        if axles > MAX_TOTAL_AXLES {
+            return Err(Error::invalid(
+                "--traffic",
+                axles,
+                format!("axles in all; at most {MAX_TOTAL_AXLES}"),
+            ));
+        }
+        let mut t_end: f64 = 0.0;
+        for (k, (m, v)) in self.motions.iter().zip(vehicles).enumerate() {
+            let f = |what: &str| format!("--traffic vehicle {} {what}", k + 1);
+            in_range(&f("start"), m.start, -MAX_START_DISTANCE, 0.0, "m (at or before the bridge entry)")?;
+            in_range(&f("speed"), m.speed, SPEED_RANGE.0, SPEED_RANGE.1, "m/s")?;
+            in_range(&f("acceleration"), m.accel, ACCEL_RANGE.0, ACCEL_RANGE.1, "m/s^2")?;
+            check_contact(v, self.contact, "--contact")?;
+            let leave = length + v.wheelbase();
+            let t = m.time_at(leave).ok_or_else(|| {
+                Error::invalid(
+                    f("acceleration"),
+                    m.accel,
+                    format!(
+                        "stops the vehicle at x = {:.3} m, before its rear axle leaves the bridge",
+                        m.start - m.speed * m.speed / (2.0 * m.accel)
+                    ),
+                )
+            })?;
+            if m.v(t) > SPEED_RANGE.1 {
+                return Err(Error::invalid(
+                    f("acceleration"),
+                    m.accel,
+                    format!("reaches {:.1} m/s before leaving; at most {} m/s", m.v(t), SPEED_RANGE.1),
+                ));
+            }
+            t_end = t_end.max(t);
+        }
+        let (m, dt) = super::crossing::substeps(self.dt, self.fs);
+        let grid = Grid {
+            dt,
+            fs: self.fs,
+            m,
+            n_pre: 0,
+            n_out: (t_end * self.fs + 1e-9).floor() as usize + 1,
+        };
+        if grid.n_out < MIN_SAMPLES {
+            return Err(Error::invalid(
+                "--fs",
+                self.fs,
+                format!("gives {} samples over the {t_end:.3} s event; at least {MIN_SAMPLES} are needed", grid.n_out),
+            ));
+        }
+        if grid.total() > MAX_STEPS {
+            return Err(Error::invalid(
+                "--dt",
+                self.dt,
+                format!("the {t_end:.1} s event would take {} steps; at most {MAX_STEPS}", grid.total()),
+            ));
+        }
+        Ok(grid)
+    }
+}
+
+/// Simulates an event: `vehicles[k]` moves by `spec.motions[k]`.
+pub fn simulate_traffic(bridge: &BridgeModel, vehicles: &[Vehicle], spec: &TrafficSpec) -> Result<Traffic> {
+    let grid = spec.grid(vehicles, bridge.span())?;
+    let road = RoadProfile::new(&spec.road);
+    let t_last = grid.time(grid.total());
+    let lo = spec
+        .motions
+        .iter()
+        .zip(vehicles)
+        .map(|(m, v)| m.x(0.0) - v.wheelbase())
+        .fold(f64::INFINITY, f64::min);
+    let hi = spec.motions.iter().map(|m| m.x(t_last)).fold(f64::NEG_INFINITY, f64::max);
+    road.require(lo, hi)?;
+    let refs: Vec<&Vehicle> = vehicles.iter().collect();
+    Ok(run(bridge, &refs, &spec.motions, &road, &grid, spec.contact))
+}
+
+/// Fills `out` with every axle's input at time t.
+fn axles_at(vehicles: &[&Vehicle], motions: &[Motion], road: &RoadProfile, t: f64, out: &mut [AxleInput]) {
+    let mut i = 0;
+    for (v, m) in vehicles.iter().zip(motions) {
+        let (xf, c) = (m.x(t), m.v(t));
+        for a in &v.axles {
+            let x = xf - a.offset;
+            let (r, slope) = road.eval(x);
+            out[i] = AxleInput { x, r, rdot: c * slope };
+            i += 1;
+        }
+    }
+}
+
+/// Integrates and records an event on a checked grid (shared by traffic
+/// and the single-vehicle crossing with unilateral contact).
+pub fn run(
+    bridge: &BridgeModel,
+    vehicles: &[&Vehicle],
+    motions: &[Motion],
+    road: &RoadProfile,
+    grid: &Grid,
+    contact: Contact,
+) -> Traffic {
+    let na: usize = vehicles.iter().map(|v| v.axles.len()).sum();
+    let mut owner = Vec::with_capacity(na);
+    for (k, v) in vehicles.iter().enumerate() {
+        for i in 0..v.axles.len() {
+            owner.push((k, i));
+        }
+    }
+    let mut start = vec![AxleInput::default(); na];
+    axles_at(vehicles, motions, road, grid.time(0), &mut start);
+    let mut v0: Vec<[f64; MAX_DOF]> = Vec::new();
+    let mut i = 0;
+    for v in vehicles {
+        let r: Vec<f64> = start[i..i + v.axles.len()].iter().map(|a| a.r).collect();
+        v0.push(static_state_on_road(v, &r));
+        i += v.axles.len();
+    }
+    let mut solver = FleetSolver::new(bridge, vehicles, grid.dt, &v0, &start, contact == Contact::Unilateral);
+    let n = grid.n_out;
+    let mut out = Traffic {
+        fs: grid.fs,
+        dt: grid.dt,
+        t: Vec::with_capacity(n),
+        x_front: vec![Vec::with_capacity(n); vehicles.len()],
+        mid_disp: Vec::with_capacity(n),
+        mid_acc: Vec::with_capacity(n),
+        axles: owner
+            .iter()
+            .map(|&(vehicle, axle)| AxleTrace {
+                vehicle,
+                axle,
+                acc: Vec::with_capacity(n),
+                contact_force: Vec::with_capacity(n),
+                road: Vec::with_capacity(n),
+                road_rate: Vec::with_capacity(n),
+                min_wheel_load: f64::INFINITY,
+            })
+            .collect(),
+        dof_acc: vehicles.iter().map(|v| vec![Vec::with_capacity(n); v.n_dof]).collect(),
+        flights: Vec::new(),
+    };
+    let mid = bridge.span() / 2.0;
+    let static_load: Vec<f64> = vehicles.iter().flat_map(|v| v.axles.iter().map(|a| a.static_load)).collect();
+    let record = |out: &mut Traffic, s: &FleetSolver, t: f64, at: &[AxleInput]| {
+        let (d, a) = s.bridge_response(mid);
+        out.t.push(t);
+        out.mid_disp.push(d);
+        out.mid_acc.push(a);
+        for (k, m) in motions.iter().enumerate() {
+            out.x_front[k].push(m.x(t));
+        }
+        let (_, _, vdd) = s.vehicle_state();
+        let mut off = 0;
+        let mut i = 0;
+        for (k, v) in vehicles.iter().enumerate() {
+            for (j, ax) in v.axles.iter().enumerate() {
+                let acc: f64 = (0..v.n_dof).map(|d| ax.e[d] * vdd[off + d]).sum();
+                let tr = &mut out.axles[i];
+                tr.acc.push(acc);
+                tr.contact_force.push(s.suspension_force(i) - static_load[i]);
+                tr.road.push(at[i].r);
+                tr.road_rate.push(at[i].rdot);
+                debug_assert_eq!((tr.vehicle, tr.axle), (k, j));
+                i += 1;
+            }
+            for d in 0..v.n_dof {
+                out.dof_acc[k][d].push(vdd[off + d]);
+            }
+            off += v.n_dof;
+        }
+    };
+    if grid.n_pre == 0 {
+        record(&mut out, &solver, 0.0, &start);
+    }
+    let mut next = vec![AxleInput::default(); na];
+    let mut tau = vec![AxleInput::default(); na];
+    let mut open: Vec<Option<usize>> = vec![None; na];
+    for step in 1..=grid.total() {
+        let t = grid.time(step);
+        axles_at(vehicles, motions, road, t, &mut next);
+        axles_at(vehicles, motions, road, t - grid.dt + THETA * grid.dt, &mut tau);
+        for i in solver.step(&next, &tau) {
+            let (vehicle, axle) = owner[i];
+            if solver.contact()[i] {
+                if let Some(f) = open[i].take() {
+                    out.flights[f].end = Some(t);
+                }
+            } else {
+                open[i] = Some(out.flights.len());
+                out.flights.push(Flight { vehicle, axle, start: t, end: None });
+            }
+        }
+        for i in 0..na {
+            let load = static_load[i] - solver.suspension_force(i);
+            let tr = &mut out.axles[i];
+            if load < tr.min_wheel_load {
+                tr.min_wheel_load = load;
+            }
+        }
+        if step.is_multiple_of(grid.m) && step / grid.m >= grid.n_pre {
+            record(&mut out, &solver, t, &next);
+        }
+    }
+    out
+}
