@@ -150,3 +150,109 @@ fn simulate_takes_road_shapes() {
         );
     }
 }
+
+#[test]
+fn simulate_traffic_and_unilateral_contact() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("t.csv");
+    let out = driveby()
+        .args([
+            "simulate",
+            "--traffic",
+            "moving-force:0:10",
+            "--traffic",
+            "halfcar:-8:12:0.5",
+            "--traffic",
+            "quarter-car:-20:15:-0.2",
+            "--force",
+            "1e5",
+            "--out",
+        ])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&p).unwrap();
+    let head = text.lines().next().unwrap();
+    for col in [
+        "t,mid_disp,mid_acc",
+        "v1_x_front",
+        "v2_axle2_force",
+        "v3_road1_m",
+        "v3_axle1_on_road",
+    ] {
+        assert!(head.contains(col), "{head}");
+    }
+    // The record ends when the last vehicle (the quarter-car from −20 m) has left the 15 m bridge.
+    let last: Vec<f64> = text
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let x3 = last[head.split(',').position(|c| c == "v3_x_front").unwrap()];
+    // (the last sample at or before it: within one sample, 0.15 m, of 15 m).
+    assert!(x3 > 14.85 && x3 <= 15.0, "{x3}");
+    // Unilateral contact: the quarter-car off a 5 cm drop on its approach.
+    let p2 = dir.path().join("u.csv");
+    let out = driveby()
+        .args([
+            "simulate",
+            "--vehicle",
+            "quarter-car",
+            "--contact",
+            "unilateral",
+            "--road",
+            "step:-4:-0.05",
+            "--approach",
+            "8",
+            "--speed",
+            "5",
+            "--out",
+        ])
+        .arg(&p2)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("axle 1 off the road t = -0.8"), "{err}");
+    assert!(std::fs::read_to_string(&p2)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with("axle1_on_road"));
+    for (args, want) in [
+        (
+            vec!["--contact", "unilateral"],
+            "needs a vehicle whose wheels",
+        ),
+        (vec!["--contact", "sticky"], "--contact"),
+        (
+            vec!["--traffic", "halfcar:5:10"],
+            "--traffic vehicle 1 start",
+        ),
+        (vec!["--traffic", "halfcar:-1"], "KIND:START:SPEED"),
+        (
+            vec!["--traffic", "halfcar:-1:10", "--approach", "3"],
+            "--approach",
+        ),
+        (
+            vec!["--vehicle", "halfcar", "--unsprung-mass", "500"],
+            "--tyre-stiffness",
+        ),
+    ] {
+        let out = driveby().args(["simulate"]).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(want) && err.lines().count() == 1,
+            "{args:?}: {err}"
+        );
+    }
+}

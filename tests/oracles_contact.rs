@@ -51,7 +51,10 @@ fn quarter_car_off_a_step_flies_for_the_free_fall_time() {
         dt: 1e-4,
         approach: Some(10.0),
         road: RoadSpec {
-            shape: Some(RoadShape::Step { at: -6.0, height: -h }),
+            shape: Some(RoadShape::Step {
+                at: -6.0,
+                height: -h,
+            }),
             ..Default::default()
         },
         contact: Contact::Unilateral,
@@ -72,7 +75,15 @@ fn quarter_car_off_a_step_flies_for_the_free_fall_time() {
     // It leaves at the step: x = −6 m, 1.2 s before the bridge entry at 5 m/s.
     assert!((f.start - (-6.0 / 5.0)).abs() < 2e-4, "{}", f.start);
     assert!(out.min_wheel_load[0] >= 0.0);
-    let linear = simulate(&rigid_bridge(), &veh, &CrossingSpec { contact: Contact::Linear, ..cs }).unwrap();
+    let linear = simulate(
+        &rigid_bridge(),
+        &veh,
+        &CrossingSpec {
+            contact: Contact::Linear,
+            ..cs
+        },
+    )
+    .unwrap();
     assert!(linear.flights.is_empty() && linear.min_wheel_load[0] < -1e5);
 }
 
@@ -115,7 +126,10 @@ fn zero_damping_conserves_energy_through_flights() {
     let (dt, c, t_end) = (1e-4, 5.0, 4.0);
     let bridge = rigid_bridge();
     let road = RoadProfile::new(&RoadSpec {
-        shape: Some(RoadShape::Step { at: -95.0, height: -h }),
+        shape: Some(RoadShape::Step {
+            at: -95.0,
+            height: -h,
+        }),
         ..Default::default()
     });
     let x0 = -100.0;
@@ -204,7 +218,10 @@ fn twenty_hz_vehicle_keeps_non_negative_wheel_loads() {
     }
     .build("")
     .unwrap();
-    eprintln!("20 Hz vehicle with wheels, on rigid ground: {:?} Hz", veh.frequencies_hz());
+    eprintln!(
+        "20 Hz vehicle with wheels, on rigid ground: {:?} Hz",
+        veh.frequencies_hz()
+    );
     let bridge = BridgeModel::new(&BeamSpec::preset(Preset::Span15).unwrap());
     let cs = CrossingSpec {
         dt: 2.5e-4,
@@ -236,14 +253,24 @@ fn twenty_hz_vehicle_keeps_non_negative_wheel_loads() {
     eprintln!(
         "linear: min wheel load {:.3e} N (static {:.3e}); unilateral: min {:.3e} N over the run, \
          {:.3e} N recorded, {} flights",
-        lin.min_wheel_load.iter().cloned().fold(f64::INFINITY, f64::min),
+        lin.min_wheel_load
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min),
         p[0],
-        uni.min_wheel_load.iter().cloned().fold(f64::INFINITY, f64::min),
+        uni.min_wheel_load
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min),
         load(&uni),
         uni.flights.len()
     );
     assert!(lin.min_wheel_load.iter().any(|&l| l < -0.1 * p[0]));
     assert!(!uni.flights.is_empty());
     assert!(load(&uni) >= 0.0, "{}", load(&uni));
-    assert!(uni.min_wheel_load.iter().all(|&l| l >= -2e-3 * p[0]), "{:?}", uni.min_wheel_load);
+    assert!(
+        uni.min_wheel_load.iter().all(|&l| l >= -2e-3 * p[0]),
+        "{:?}",
+        uni.min_wheel_load
+    );
 }

@@ -35,7 +35,9 @@ fn max_abs(a: &[f64]) -> f64 {
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
 }
 
 /// One vehicle through the general solver equals the fast modal solver to
@@ -120,7 +122,8 @@ fn two_moving_forces_superpose() {
         accel: 1.5,
     };
     let (f1, f2) = (force(1.2e5), force(0.7e5));
-    let both = simulate_traffic(&bridge, &[f1.clone(), f2.clone()], &traffic(vec![m1, m2])).unwrap();
+    let both =
+        simulate_traffic(&bridge, &[f1.clone(), f2.clone()], &traffic(vec![m1, m2])).unwrap();
     let one = simulate_traffic(&bridge, &[f1], &traffic(vec![m1])).unwrap();
     let two = simulate_traffic(&bridge, &[f2], &traffic(vec![m2])).unwrap();
     let n = one.t.len().min(two.t.len());
@@ -135,7 +138,9 @@ fn two_moving_forces_superpose() {
         assert!(e < tol, "{e:e}");
     }
     // Both forces are on the bridge together at some sample.
-    assert!((0..n).any(|k| (0.0..15.0).contains(&both.x_front[0][k]) && (0.0..15.0).contains(&both.x_front[1][k])));
+    assert!((0..n)
+        .any(|k| (0.0..15.0).contains(&both.x_front[0][k])
+            && (0.0..15.0).contains(&both.x_front[1][k])));
     // Per vehicle and axle outputs: the contact force of a moving force is −P on the bridge.
     assert_eq!(both.axles.len(), 2);
     assert!((both.axles[1].contact_force[n / 2] + 0.7e5).abs() < 1e-6);
@@ -169,7 +174,10 @@ fn accelerating_force_matches_modal_solution() {
     let w: Vec<f64> = (1..=modes)
         .map(|j| (j as f64 * PI / l).powi(2) * (ej / mu).sqrt())
         .collect();
-    let (alpha, beta) = (2.0 * xi * w[0] * w[1] / (w[0] + w[1]), 2.0 * xi / (w[0] + w[1]));
+    let (alpha, beta) = (
+        2.0 * xi * w[0] * w[1] / (w[0] + w[1]),
+        2.0 * xi / (w[0] + w[1]),
+    );
     let rhs = |t: f64, y: &[f64], dy: &mut [f64]| {
         let x = m.x(t);
         for j in 0..modes {
@@ -179,7 +187,8 @@ fn accelerating_force_matches_modal_solution() {
                 0.0
             };
             dy[2 * j] = y[2 * j + 1];
-            dy[2 * j + 1] = load - (alpha + beta * w[j] * w[j]) * y[2 * j + 1] - w[j] * w[j] * y[2 * j];
+            dy[2 * j + 1] =
+                load - (alpha + beta * w[j] * w[j]) * y[2 * j + 1] - w[j] * w[j] * y[2 * j];
         }
     };
     let h = 1e-5;
@@ -187,9 +196,18 @@ fn accelerating_force_matches_modal_solution() {
     let mut t = 0.0;
     let mut want = Vec::new();
     let per = (1.0 / (ts.fs * h)).round() as usize;
-    let mid = |y: &[f64]| (0..modes).map(|j| y[2 * j] * ((j + 1) as f64 * PI / 2.0).sin()).sum::<f64>();
+    let mid = |y: &[f64]| {
+        (0..modes)
+            .map(|j| y[2 * j] * ((j + 1) as f64 * PI / 2.0).sin())
+            .sum::<f64>()
+    };
     want.push(mid(&y));
-    let (mut k1, mut k2, mut k3, mut k4) = (vec![0.0; 2 * modes], vec![0.0; 2 * modes], vec![0.0; 2 * modes], vec![0.0; 2 * modes]);
+    let (mut k1, mut k2, mut k3, mut k4) = (
+        vec![0.0; 2 * modes],
+        vec![0.0; 2 * modes],
+        vec![0.0; 2 * modes],
+        vec![0.0; 2 * modes],
+    );
     let mut tmp = vec![0.0; 2 * modes];
     while want.len() < out.t.len() {
         for _ in 0..per {
@@ -238,17 +256,55 @@ fn bad_traffic_is_refused() {
     let bridge = BridgeModel::new(&BeamSpec::preset(Preset::Span15).unwrap());
     let f = force(1e5);
     let cases = [
-        (Motion { start: 2.0, speed: 5.0, accel: 0.0 }, "start"),
-        (Motion { start: -1.0, speed: 0.0, accel: 0.0 }, "speed"),
-        (Motion { start: -1.0, speed: 2.0, accel: -1.0 }, "stops the vehicle"),
-        (Motion { start: -1.0, speed: 2.0, accel: 20.0 }, "acceleration"),
+        (
+            Motion {
+                start: 2.0,
+                speed: 5.0,
+                accel: 0.0,
+            },
+            "start",
+        ),
+        (
+            Motion {
+                start: -1.0,
+                speed: 0.0,
+                accel: 0.0,
+            },
+            "speed",
+        ),
+        (
+            Motion {
+                start: -1.0,
+                speed: 2.0,
+                accel: -1.0,
+            },
+            "stops the vehicle",
+        ),
+        (
+            Motion {
+                start: -1.0,
+                speed: 2.0,
+                accel: 20.0,
+            },
+            "acceleration",
+        ),
     ];
     for (m, want) in cases {
-        let e = simulate_traffic(&bridge, std::slice::from_ref(&f), &traffic(vec![m])).unwrap_err().to_string();
+        let e = simulate_traffic(&bridge, std::slice::from_ref(&f), &traffic(vec![m]))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(want) && e.contains("--traffic vehicle 1"), "{e}");
     }
-    let e = simulate_traffic(&bridge, &[f.clone(), f.clone()], &traffic(vec![Motion { start: 0.0, speed: 5.0, accel: 0.0 }]))
-        .unwrap_err()
-        .to_string();
+    let e = simulate_traffic(
+        &bridge,
+        &[f.clone(), f.clone()],
+        &traffic(vec![Motion {
+            start: 0.0,
+            speed: 5.0,
+            accel: 0.0,
+        }]),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("--traffic"), "{e}");
 }

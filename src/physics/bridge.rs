@@ -96,9 +96,7 @@ impl BridgeModel {
     /// Element index and shape-function values under `x` (m); `None` off the bridge.
     #[inline]
     pub fn element_under(&self, x: f64) -> Option<(usize, [f64; 4])> {
-        (0.0..=self.spec.span)
-            .contains(&x)
-            .then(|| self.locate(x))
+        (0.0..=self.spec.span).contains(&x).then(|| self.locate(x))
     }
 
     /// The mode-shape row of full DOF `d` ([`Self::stride`] long; zero on a restrained DOF).

@@ -63,6 +63,22 @@ struct State {
     active: bool,
 }
 
+/// Per-step work vectors, allocated once (a step allocates nothing).
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    s_eff: Vec<f64>,
+    c_eff: Vec<f64>,
+    veh_tau: Vec<f64>,
+    fc: Vec<f64>,
+    fnx: Vec<f64>,
+    wv: Vec<f64>,
+    gv: Vec<f64>,
+    uw: Vec<f64>,
+    ub: Vec<f64>,
+    g: Vec<f64>,
+    delta: Vec<f64>,
+}
+
 /// The multi-vehicle solver (see the module documentation).
 pub struct FleetSolver<'a> {
     bridge: &'a BridgeModel,
@@ -96,6 +112,8 @@ pub struct FleetSolver<'a> {
     db: Vec<f64>,
     small: Vec<f64>,
     rhs: Vec<f64>,
+    sc: Scratch,
+    saved_cur: Vec<AxleInput>,
 }
 
 /// Wilson vectors `w = a1 u + 2u̇ + a3 ü` and `g = a0 u + a2 u̇ + 2ü`.
@@ -237,6 +255,20 @@ impl<'a> FleetSolver<'a> {
             db: vec![0.0; np],
             small: vec![0.0; m * m],
             rhs: vec![0.0; m],
+            sc: Scratch {
+                s_eff: vec![0.0; na],
+                c_eff: vec![0.0; na],
+                veh_tau: vec![0.0; na],
+                fc: vec![0.0; na],
+                fnx: vec![0.0; na],
+                wv: vec![0.0; off],
+                gv: vec![0.0; off],
+                uw: vec![0.0; na],
+                ub: vec![0.0; na],
+                g: vec![0.0; na * na],
+                delta: vec![0.0; na],
+            },
+            saved_cur: start.to_vec(),
         };
         for i in 0..na {
             s.loc_cur[i] = Self::fill_shape(bridge, start[i].x, &mut s.u_cur[i * np..(i + 1) * np]);
@@ -246,11 +278,7 @@ impl<'a> FleetSolver<'a> {
     }
 
     /// `u = Φᵀ N(x)` into `out`; the element and shape values, `None` off the bridge.
-    fn fill_shape(
-        bridge: &BridgeModel,
-        x: f64,
-        out: &mut [f64],
-    ) -> Option<(usize, [f64; 4])> {
+    fn fill_shape(bridge: &BridgeModel, x: f64, out: &mut [f64]) -> Option<(usize, [f64; 4])> {
         match bridge.element_under(x) {
             None => {
                 out.fill(0.0);
@@ -323,7 +351,7 @@ impl<'a> FleetSolver<'a> {
             return Vec::new();
         }
         self.saved.clone_from(&self.st);
-        let saved_cur = self.cur.clone();
+        self.saved_cur.copy_from_slice(&self.cur);
         self.step_once(next, tau);
         let flips: Vec<usize> = (0..self.ax.len())
             .filter(|&i| {
@@ -341,7 +369,7 @@ impl<'a> FleetSolver<'a> {
         }
         // Undo and take the step again with the switched wheels.
         self.st.clone_from(&self.saved);
-        self.cur = saved_cur;
+        self.cur.copy_from_slice(&self.saved_cur);
         std::mem::swap(&mut self.u_cur, &mut self.u_next);
         std::mem::swap(&mut self.loc_cur, &mut self.loc_next);
         for &i in &flips {
@@ -378,11 +406,20 @@ impl<'a> FleetSolver<'a> {
                 (-a.p, 0.0)
             }
         };
-        let mut s_eff = vec![0.0; na];
-        let mut c_eff = vec![0.0; na];
-        let mut veh_tau = vec![0.0; na];
-        let mut fc = vec![0.0; na];
-        let mut fnx = vec![0.0; na];
+        let mut sc = std::mem::take(&mut self.sc);
+        let Scratch {
+            s_eff,
+            c_eff,
+            veh_tau,
+            fc,
+            fnx,
+            wv,
+            gv,
+            uw,
+            ub,
+            g,
+            delta,
+        } = &mut sc;
         for (i, a) in self.ax.iter().enumerate() {
             let on = self.contact[i];
             let (vc, bc) = load(a, on, &self.cur[i]);
@@ -390,23 +427,22 @@ impl<'a> FleetSolver<'a> {
             veh_tau[i] = (1.0 - theta) * vc + theta * vn;
             fc[i] = -(1.0 - theta) * bc;
             fnx[i] = -theta * bn;
-            if on {
-                s_eff[i] = a.k + co.a1 * a.c;
-                c_eff[i] = a.c;
-            }
+            (s_eff[i], c_eff[i]) = if on {
+                (a.k + co.a1 * a.c, a.c)
+            } else {
+                (0.0, 0.0)
+            };
         }
 
         // Vehicle Wilson vectors.
-        let mut wv = vec![0.0; nv];
-        let mut gv = vec![0.0; nv];
         for k in 0..nv {
             (wv[k], gv[k]) = wg(&co, self.st.v[k], self.st.vd[k], self.st.vdd[k]);
         }
 
         // Bridge pass: base = C_q w_q + g_q + Σ (fc u_cur + fn u_next); u_i·w_q; u_i·D⁻¹ base; G.
-        let mut uw = vec![0.0; na];
-        let mut ub = vec![0.0; na];
-        let mut g = vec![0.0; na * na];
+        uw.fill(0.0);
+        ub.fill(0.0);
+        g.fill(0.0);
         if active {
             for j in 0..np {
                 let (w, gq) = wg(&co, self.st.q[j], self.st.qd[j], self.st.qdd[j]);
@@ -443,7 +479,8 @@ impl<'a> FleetSolver<'a> {
                     let mut s = 0.0;
                     for (p, &np_) in ni.iter().enumerate() {
                         let row = &self.h[(2 * ei + p) * self.nfull + 2 * ej..];
-                        s += np_ * (nj[0] * row[0] + nj[1] * row[1] + nj[2] * row[2] + nj[3] * row[3]);
+                        s += np_
+                            * (nj[0] * row[0] + nj[1] * row[1] + nj[2] * row[2] + nj[3] * row[3]);
                     }
                     g[i * na + j] = s;
                     g[j * na + i] = s;
@@ -466,7 +503,6 @@ impl<'a> FleetSolver<'a> {
                 rhs[b.off + r] = acc;
             }
         }
-        let mut delta = vec![0.0; na];
         for (i, x) in self.ax.iter().enumerate() {
             let ew: f64 = (0..x.n).map(|k| x.e[k] * wv[x.off + k]).sum();
             delta[i] = ew - uw[i];
@@ -547,5 +583,6 @@ impl<'a> FleetSolver<'a> {
         std::mem::swap(&mut self.u_cur, &mut self.u_next);
         std::mem::swap(&mut self.loc_cur, &mut self.loc_next);
         self.cur.copy_from_slice(next);
+        self.sc = sc;
     }
 }

@@ -227,9 +227,21 @@ impl TrafficSpec {
         let mut t_end: f64 = 0.0;
         for (k, (m, v)) in self.motions.iter().zip(vehicles).enumerate() {
             let f = |what: &str| format!("--traffic vehicle {} {what}", k + 1);
-            in_range(&f("start"), m.start, -MAX_START_DISTANCE, 0.0, "m (at or before the bridge entry)")?;
+            in_range(
+                &f("start"),
+                m.start,
+                -MAX_START_DISTANCE,
+                0.0,
+                "m (at or before the bridge entry)",
+            )?;
             in_range(&f("speed"), m.speed, SPEED_RANGE.0, SPEED_RANGE.1, "m/s")?;
-            in_range(&f("acceleration"), m.accel, ACCEL_RANGE.0, ACCEL_RANGE.1, "m/s^2")?;
+            in_range(
+                &f("acceleration"),
+                m.accel,
+                ACCEL_RANGE.0,
+                ACCEL_RANGE.1,
+                "m/s^2",
+            )?;
             check_contact(v, self.contact, "--contact")?;
             let leave = length + v.wheelbase();
             let t = m.time_at(leave).ok_or_else(|| {
@@ -246,7 +258,11 @@ impl TrafficSpec {
                 return Err(Error::invalid(
                     f("acceleration"),
                     m.accel,
-                    format!("reaches {:.1} m/s before leaving; at most {} m/s", m.v(t), SPEED_RANGE.1),
+                    format!(
+                        "reaches {:.1} m/s before leaving; at most {} m/s",
+                        m.v(t),
+                        SPEED_RANGE.1
+                    ),
                 ));
             }
             t_end = t_end.max(t);
@@ -270,7 +286,10 @@ impl TrafficSpec {
             return Err(Error::invalid(
                 "--dt",
                 self.dt,
-                format!("the {t_end:.1} s event would take {} steps; at most {MAX_STEPS}", grid.total()),
+                format!(
+                    "the {t_end:.1} s event would take {} steps; at most {MAX_STEPS}",
+                    grid.total()
+                ),
             ));
         }
         Ok(grid)
@@ -278,7 +297,11 @@ impl TrafficSpec {
 }
 
 /// Simulates an event: `vehicles[k]` moves by `spec.motions[k]`.
-pub fn simulate_traffic(bridge: &BridgeModel, vehicles: &[Vehicle], spec: &TrafficSpec) -> Result<Traffic> {
+pub fn simulate_traffic(
+    bridge: &BridgeModel,
+    vehicles: &[Vehicle],
+    spec: &TrafficSpec,
+) -> Result<Traffic> {
     let grid = spec.grid(vehicles, bridge.span())?;
     let road = RoadProfile::new(&spec.road);
     let t_last = grid.time(grid.total());
@@ -288,21 +311,42 @@ pub fn simulate_traffic(bridge: &BridgeModel, vehicles: &[Vehicle], spec: &Traff
         .zip(vehicles)
         .map(|(m, v)| m.x(0.0) - v.wheelbase())
         .fold(f64::INFINITY, f64::min);
-    let hi = spec.motions.iter().map(|m| m.x(t_last)).fold(f64::NEG_INFINITY, f64::max);
+    let hi = spec
+        .motions
+        .iter()
+        .map(|m| m.x(t_last))
+        .fold(f64::NEG_INFINITY, f64::max);
     road.require(lo, hi)?;
     let refs: Vec<&Vehicle> = vehicles.iter().collect();
-    Ok(run(bridge, &refs, &spec.motions, &road, &grid, spec.contact))
+    Ok(run(
+        bridge,
+        &refs,
+        &spec.motions,
+        &road,
+        &grid,
+        spec.contact,
+    ))
 }
 
 /// Fills `out` with every axle's input at time t.
-fn axles_at(vehicles: &[&Vehicle], motions: &[Motion], road: &RoadProfile, t: f64, out: &mut [AxleInput]) {
+fn axles_at(
+    vehicles: &[&Vehicle],
+    motions: &[Motion],
+    road: &RoadProfile,
+    t: f64,
+    out: &mut [AxleInput],
+) {
     let mut i = 0;
     for (v, m) in vehicles.iter().zip(motions) {
         let (xf, c) = (m.x(t), m.v(t));
         for a in &v.axles {
             let x = xf - a.offset;
             let (r, slope) = road.eval(x);
-            out[i] = AxleInput { x, r, rdot: c * slope };
+            out[i] = AxleInput {
+                x,
+                r,
+                rdot: c * slope,
+            };
             i += 1;
         }
     }
@@ -334,7 +378,14 @@ pub fn run(
         v0.push(static_state_on_road(v, &r));
         i += v.axles.len();
     }
-    let mut solver = FleetSolver::new(bridge, vehicles, grid.dt, &v0, &start, contact == Contact::Unilateral);
+    let mut solver = FleetSolver::new(
+        bridge,
+        vehicles,
+        grid.dt,
+        &v0,
+        &start,
+        contact == Contact::Unilateral,
+    );
     let n = grid.n_out;
     let mut out = Traffic {
         fs: grid.fs,
@@ -355,11 +406,17 @@ pub fn run(
                 min_wheel_load: f64::INFINITY,
             })
             .collect(),
-        dof_acc: vehicles.iter().map(|v| vec![Vec::with_capacity(n); v.n_dof]).collect(),
+        dof_acc: vehicles
+            .iter()
+            .map(|v| vec![Vec::with_capacity(n); v.n_dof])
+            .collect(),
         flights: Vec::new(),
     };
     let mid = bridge.span() / 2.0;
-    let static_load: Vec<f64> = vehicles.iter().flat_map(|v| v.axles.iter().map(|a| a.static_load)).collect();
+    let static_load: Vec<f64> = vehicles
+        .iter()
+        .flat_map(|v| v.axles.iter().map(|a| a.static_load))
+        .collect();
     let record = |out: &mut Traffic, s: &FleetSolver, t: f64, at: &[AxleInput]| {
         let (d, a) = s.bridge_response(mid);
         out.t.push(t);
@@ -376,7 +433,8 @@ pub fn run(
                 let acc: f64 = (0..v.n_dof).map(|d| ax.e[d] * vdd[off + d]).sum();
                 let tr = &mut out.axles[i];
                 tr.acc.push(acc);
-                tr.contact_force.push(s.suspension_force(i) - static_load[i]);
+                tr.contact_force
+                    .push(s.suspension_force(i) - static_load[i]);
                 tr.road.push(at[i].r);
                 tr.road_rate.push(at[i].rdot);
                 debug_assert_eq!((tr.vehicle, tr.axle), (k, j));
@@ -397,7 +455,13 @@ pub fn run(
     for step in 1..=grid.total() {
         let t = grid.time(step);
         axles_at(vehicles, motions, road, t, &mut next);
-        axles_at(vehicles, motions, road, t - grid.dt + THETA * grid.dt, &mut tau);
+        axles_at(
+            vehicles,
+            motions,
+            road,
+            t - grid.dt + THETA * grid.dt,
+            &mut tau,
+        );
         for i in solver.step(&next, &tau) {
             let (vehicle, axle) = owner[i];
             if solver.contact()[i] {
@@ -406,7 +470,12 @@ pub fn run(
                 }
             } else {
                 open[i] = Some(out.flights.len());
-                out.flights.push(Flight { vehicle, axle, start: t, end: None });
+                out.flights.push(Flight {
+                    vehicle,
+                    axle,
+                    start: t,
+                    end: None,
+                });
             }
         }
         for i in 0..na {

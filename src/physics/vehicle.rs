@@ -423,21 +423,30 @@ impl VehicleSpec {
                     return Err(Error::invalid(
                         format!("{prefix}tyre-stiffness"),
                         "(missing)",
-                        format!("required with {prefix}unsprung-mass for vehicle {}", kind.name()),
+                        format!(
+                            "required with {prefix}unsprung-mass for vehicle {}",
+                            kind.name()
+                        ),
                     ))
                 }
                 (None, Some(k)) => {
                     return Err(Error::invalid(
                         format!("{prefix}unsprung-mass"),
                         "(missing)",
-                        format!("required with {prefix}tyre-stiffness {k} for vehicle {}", kind.name()),
+                        format!(
+                            "required with {prefix}tyre-stiffness {k} for vehicle {}",
+                            kind.name()
+                        ),
                     ))
                 }
                 (None, None) if tyre_c.is_some() => {
                     return Err(Error::invalid(
                         format!("{prefix}tyre-damping"),
                         tyre_c.unwrap_or_default(),
-                        format!("needs {prefix}unsprung-mass and {prefix}tyre-stiffness for vehicle {}", kind.name()),
+                        format!(
+                            "needs {prefix}unsprung-mass and {prefix}tyre-stiffness for vehicle {}",
+                            kind.name()
+                        ),
                     ))
                 }
                 _ => {}
