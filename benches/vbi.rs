@@ -8,8 +8,9 @@ use rayon::prelude::*;
 
 use driveby::physics::beam::{BeamSpec, Preset};
 use driveby::physics::bridge::BridgeModel;
-use driveby::physics::crossing::{simulate, simulate_with, CrossingSpec, SolverKind};
+use driveby::physics::crossing::{simulate, simulate_with, Contact, CrossingSpec, SolverKind};
 use driveby::physics::road::{RoadClass, RoadSpec};
+use driveby::physics::traffic::{simulate_traffic, Motion, TrafficSpec};
 use driveby::physics::vehicle::VehicleSpec;
 
 fn reference(seed: u64) -> CrossingSpec {
@@ -60,5 +61,44 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The general solver (issue 16): the reference crossing through it, and
+/// one event with N paper half-cars (2N axles) on the 15 m bridge, all
+/// from the entry at 10 m/s on a smooth road (the same 1.98 s, 1 975
+/// steps for every N), for the cost per added axle.
+fn fleet(c: &mut Criterion) {
+    let bridge = BridgeModel::new(&BeamSpec::preset(Preset::Span15).unwrap());
+    let veh = VehicleSpec::default().build("").unwrap();
+    let mut g = c.benchmark_group("fleet");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("crossing_fleet_1thread", |b| {
+        let mut seed = 0;
+        b.iter(|| {
+            seed += 1;
+            simulate_with(&bridge, &veh, &reference(seed), SolverKind::Fleet).unwrap()
+        })
+    });
+    for n in [1usize, 2, 4, 8] {
+        let vehicles = vec![veh.clone(); n];
+        let spec = TrafficSpec {
+            motions: vec![
+                Motion {
+                    start: 0.0,
+                    speed: 10.0,
+                    accel: 0.0,
+                };
+                n
+            ],
+            dt: 1e-3,
+            fs: 100.0,
+            road: RoadSpec::default(),
+            contact: Contact::Linear,
+        };
+        g.bench_function(format!("traffic_halfcars_{n}_axles_{}", 2 * n), |b| {
+            b.iter(|| simulate_traffic(&bridge, &vehicles, &spec).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, fleet);
 criterion_main!(benches);

@@ -201,13 +201,10 @@ fn zero_damping_conserves_energy_through_flights() {
 /// road at 2 m/s (Δt = 2.5e-4 s, MODEL.md §4). With linear contact its
 /// wheel load goes far below zero (−5.1e5 N against +9.8e4 N static);
 /// with unilateral contact the wheels fly (their 199 Hz hop on undamped
-/// tyres makes them bounce often) and every recorded wheel load is ≥ 0,
-/// from the contact law: an airborne wheel carries nothing and a wheel on
-/// the road is never pulled. Between samples, a step that brings a
-/// grazing wheel down can end with a small tension before the next step
-/// releases it (no choice of state is right for the whole step): measured
-/// −134, −12.5, −1.3 N at Δt = 2.5e-4, 1.25e-4, 6.25e-5 s (≈ Δt³);
-/// asserted above −0.2 % of the static load.
+/// tyres makes them bounce often) and every wheel load, at every step, is
+/// ≥ 0, from the contact law: an airborne wheel carries nothing and a
+/// wheel on the road is never pulled (a wheel that touches and leaves
+/// within one step ends the step released; see `physics::fleet`).
 #[test]
 fn twenty_hz_vehicle_keeps_non_negative_wheel_loads() {
     let veh = VehicleSpec {

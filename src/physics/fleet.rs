@@ -28,6 +28,10 @@ use super::wilson::{initial_acceleration, AxleInput, Coefs};
 /// One axle as the solver sees it.
 #[derive(Debug, Clone)]
 struct AxleRef {
+    /// Its vehicle.
+    veh: usize,
+    /// `A⁻¹ e_iᵀ` of its vehicle's Wilson block.
+    ae: [f64; MAX_DOF],
     /// First vehicle DOF of its vehicle in the stacked state.
     off: usize,
     /// DOFs of its vehicle.
@@ -46,8 +50,8 @@ struct VehBlock {
     n: usize,
     mass: [[f64; MAX_DOF]; MAX_DOF],
     c_int: [[f64; MAX_DOF]; MAX_DOF],
-    /// `K_int + a0 M + a1 C_int`.
-    a_v: [[f64; MAX_DOF]; MAX_DOF],
+    /// `(K_int + a0 M + a1 C_int)⁻¹`, constant over the run.
+    ainv: [[f64; MAX_DOF]; MAX_DOF],
 }
 
 /// The state that a step changes, kept to undo a step.
@@ -112,6 +116,7 @@ pub struct FleetSolver<'a> {
     db: Vec<f64>,
     small: Vec<f64>,
     rhs: Vec<f64>,
+    yv: Vec<f64>,
     sc: Scratch,
     saved_cur: Vec<AxleInput>,
 }
@@ -197,12 +202,21 @@ impl<'a> FleetSolver<'a> {
                     a_v[i][j] = v.k_int[i][j] + co.a0 * v.mass[i][j] + co.a1 * v.c_int[i][j];
                 }
             }
+            let inv = nalgebra::DMatrix::from_fn(nvd, nvd, |i, j| a_v[i][j])
+                .try_inverse()
+                .expect("K + a0 M + a1 C of a vehicle is positive definite");
+            let mut ainv = [[0.0; MAX_DOF]; MAX_DOF];
+            for i in 0..nvd {
+                for j in 0..nvd {
+                    ainv[i][j] = inv[(i, j)];
+                }
+            }
             veh.push(VehBlock {
                 off,
                 n: nvd,
                 mass: v.mass,
                 c_int: v.c_int,
-                a_v,
+                ainv,
             });
             let na = v.axles.len();
             let vdd0 = initial_acceleration(v, &v0[vi], &start[a_idx..a_idx + na]);
@@ -210,7 +224,13 @@ impl<'a> FleetSolver<'a> {
             st.vd.extend(std::iter::repeat_n(0.0, nvd));
             st.vdd.extend_from_slice(&vdd0[..nvd]);
             for a in &v.axles {
+                let mut ae = [0.0; MAX_DOF];
+                for i in 0..nvd {
+                    ae[i] = (0..nvd).map(|j| ainv[i][j] * a.e[j]).sum();
+                }
                 ax.push(AxleRef {
+                    veh: vi,
+                    ae,
                     off,
                     n: nvd,
                     k: a.k,
@@ -253,8 +273,9 @@ impl<'a> FleetSolver<'a> {
             wq: vec![0.0; np],
             base: vec![0.0; np],
             db: vec![0.0; np],
-            small: vec![0.0; m * m],
+            small: vec![0.0; na * na],
             rhs: vec![0.0; m],
+            yv: vec![0.0; off],
             sc: Scratch {
                 s_eff: vec![0.0; na],
                 c_eff: vec![0.0; na],
@@ -279,21 +300,20 @@ impl<'a> FleetSolver<'a> {
 
     /// `u = Φᵀ N(x)` into `out`; the element and shape values, `None` off the bridge.
     fn fill_shape(bridge: &BridgeModel, x: f64, out: &mut [f64]) -> Option<(usize, [f64; 4])> {
-        match bridge.element_under(x) {
+        match bridge.shape_rows(x) {
             None => {
                 out.fill(0.0);
                 None
             }
-            Some((e, nv)) => {
+            Some((nv, rows)) => {
                 let s = bridge.stride();
-                let rows: Vec<&[f64]> = (0..4).map(|k| bridge.phi_row(2 * e + k)).collect();
+                let (r0, rest) = rows.split_at(s);
+                let (r1, rest) = rest.split_at(s);
+                let (r2, r3) = rest.split_at(s);
                 for j in 0..s {
-                    out[j] = nv[0] * rows[0][j]
-                        + nv[1] * rows[1][j]
-                        + nv[2] * rows[2][j]
-                        + nv[3] * rows[3][j];
+                    out[j] = nv[0] * r0[j] + nv[1] * r1[j] + nv[2] * r2[j] + nv[3] * r3[j];
                 }
-                Some((e, nv))
+                bridge.element_under(x)
             }
         }
     }
@@ -352,31 +372,46 @@ impl<'a> FleetSolver<'a> {
         }
         self.saved.clone_from(&self.st);
         self.saved_cur.copy_from_slice(&self.cur);
+        let before = self.contact.clone();
         self.step_once(next, tau);
-        let flips: Vec<usize> = (0..self.ax.len())
-            .filter(|&i| {
-                let (f, spring) = self.law(i);
-                let p = self.ax[i].p;
-                if self.contact[i] {
-                    p - f < 0.0
-                } else {
-                    p - spring > 0.0 && p - f > 0.0
-                }
-            })
+        let wrong: Vec<usize> = (0..self.ax.len())
+            .filter(|&i| !self.consistent(i))
             .collect();
-        if flips.is_empty() {
-            return flips;
+        if !wrong.is_empty() {
+            // Undo and take the step again with the switched wheels.
+            self.st.clone_from(&self.saved);
+            self.cur.copy_from_slice(&self.saved_cur);
+            std::mem::swap(&mut self.u_cur, &mut self.u_next);
+            std::mem::swap(&mut self.loc_cur, &mut self.loc_next);
+            for &i in &wrong {
+                self.contact[i] = !self.contact[i];
+            }
+            self.step_once(next, tau);
+            // A wheel that touches and leaves within one step has no state
+            // right for the whole step: it takes the state its law gives at
+            // the step's end (released if pulled, on the road if pressed),
+            // so that no wheel is ever pulled by the road.
+            for i in 0..self.ax.len() {
+                if !self.consistent(i) {
+                    self.contact[i] = !self.contact[i];
+                }
+            }
         }
-        // Undo and take the step again with the switched wheels.
-        self.st.clone_from(&self.saved);
-        self.cur.copy_from_slice(&self.saved_cur);
-        std::mem::swap(&mut self.u_cur, &mut self.u_next);
-        std::mem::swap(&mut self.loc_cur, &mut self.loc_next);
-        for &i in &flips {
-            self.contact[i] = !self.contact[i];
+        (0..self.ax.len())
+            .filter(|&i| self.contact[i] != before[i])
+            .collect()
+    }
+
+    /// Whether axle `i`'s contact state agrees with its law now: on the
+    /// road with a load ≥ 0, or off it and not pressed into it.
+    fn consistent(&self, i: usize) -> bool {
+        let (f, spring) = self.law(i);
+        let p = self.ax[i].p;
+        if self.contact[i] {
+            p - f >= 0.0
+        } else {
+            !(p - spring > 0.0 && p - f > 0.0)
         }
-        self.step_once(next, tau);
-        flips
     }
 
     fn step_once(&mut self, next: &[AxleInput], tau: &[AxleInput]) {
@@ -488,70 +523,80 @@ impl<'a> FleetSolver<'a> {
             }
         }
 
-        // The small system in (v_τ, ρ).
-        let m = nv + na;
-        let a = &mut self.small;
-        a.fill(0.0);
+        // The coupled system in (v_τ, ρ), vehicle blocks eliminated first:
+        // v_b = A_b⁻¹ (r_b − Σ_{i∈b} s_i e_iᵀ ρ_i) leaves one row per axle,
+        // (I + (G + E A⁻¹ Eᵀ) S) ρ = −h + E A⁻¹ r, whose matrix is
+        // I + (PSD)(diagonal ≥ 0): Gaussian elimination without pivoting
+        // never meets a zero pivot. Cost: O(Σ n_b²) + O(axles³).
         let rhs = &mut self.rhs;
+        let (rv, rr) = rhs.split_at_mut(nv);
         for b in &self.veh {
             for r in 0..b.n {
                 let mut acc = 0.0;
                 for k in 0..b.n {
                     acc += b.mass[r][k] * gv[b.off + k] + b.c_int[r][k] * wv[b.off + k];
-                    a[(b.off + r) * m + b.off + k] = b.a_v[r][k];
                 }
-                rhs[b.off + r] = acc;
+                rv[b.off + r] = acc;
             }
         }
         for (i, x) in self.ax.iter().enumerate() {
             let ew: f64 = (0..x.n).map(|k| x.e[k] * wv[x.off + k]).sum();
             delta[i] = ew - uw[i];
             for r in 0..x.n {
-                rhs[x.off + r] += x.e[r] * (veh_tau[i] + c_eff[i] * delta[i]);
-                a[(x.off + r) * m + nv + i] = s_eff[i] * x.e[r];
+                rv[x.off + r] += x.e[r] * (veh_tau[i] + c_eff[i] * delta[i]);
             }
         }
+        let yv = &mut self.yv;
+        for b in &self.veh {
+            for r in 0..b.n {
+                yv[b.off + r] = (0..b.n).map(|k| b.ainv[r][k] * rv[b.off + k]).sum();
+            }
+        }
+        let a = &mut self.small;
         for j in 0..na {
-            let row = nv + j;
+            let xj = &self.ax[j];
             let mut hj = ub[j];
             for i in 0..na {
                 hj -= c_eff[i] * delta[i] * g[j * na + i];
-                a[row * m + nv + i] = g[j * na + i] * s_eff[i];
+                let xi = &self.ax[i];
+                let mut p = g[j * na + i];
+                if xi.veh == xj.veh {
+                    p += (0..xj.n).map(|k| xj.e[k] * xi.ae[k]).sum::<f64>();
+                }
+                a[j * na + i] = p * s_eff[i];
             }
-            a[row * m + nv + j] += 1.0;
-            let x = &self.ax[j];
-            for k in 0..x.n {
-                a[row * m + x.off + k] = -x.e[k];
-            }
-            rhs[row] = -hj;
+            a[j * na + j] += 1.0;
+            let ey: f64 = (0..xj.n).map(|k| xj.e[k] * yv[xj.off + k]).sum();
+            rr[j] = ey - hj;
         }
-        // Gaussian elimination without pivoting (see `wilson::solve_small`:
-        // the Schur complements are I + (PSD)(diagonal ≥ 0), never singular).
-        for col in 0..m {
-            let inv = 1.0 / a[col * m + col];
-            for r in col + 1..m {
-                let f = a[r * m + col] * inv;
+        for col in 0..na {
+            let inv = 1.0 / a[col * na + col];
+            for r in col + 1..na {
+                let f = a[r * na + col] * inv;
                 if f == 0.0 {
                     continue;
                 }
-                for c in col + 1..m {
-                    a[r * m + c] -= f * a[col * m + c];
+                for c in col + 1..na {
+                    a[r * na + c] -= f * a[col * na + c];
                 }
-                rhs[r] -= f * rhs[col];
+                rr[r] -= f * rr[col];
             }
         }
-        for r in (0..m).rev() {
-            let mut s = rhs[r];
-            for c in r + 1..m {
-                s -= a[r * m + c] * rhs[c];
+        for r in (0..na).rev() {
+            let mut s = rr[r];
+            for c in r + 1..na {
+                s -= a[r * na + c] * rr[c];
             }
-            rhs[r] = s / a[r * m + r];
+            rr[r] = s / a[r * na + r];
         }
-
+        for (i, x) in self.ax.iter().enumerate() {
+            for k in 0..x.n {
+                yv[x.off + k] -= s_eff[i] * x.ae[k] * rr[i];
+            }
+        }
         for k in 0..nv {
-            let vt = rhs[k];
             let st = &mut self.st;
-            advance(&co, vt, &mut st.v[k], &mut st.vd[k], &mut st.vdd[k]);
+            advance(&co, yv[k], &mut st.v[k], &mut st.vd[k], &mut st.vdd[k]);
         }
 
         if active {
@@ -560,7 +605,7 @@ impl<'a> FleetSolver<'a> {
                 if self.loc_tau[i].is_none() {
                     continue;
                 }
-                let coef = s_eff[i] * rhs[nv + i] - c_eff[i] * delta[i];
+                let coef = s_eff[i] * rr[i] - c_eff[i] * delta[i];
                 for (b, u) in self.base.iter_mut().zip(&self.u_tau[i * np..(i + 1) * np]) {
                     *b += coef * u;
                 }
