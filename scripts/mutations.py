@@ -38,6 +38,9 @@ TESTS = [
     "road_psd",
     "road_consumed",
     "oracles_supports",
+    "oracles_traffic",
+    "oracles_contact",
+    "road_shapes",
     "cli_physics",
     "diff_maps",
 ]
@@ -167,6 +170,26 @@ MUTATIONS = {
     "sine-road-slope-sign": (
         "sine road shape: the slope r'(x) of the wrong sign",
         [("src/physics/road.rs", "(amplitude * s, amplitude * k * c)", "(amplitude * s, -amplitude * k * c)", 1)],
+    ),
+    "traffic-accel-half": (
+        "traffic: the acceleration term of x(t) at half its value",
+        [("src/physics/traffic.rs", "0.5 * self.accel * t * t", "0.25 * self.accel * t * t", 1)],
+    ),
+    "traffic-rdot-no-speed": (
+        "traffic: the road rate r' instead of v(t) r' under each axle",
+        [("src/physics/traffic.rs", "rdot: c * slope,", "rdot: slope,", 1)],
+    ),
+    "fleet-gram-element": (
+        "general solver: axle Gram matrix read at the wrong element for the second axle",
+        [("src/physics/fleet.rs", "+ 2 * ej..];", "+ 2 * ei..];", 1)],
+    ),
+    "flight-weightless": (
+        "unilateral contact: an airborne wheel's share of weight vanishes (no free fall)",
+        [("src/physics/fleet.rs", "(-a.p, 0.0)", "(0.0, 0.0)", 1)],
+    ),
+    "contact-never-releases": (
+        "unilateral contact: a pulled wheel stays on the road (the linear law)",
+        [("src/physics/fleet.rs", "p - f >= 0.0", "p - f >= f64::NEG_INFINITY", 1)],
     ),
     "difference-sign": (
         "difference signal formed as reference - other (ΔW of the wrong sign)",
