@@ -41,13 +41,13 @@ pub struct Args {
     /// Half-car axle distance to the centre of gravity, both axles (m).
     #[arg(long = "axle-distance")]
     axle_distance: Option<f64>,
-    /// Quarter-car unsprung mass (kg).
+    /// Unsprung (wheel) mass (kg): quarter-car; per axle for halfcar/lab (with a tyre).
     #[arg(long = "unsprung-mass")]
     unsprung_mass: Option<f64>,
-    /// Quarter-car tyre stiffness (N/m).
+    /// Tyre stiffness (N/m): quarter-car, or halfcar/lab with an unsprung mass.
     #[arg(long = "tyre-stiffness")]
     tyre_stiffness: Option<f64>,
-    /// Quarter-car tyre damping (N s/m).
+    /// Tyre damping (N s/m): quarter-car, or halfcar/lab with an unsprung mass.
     #[arg(long = "tyre-damping")]
     tyre_damping: Option<f64>,
     /// Vehicle speed (m/s).

@@ -260,11 +260,11 @@ pub struct VehicleSpec {
     pub damping: Option<f64>,
     /// Half-car axle distance to the centre of gravity, both axles (m).
     pub axle_distance: Option<f64>,
-    /// Quarter-car unsprung (axle and wheel) mass (kg).
+    /// Unsprung (axle and wheel) mass (kg): the quarter-car's, or each axle's of a half-car/lab vehicle given wheels.
     pub unsprung_mass: Option<f64>,
-    /// Quarter-car tyre stiffness (N/m).
+    /// Tyre stiffness (N/m): quarter-car, or halfcar/lab with an unsprung mass.
     pub tyre_stiffness: Option<f64>,
-    /// Quarter-car tyre damping (N s/m).
+    /// Tyre damping (N s/m): quarter-car, or halfcar/lab with an unsprung mass.
     pub tyre_damping: Option<f64>,
 }
 

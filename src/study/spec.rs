@@ -75,11 +75,11 @@ pub struct Params {
     pub suspension_damping: Option<f64>,
     /// Half-car axle distance to the centre of gravity D (m).
     pub axle_distance: Option<f64>,
-    /// Quarter-car unsprung (axle) mass (kg).
+    /// Unsprung (wheel) mass (kg): quarter-car; per axle for halfcar/lab (with a tyre).
     pub unsprung_mass: Option<f64>,
-    /// Quarter-car tyre stiffness (N/m).
+    /// Tyre stiffness (N/m): quarter-car, or halfcar/lab with an unsprung mass.
     pub tyre_stiffness: Option<f64>,
-    /// Quarter-car tyre damping (N s/m).
+    /// Tyre damping (N s/m): quarter-car, or halfcar/lab with an unsprung mass.
     pub tyre_damping: Option<f64>,
     /// Vehicle speed c (m/s), default 2.
     pub speed: Option<f64>,
@@ -568,6 +568,13 @@ impl Params {
         };
         if let Some(sp) = &self.spans {
             let key = name_of("spans");
+            if let Some(l) = self.span {
+                return Err(Error::invalid(
+                    name_of("span"),
+                    l,
+                    format!("cannot be given with {key} (the spans set the length)"),
+                ));
+            }
             let list = match sp {
                 SpanList::One(x) => vec![*x],
                 SpanList::List(v) => v.clone(),
