@@ -37,6 +37,10 @@ TESTS = [
     "oracles_vehicle",
     "road_psd",
     "road_consumed",
+    "oracles_supports",
+    "oracles_traffic",
+    "oracles_contact",
+    "road_shapes",
     "cli_physics",
     "diff_maps",
     "cwt_golden",
@@ -132,6 +136,82 @@ MUTATIONS = {
                 1,
             )
         ],
+    ),
+    "support-spring-dropped": (
+        "support springs not added to the beam's stiffness (issue 16)",
+        [("src/physics/beam.rs", "k[(g, g)] += ks;", "k[(g, g)] += 0.0 * ks;", 1)],
+    ),
+    "support-rotation-not-clamped": (
+        "a rigid rotational restraint leaves the rotation free",
+        [
+            (
+                "src/physics/beam.rs",
+                "fixed[2 * n + 1] |= s.rotational == Restraint::Rigid;",
+                "fixed[2 * n + 1] |= false;",
+                1,
+            )
+        ],
+    ),
+    "spans-interior-pins-dropped": (
+        "a bridge given as spans gets pins at its two ends only",
+        [
+            (
+                "src/physics/supports.rs",
+                "        x += s;\n        out.push(Support::pin(x));",
+                "        x += s;\n        if x >= spans.iter().sum::<f64>() {\n            out.push(Support::pin(x));\n        }",
+                1,
+            )
+        ],
+    ),
+    "interval-partial-half": (
+        "damage over a length: the loss in partly covered elements at half its severity",
+        [("src/physics/damage.rs", "                    f *= 1.0 - severity;", "                    f *= 1.0 - 0.5 * severity;", 1)],
+    ),
+    "ej-table-step": (
+        "EJ table read as steps (the row value) instead of linearly between rows",
+        [
+            (
+                "src/physics/damage.rs",
+                "self.ej[i] + t * (self.ej[i + 1] - self.ej[i])",
+                "self.ej[i] + 0.0 * t * (self.ej[i + 1] - self.ej[i])",
+                1,
+            )
+        ],
+    ),
+    "damage-list-element-shift": (
+        "a damage list's element item hits the next element",
+        [
+            (
+                "src/physics/damage.rs",
+                "if (site.element_at)(*position) == e => {",
+                "if (site.element_at)(*position) + 1 == e => {",
+                1,
+            )
+        ],
+    ),
+    "sine-road-slope-sign": (
+        "sine road shape: the slope r'(x) of the wrong sign",
+        [("src/physics/road.rs", "(amplitude * s, amplitude * k * c)", "(amplitude * s, -amplitude * k * c)", 1)],
+    ),
+    "traffic-accel-half": (
+        "traffic: the acceleration term of x(t) at half its value",
+        [("src/physics/traffic.rs", "0.5 * self.accel * t * t", "0.25 * self.accel * t * t", 1)],
+    ),
+    "traffic-rdot-no-speed": (
+        "traffic: the road rate r' instead of v(t) r' under each axle",
+        [("src/physics/traffic.rs", "rdot: c * slope,", "rdot: slope,", 1)],
+    ),
+    "fleet-gram-element": (
+        "general solver: axle Gram matrix read at the wrong element for the second axle",
+        [("src/physics/fleet.rs", "+ 2 * ej..];", "+ 2 * ei..];", 1)],
+    ),
+    "flight-weightless": (
+        "unilateral contact: an airborne wheel's share of weight vanishes (no free fall)",
+        [("src/physics/fleet.rs", "(-a.p, 0.0)", "(0.0, 0.0)", 1)],
+    ),
+    "contact-never-releases": (
+        "unilateral contact: a pulled wheel stays on the road (the linear law)",
+        [("src/physics/fleet.rs", "p - f >= 0.0", "p - f >= f64::NEG_INFINITY", 1)],
     ),
     "difference-sign": (
         "difference signal formed as reference - other (ΔW of the wrong sign)",

@@ -28,11 +28,11 @@ pub fn run(args: Args) -> Result<()> {
         let a = v["analytic_uniform_hz"].as_array().into_iter().flatten();
         println!("mode  frequency_hz  analytic_uniform_hz");
         for (i, (fe, fa)) in f.zip(a).enumerate() {
-            let (fe, fa) = (
-                fe.as_f64().unwrap_or(f64::NAN),
-                fa.as_f64().unwrap_or(f64::NAN),
-            );
-            println!("{:>4}  {:>12.6}  {:>19.6}", i + 1, fe, fa);
+            let fe = fe.as_f64().unwrap_or(f64::NAN);
+            match fa.as_f64() {
+                Some(fa) => println!("{:>4}  {:>12.6}  {:>19.6}", i + 1, fe, fa),
+                None => println!("{:>4}  {:>12.6}  {:>19}", i + 1, fe, "-"),
+            }
         }
     }
     Ok(())
@@ -48,7 +48,13 @@ pub fn report(args: &Args) -> Result<serde_json::Value> {
     }
     let f = beam::natural_frequencies(&spec);
     let f = &f[..args.count.min(f.len())];
-    let analytic: Vec<f64> = (1..=f.len()).map(|n| spec.analytic_frequency(n)).collect();
+    // The analytic f_n are those of the simply supported span only (null otherwise).
+    let analytic: Vec<Option<f64>> = (1..=f.len())
+        .map(|n| {
+            spec.is_simply_supported()
+                .then(|| spec.analytic_frequency(n))
+        })
+        .collect();
     Ok(serde_json::json!({
             "bridge": args.bridge.bridge,
             "span_m": spec.span,
@@ -59,5 +65,7 @@ pub fn report(args: &Args) -> Result<serde_json::Value> {
                 "element": spec.element_at(d.position)})),
             "frequencies_hz": f,
             "analytic_uniform_hz": analytic,
+            "supports": spec.supports_in_effect(true).iter().map(|s| s.text()).collect::<Vec<_>>(),
+            "damage_items": spec.damages.len(),
     }))
 }

@@ -7,6 +7,11 @@
 pub mod beam;
 pub mod bridge;
 pub mod crossing;
+pub mod damage;
+pub mod fleet;
+pub mod position;
 pub mod road;
+pub mod supports;
+pub mod traffic;
 pub mod vehicle;
 pub mod wilson;
