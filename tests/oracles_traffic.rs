@@ -178,8 +178,10 @@ fn accelerating_force_matches_modal_solution() {
         2.0 * xi * w[0] * w[1] / (w[0] + w[1]),
         2.0 * xi / (w[0] + w[1]),
     );
+    // The kinematics written here, not read from the engine's `Motion`.
+    let pos = |t: f64| 4.0 * t + 0.5 * 3.0 * t * t;
     let rhs = |t: f64, y: &[f64], dy: &mut [f64]| {
-        let x = m.x(t);
+        let x = pos(t);
         for j in 0..modes {
             let load = if (0.0..=l).contains(&x) {
                 -2.0 * p / (mu * l) * ((j + 1) as f64 * PI * x / l).sin()

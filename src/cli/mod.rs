@@ -12,6 +12,7 @@ pub mod devices;
 pub mod modes;
 pub mod run;
 pub mod simulate;
+pub mod traffic;
 
 /// driveby: drive-by bridge monitoring — vehicle–bridge interaction, Morlet CWT
 /// damage maps and Monte-Carlo studies.

@@ -5,13 +5,11 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use super::bridge_args::BridgeArgs;
+use super::traffic::{on_road, report_flights};
 use crate::error::{Error, Result};
-use crate::physics::beam::BeamSpec;
 use crate::physics::bridge::BridgeModel;
 use crate::physics::crossing::{self, Contact, Crossing, CrossingSpec};
 use crate::physics::road::{RoadClass, RoadFile, RoadShape, RoadSpec};
-use crate::physics::traffic::{simulate_traffic, Flight, Motion, Traffic, TrafficSpec};
-use crate::physics::vehicle::Vehicle;
 use crate::physics::vehicle::{VehicleKind, VehicleSpec};
 
 /// Options of `driveby simulate`.
@@ -148,7 +146,7 @@ pub fn run(args: Args) -> Result<()> {
                 "does not apply with --traffic (give each vehicle's start)",
             ));
         }
-        return run_traffic(&args, &spec, &vspec, &cs);
+        return super::traffic::run(&args.traffic, args.out.as_deref(), &spec, &vspec, &cs);
     }
     let vehicle = vspec.build("--")?;
     let bridge = BridgeModel::new(&spec);
@@ -183,172 +181,6 @@ pub fn run(args: Args) -> Result<()> {
         out.axle_acc.len(),
         bridge.frequencies_hz()[0]
     );
-    Ok(())
-}
-
-/// Parses `KIND:START:SPEED[:ACCEL]`.
-fn parse_traffic(s: &str) -> Result<(VehicleKind, Motion)> {
-    let parts: Vec<&str> = s.split(':').collect();
-    let bad = || {
-        Error::invalid(
-            "--traffic",
-            s,
-            "must be KIND:START:SPEED[:ACCEL] (m, m/s, m/s^2)",
-        )
-    };
-    if !(3..=4).contains(&parts.len()) {
-        return Err(bad());
-    }
-    let num = |t: &str| t.trim().parse::<f64>().map_err(|_| bad());
-    Ok((
-        VehicleKind::parse(parts[0].trim(), "--traffic")?,
-        Motion {
-            start: num(parts[1])?,
-            speed: num(parts[2])?,
-            accel: parts.get(3).map_or(Ok(0.0), |a| num(a))?,
-        },
-    ))
-}
-
-/// `driveby simulate --traffic ...`: several vehicles in one event.
-fn run_traffic(args: &Args, spec: &BeamSpec, vspec: &VehicleSpec, cs: &CrossingSpec) -> Result<()> {
-    let mut vehicles = Vec::new();
-    let mut motions = Vec::new();
-    for t in &args.traffic {
-        let (kind, m) = parse_traffic(t)?;
-        vehicles.push(vehicle_of_kind(vspec, kind)?);
-        motions.push(m);
-    }
-    let ts = TrafficSpec {
-        motions,
-        dt: cs.dt,
-        fs: cs.fs,
-        road: cs.road.clone(),
-        contact: cs.contact,
-    };
-    let bridge = BridgeModel::new(spec);
-    let out = simulate_traffic(&bridge, &vehicles, &ts)?;
-    report_flights(out.flights.iter().map(|f| (f.vehicle + 1, f)), true);
-    for a in out
-        .axles
-        .iter()
-        .filter(|a| a.min_wheel_load < 0.0 && cs.contact == Contact::Linear)
-    {
-        eprintln!(
-            "driveby: warning: vehicle {} axle {}: minimum wheel load {:.1} N: the linear contact model no longer holds",
-            a.vehicle + 1,
-            a.axle + 1,
-            a.min_wheel_load
-        );
-    }
-    match &args.out {
-        Some(path) => crate::io::write_atomic(path, |w| write_traffic_csv(w, &out))?,
-        None => {
-            let stdout = std::io::stdout();
-            let mut lock = stdout.lock();
-            if let Err(e) = write_traffic_csv(&mut lock, &out) {
-                if e.kind() != std::io::ErrorKind::BrokenPipe {
-                    return Err(Error::io("<stdout>", e));
-                }
-            }
-        }
-    }
-    eprintln!(
-        "driveby: {} samples at {} Hz, step {:.3e} s, {} vehicle(s), {} axle(s)",
-        out.t.len(),
-        out.fs,
-        out.dt,
-        vehicles.len(),
-        out.axles.len()
-    );
-    Ok(())
-}
-
-/// The vehicle options applied to one traffic vehicle of `kind`: only those that fit it.
-fn vehicle_of_kind(vspec: &VehicleSpec, kind: VehicleKind) -> Result<Vehicle> {
-    let mut v = VehicleSpec {
-        kind: Some(kind),
-        ..vspec.clone()
-    };
-    // Drop the overrides this kind refuses, one at a time, keeping the rest.
-    for _ in 0..10 {
-        match v.build("--") {
-            Ok(b) => return Ok(b),
-            Err(Error::Invalid { name, allowed, .. }) if allowed.starts_with("does not apply") => {
-                match name.as_str() {
-                    "--force" => v.force = None,
-                    "--mass" => v.mass = None,
-                    "--inertia" => v.inertia = None,
-                    "--stiffness" => v.stiffness = None,
-                    "--suspension-damping" => v.damping = None,
-                    "--axle-distance" => v.axle_distance = None,
-                    "--unsprung-mass" => v.unsprung_mass = None,
-                    "--tyre-stiffness" => v.tyre_stiffness = None,
-                    "--tyre-damping" => v.tyre_damping = None,
-                    _ => return v.build("--"),
-                }
-            }
-            Err(e) => return Err(e),
-        }
-    }
-    v.build("--")
-}
-
-/// Prints each wheel's flight (unilateral contact) to standard error.
-fn report_flights<'f>(flights: impl Iterator<Item = (usize, &'f Flight)>, traffic: bool) {
-    for (veh, f) in flights {
-        let who = if traffic {
-            format!("vehicle {veh} axle {}", f.axle + 1)
-        } else {
-            format!("axle {}", f.axle + 1)
-        };
-        match f.end {
-            Some(e) => eprintln!("driveby: {who} off the road t = {:.4} .. {e:.4} s", f.start),
-            None => eprintln!(
-                "driveby: {who} off the road from t = {:.4} s to the end",
-                f.start
-            ),
-        }
-    }
-}
-
-/// Whether the wheel of `axle` of `vehicle` is on the road at time t (s), from the flights.
-fn on_road(flights: &[Flight], vehicle: usize, axle: usize, t: f64) -> bool {
-    !flights.iter().any(|f| {
-        f.vehicle == vehicle && f.axle == axle && t >= f.start && f.end.is_none_or(|e| t < e)
-    })
-}
-
-/// Writes an event as CSV: `t,mid_disp,mid_acc`, then per vehicle k
-/// `v{k}_x_front` and per axle i `v{k}_axle{i}_acc,v{k}_axle{i}_force,
-/// v{k}_road{i}_m,v{k}_road{i}_rate_m_s,v{k}_axle{i}_on_road`.
-pub fn write_traffic_csv(w: &mut dyn Write, c: &Traffic) -> std::io::Result<()> {
-    let mut header = String::from("t,mid_disp,mid_acc");
-    for (k, _) in c.x_front.iter().enumerate() {
-        header += &format!(",v{}_x_front", k + 1);
-        for a in c.axles.iter().filter(|a| a.vehicle == k) {
-            let (v, i) = (k + 1, a.axle + 1);
-            header += &format!(
-                ",v{v}_axle{i}_acc,v{v}_axle{i}_force,v{v}_road{i}_m,v{v}_road{i}_rate_m_s,v{v}_axle{i}_on_road"
-            );
-        }
-    }
-    writeln!(w, "{header}")?;
-    for n in 0..c.t.len() {
-        write!(w, "{},{:e},{:e}", c.t[n], c.mid_disp[n], c.mid_acc[n])?;
-        for (k, x) in c.x_front.iter().enumerate() {
-            write!(w, ",{}", x[n])?;
-            for a in c.axles.iter().filter(|a| a.vehicle == k) {
-                let on = on_road(&c.flights, k, a.axle, c.t[n]);
-                write!(
-                    w,
-                    ",{:e},{:e},{:e},{:e},{}",
-                    a.acc[n], a.contact_force[n], a.road[n], a.road_rate[n], on as u8
-                )?;
-            }
-        }
-        writeln!(w)?;
-    }
     Ok(())
 }
 
