@@ -14,6 +14,7 @@ pub mod modes;
 pub mod run;
 pub mod simulate;
 pub mod slurm;
+pub mod traffic;
 
 /// driveby: drive-by bridge monitoring — vehicle–bridge interaction, Morlet CWT
 /// damage maps and Monte-Carlo studies.
