@@ -23,7 +23,7 @@
 
 use super::bridge::BridgeModel;
 use super::vehicle::{Vehicle, MAX_DOF};
-use super::wilson::{initial_acceleration, AxleInput, Coefs};
+use super::wilson::{initial_acceleration, modal_diagonal, AxleInput, Coefs};
 
 /// One axle as the solver sees it.
 #[derive(Debug, Clone)]
@@ -166,15 +166,8 @@ impl<'a> FleetSolver<'a> {
         unilateral: bool,
     ) -> Self {
         let co = Coefs::new(dt);
-        let n = bridge.n_modes();
         let np = bridge.stride();
-        let mut d_inv = vec![0.0; np];
-        let mut cq = vec![0.0; np];
-        for j in 0..n {
-            let w = bridge.omega[j];
-            cq[j] = bridge.modal_damping[j];
-            d_inv[j] = 1.0 / (w * w + co.a0 + co.a1 * cq[j]);
-        }
+        let (d_inv, cq) = modal_diagonal(bridge, &co);
         let nfull = bridge.full_dofs();
         let mut h = vec![0.0; nfull * nfull];
         let mut scaled = vec![0.0; np];

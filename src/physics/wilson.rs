@@ -74,6 +74,21 @@ impl Coefs {
     }
 }
 
+/// Per mode j of `bridge` (padded to its stride): the inverse of the
+/// Wilson-θ effective modal stiffness, 1 / (ω_j² + a0 + a1·c_j) (s²), and the
+/// modal damping c_j (1/s) it uses. Shared by every modal solver.
+pub fn modal_diagonal(bridge: &BridgeModel, co: &Coefs) -> (Vec<f64>, Vec<f64>) {
+    let np = bridge.stride();
+    let mut d_inv = vec![0.0; np];
+    let mut cq = vec![0.0; np];
+    for j in 0..bridge.n_modes() {
+        let w = bridge.omega[j];
+        cq[j] = bridge.modal_damping[j];
+        d_inv[j] = 1.0 / (w * w + co.a0 + co.a1 * cq[j]);
+    }
+    (d_inv, cq)
+}
+
 /// Where each axle is and what road it sees, at one instant.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct AxleInput {
@@ -272,15 +287,8 @@ impl<'a> ModalSolver<'a> {
         start: &[AxleInput; MAX_AXLES],
     ) -> Self {
         let co = Coefs::new(dt);
-        let n = bridge.n_modes();
         let np = bridge.stride();
-        let mut d_inv = vec![0.0; np];
-        let mut cq = vec![0.0; np];
-        for j in 0..n {
-            let w = bridge.omega[j];
-            cq[j] = bridge.modal_damping[j];
-            d_inv[j] = 1.0 / (w * w + co.a0 + co.a1 * cq[j]);
-        }
+        let (d_inv, cq) = modal_diagonal(bridge, &co);
         let na = veh.axles.len();
         let vdd0 = initial_acceleration(veh, &v0, &start[..na]);
         let vs = VehicleState::new(veh, &co, v0, [0.0; MAX_DOF], vdd0);

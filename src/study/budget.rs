@@ -76,7 +76,8 @@ pub fn default_budget() -> u64 {
         .map_or(4 << 30, |kb| kb * 1024 / 2)
 }
 
-/// Checks the study's size against [`MAX_JOBS`].
+/// Checks the study's size against [`MAX_JOBS`] (the runner's preflight
+/// does, before [`estimate`]).
 pub fn check_size(study: &Study) -> Result<()> {
     let runs = study.montecarlo.as_ref().map_or(1, |m| m.runs) as u64;
     let jobs = study.scenarios.len() as u64 * runs;
@@ -97,7 +98,6 @@ pub fn check_size(study: &Study) -> Result<()> {
 /// transform scratch (two f32 maps); the maps kept of run 0; the Monte-Carlo
 /// accumulators of the scenarios a chunk spans; one result per scenario.
 pub fn estimate(study: &Study, threads: usize, jobs_here: u64) -> Result<Estimate> {
-    check_size(study)?;
     let runs = study.montecarlo.as_ref().map_or(1, |m| m.runs) as u64;
     let per_job = jobs::crossings_per_job(study) as u64;
     let channels = study.channels.len() as u64;

@@ -93,7 +93,7 @@ pub fn check(study: &Study, opts: &RunOptions) -> Result<CheckReport> {
     let threads = threads_of(opts)?;
     preflight(study)?;
     let share = Share::of(study, opts);
-    let jobs_here: u64 = share.runs.iter().map(|r| r.len() as u64).sum();
+    let jobs_here = share.jobs();
     let estimate = budget::estimate(study, threads, jobs_here)?;
     let limit = opts.memory_budget.unwrap_or_else(budget::default_budget);
     budget::check_memory(&estimate, limit)?;
@@ -139,6 +139,11 @@ struct Share {
 }
 
 impl Share {
+    /// Jobs this invocation computes.
+    fn jobs(&self) -> u64 {
+        self.runs.iter().map(|r| r.len() as u64).sum()
+    }
+
     fn of(study: &Study, opts: &RunOptions) -> Share {
         let runs = study.montecarlo.as_ref().map_or(1, |m| m.runs);
         let n = study.scenarios.len();
@@ -282,7 +287,7 @@ fn run_inner(
     preflight(study)?;
     let out = &opts.out_dir;
     let share = Share::of(study, opts);
-    let jobs_here: u64 = share.runs.iter().map(|r| r.len() as u64).sum();
+    let jobs_here = share.jobs();
     let limit = opts.memory_budget.unwrap_or_else(budget::default_budget);
     budget::check_memory(&budget::estimate(study, threads, jobs_here)?, limit)?;
     let sdir = share.dir.join("scenarios");
