@@ -378,6 +378,12 @@ fn bad_input_is_a_one_line_error_with_exit_code_2_and_no_file() {
             &["--speed", "0.02", "--dt", "1e-6", "--fs", "1000"],
             "--speed",
         ),
+        // Work bound (steps × modes, crossing::MAX_MODE_STEPS): 4.5e6 steps
+        // are fine on 30 elements (2.7e8) but not on 500 (4.5e9).
+        (
+            &["--elements", "500", "--dt", "2e-6", "--fs", "1000"],
+            "--dt",
+        ),
         (
             &[
                 "--bridge", "custom", "--span", "1e6", "--ej", "1e9", "--mu", "100",

@@ -46,7 +46,7 @@ pub fn report(args: &Args) -> Result<serde_json::Value> {
     if args.count == 0 {
         return Err(Error::invalid("--count", 0, "must be >= 1"));
     }
-    let f = beam::natural_frequencies(&spec);
+    let f = beam::natural_frequencies(&spec)?;
     let f = &f[..args.count.min(f.len())];
     // The analytic f_n are those of the simply supported span only (null otherwise).
     let analytic: Vec<Option<f64>> = (1..=f.len())

@@ -149,7 +149,7 @@ pub fn simulate(args: &Args) -> Result<(Crossing, f64)> {
         ));
     }
     let vehicle = vspec.build("--")?;
-    let bridge = BridgeModel::new(&spec);
+    let bridge = BridgeModel::try_new(&spec)?;
     let out = crossing::simulate(&bridge, &vehicle, &cs)?;
     report_flights(out.flights.iter().map(|f| (0, f)), false);
     for l in out.liftoff.iter().filter(|_| cs.contact == Contact::Linear) {

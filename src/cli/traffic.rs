@@ -58,7 +58,7 @@ pub fn run(
         road: cs.road.clone(),
         contact: cs.contact,
     };
-    let bridge = BridgeModel::new(spec);
+    let bridge = BridgeModel::try_new(spec)?;
     let out = simulate_traffic(&bridge, &vehicles, &ts)?;
     report_flights(out.flights.iter().map(|f| (f.vehicle + 1, f)), true);
     for a in out

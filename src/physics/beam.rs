@@ -452,19 +452,22 @@ pub fn assemble(spec: &BeamSpec, damaged: bool) -> AssembledBeam {
 }
 
 /// Generalised eigen-decomposition K φ = ω² M φ: circular frequencies (rad/s)
-/// ascending, and M-orthonormal mode shapes as columns (free DOFs).
-pub fn modes(beam: &AssembledBeam) -> (Vec<f64>, DMatrix<f64>) {
+/// ascending, and M-orthonormal mode shapes as columns (free DOFs). A mass
+/// matrix that is not positive definite (unreachable within the validated
+/// ranges, kept as an error rather than a panic) is reported with the
+/// assembled size.
+pub fn modes(beam: &AssembledBeam) -> Result<(Vec<f64>, DMatrix<f64>)> {
     let n = beam.k.nrows();
-    let chol = beam
-        .m
-        .clone()
-        .cholesky()
-        .expect("consistent mass matrix is positive definite");
+    let not_pd = || {
+        Error::invalid(
+            "bridge",
+            format!("{n} free DOFs"),
+            "its mass matrix is not positive definite (check mu, the elements and the point masses)",
+        )
+    };
+    let chol = beam.m.clone().cholesky().ok_or_else(not_pd)?;
     let l = chol.l();
-    let linv = l
-        .clone()
-        .try_inverse()
-        .expect("Cholesky factor is invertible");
+    let linv = l.clone().try_inverse().ok_or_else(not_pd)?;
     let a = &linv * &beam.k * linv.transpose();
     let a = (&a + a.transpose()) * 0.5;
     let eig = a.symmetric_eigen();
@@ -480,7 +483,7 @@ pub fn modes(beam: &AssembledBeam) -> (Vec<f64>, DMatrix<f64>) {
         let v: DVector<f64> = &linv_t * eig.eigenvectors.column(i);
         phi.set_column(c, &v);
     }
-    (omegas, phi)
+    Ok((omegas, phi))
 }
 
 /// Rayleigh coefficients (α in 1/s, β in s) giving ratio ξ at ω1 and ω2 (rad/s), paper Eq. 4.
@@ -489,7 +492,7 @@ pub fn rayleigh(xi: f64, w1: f64, w2: f64) -> (f64, f64) {
 }
 
 /// Natural frequencies (Hz), ascending, of the (possibly damaged) beam.
-pub fn natural_frequencies(spec: &BeamSpec) -> Vec<f64> {
-    let (w, _) = modes(&assemble(spec, true));
-    w.iter().map(|w| w / (2.0 * std::f64::consts::PI)).collect()
+pub fn natural_frequencies(spec: &BeamSpec) -> Result<Vec<f64>> {
+    let (w, _) = modes(&assemble(spec, true))?;
+    Ok(w.iter().map(|w| w / (2.0 * std::f64::consts::PI)).collect())
 }

@@ -7,6 +7,7 @@
 use nalgebra::DMatrix;
 
 use super::beam::{self, AssembledBeam, BeamSpec};
+use crate::error::Result;
 
 /// Modal form of a bridge. With M-orthonormal modes Φ, `Φᵀ M Φ = I`,
 /// `Φᵀ K Φ = Ω²` and `Φᵀ (αM + βK) Φ = αI + βΩ²`, so the beam is diagonal.
@@ -32,18 +33,29 @@ pub struct BridgeModel {
 }
 
 impl BridgeModel {
+    /// Builds the modal model of a beam known to be valid (tests, presets);
+    /// user input goes through [`BridgeModel::try_new`].
+    ///
+    /// # Panics
+    /// When [`BridgeModel::try_new`] fails.
+    pub fn new(spec: &BeamSpec) -> Self {
+        Self::try_new(spec).expect("a valid beam specification")
+    }
+
     /// Builds the modal model. Rayleigh α, β come from the healthy beam so
     /// that Type 1 damage changes stiffness alone: `C = αM + βK_damaged`.
-    pub fn new(spec: &BeamSpec) -> Self {
+    /// Numeric failures (a mass matrix that is not positive definite)
+    /// become errors naming the bridge.
+    pub fn try_new(spec: &BeamSpec) -> Result<Self> {
         let healthy = beam::assemble(spec, false);
-        let (w_healthy, _) = beam::modes(&healthy);
+        let (w_healthy, _) = beam::modes(&healthy)?;
         let rayleigh = beam::rayleigh(spec.damping, w_healthy[0], w_healthy[1]);
         let assembled = if spec.is_damaged() {
             beam::assemble(spec, true)
         } else {
             healthy
         };
-        let (omega, phi) = beam::modes(&assembled);
+        let (omega, phi) = beam::modes(&assembled)?;
         let n_modes = omega.len();
         let modal_damping = omega
             .iter()
@@ -59,7 +71,7 @@ impl BridgeModel {
                 }
             }
         }
-        BridgeModel {
+        Ok(BridgeModel {
             spec: spec.clone(),
             omega,
             modal_damping,
@@ -68,7 +80,7 @@ impl BridgeModel {
             n_modes,
             stride,
             assembled,
-        }
+        })
     }
 
     /// Number of modes (free DOFs).

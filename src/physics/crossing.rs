@@ -18,8 +18,32 @@ pub const FS_RANGE: (f64, f64) = (1.0, 1e4);
 /// Most integration steps in one crossing, approach included: about a
 /// minute of one core at 30 elements (≈ 0.2 µs a step, BENCHMARKS.md).
 pub const MAX_STEPS: usize = 200_000_000;
+/// Most integration work in one crossing or event, in mode-steps (steps ×
+/// bridge modes): the solver's cost per step grows with the modes, so the
+/// step bound alone let a fine 500-element beam run for minutes. 1e9 is
+/// ≈ 16 s at 30 elements (60 modes, 1e7 steps in 9.5 s) and ≈ 50 s at 500
+/// elements (≈ 50 µs a step) on the project's 2-core machine, within the
+/// 60-s rule for single commands.
+pub const MAX_MODE_STEPS: f64 = 1e9;
 /// Fewest output samples a crossing may have.
 pub const MIN_SAMPLES: usize = 8;
+
+/// Refuses `steps` integration steps over `modes` bridge modes beyond
+/// [`MAX_MODE_STEPS`]; `field`/`value` name the input to change.
+pub fn check_work(steps: usize, modes: usize, field: &str, value: f64) -> Result<()> {
+    let work = steps as f64 * modes.max(1) as f64;
+    if work > MAX_MODE_STEPS {
+        return Err(Error::invalid(
+            field,
+            value,
+            format!(
+                "{steps} steps over {modes} bridge modes = {work:.2e} mode-steps; at most {MAX_MODE_STEPS:.0e} \
+                 (about a minute of one core): raise dt, lower the elements, shorten the approach or raise the speed"
+            ),
+        ));
+    }
+    Ok(())
+}
 
 /// Default output rate (Hz), as in the paper.
 pub const DEFAULT_FS: f64 = 100.0;
@@ -261,6 +285,7 @@ pub fn simulate_with(
             ),
         ));
     }
+    check_work(steps.total(), bridge.n_modes(), "--dt", spec.dt)?;
     let road = RoadProfile::new(&spec.road);
     let (lo, hi) = grid_travel(&steps, c, vehicle.wheelbase());
     road.require(lo, hi)?;

@@ -303,6 +303,7 @@ pub fn simulate_traffic(
     spec: &TrafficSpec,
 ) -> Result<Traffic> {
     let grid = spec.grid(vehicles, bridge.span())?;
+    super::crossing::check_work(grid.total(), bridge.n_modes(), "--dt", spec.dt)?;
     let road = RoadProfile::new(&spec.road);
     let t_last = grid.time(grid.total());
     let lo = spec

@@ -88,6 +88,20 @@ pub fn check_size(study: &Study) -> Result<()> {
             format!("at most {MAX_JOBS} jobs (scenarios × montecarlo.runs) per study file: split the sweep into several studies"),
         ));
     }
+    // Each crossing's work (steps × modes, bounded by 2·(elements + 1)
+    // DOFs) within the one-crossing limit, before any work.
+    for s in &study.scenarios {
+        for setup in [&s.reference, &s.test] {
+            let v = setup.vehicle.build("")?;
+            let (_, steps) = crossing::size(setup.beam.span, &v, &setup.crossing);
+            crossing::check_work(
+                steps,
+                2 * (setup.beam.elements + 1),
+                &format!("scenario {} dt", s.id),
+                setup.crossing.dt,
+            )?;
+        }
+    }
     Ok(())
 }
 

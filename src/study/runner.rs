@@ -101,7 +101,7 @@ pub fn check(study: &Study, opts: &RunOptions) -> Result<CheckReport> {
     if let Some(s) = study.scenarios.first() {
         let setup = &s.test;
         let v = setup.vehicle.build("")?;
-        let model = crate::physics::bridge::BridgeModel::new(&setup.beam);
+        let model = crate::physics::bridge::BridgeModel::try_new(&setup.beam)?;
         let t0 = Instant::now();
         crate::physics::crossing::simulate(&model, &v, &setup.crossing)?;
         let per_step = t0.elapsed().as_secs_f64()
@@ -442,7 +442,7 @@ fn run_inner(
                         .iter()
                         .flat_map(|&j| jobs::crossing_jobs(study, j))
                         .collect();
-                    bridges.prepare(&cjobs);
+                    bridges.prepare(&cjobs)?;
                     let sims =
                         simulate::simulate_all(&bridges, &cjobs, &study.channels, snr, &|| {
                             bar.inc(1)

@@ -53,7 +53,7 @@ pub struct BridgeCache {
 
 impl BridgeCache {
     /// Builds (in parallel) the models the jobs need that are not cached yet.
-    pub fn prepare(&mut self, jobs: &[CrossingJob]) {
+    pub fn prepare(&mut self, jobs: &[CrossingJob]) -> Result<()> {
         let mut missing: Vec<(BridgeKey, &BeamSpec)> = Vec::new();
         for j in jobs {
             let k = BridgeKey::of(&j.setup.beam);
@@ -63,9 +63,10 @@ impl BridgeCache {
         }
         let built: Vec<(BridgeKey, Arc<BridgeModel>)> = missing
             .into_par_iter()
-            .map(|(k, b)| (k, Arc::new(BridgeModel::new(b))))
-            .collect();
+            .map(|(k, b)| Ok((k, Arc::new(BridgeModel::try_new(b)?))))
+            .collect::<Result<_>>()?;
         self.models.extend(built);
+        Ok(())
     }
 
     /// The model of a beam that [`BridgeCache::prepare`] has seen.
