@@ -6,6 +6,7 @@
 
 pub mod beam;
 pub mod bridge;
+pub mod contact_point;
 pub mod crossing;
 pub mod damage;
 pub mod fleet;

@@ -1,0 +1,256 @@
+//! Contact-point response (Yang et al. 2018) and the axle residual: the
+//! acceleration of the surface under each wheel, reconstructed from the
+//! measured axle accelerations and the vehicle's known linear model.
+//!
+//! # Model
+//! The vehicle is linear and time-invariant ([`Vehicle`]'s common form):
+//! `M v̈ + C_g v̇ + K_g v = Σ_i e_iᵀ (k_i z_i + c_i ż_i)`, with `K_g`, `C_g`
+//! its on-ground stiffness and damping, `z_i` the contact-point
+//! displacement (road plus bridge deflection under wheel `i`) and the
+//! measured axle acceleration `a_i = e_i·v̈`. In the frequency domain, with
+//! `D(ω) = K_g − ω² M + iω C_g` and `Λ(ω) = diag(k_i + iω c_i)`,
+//!
+//! `A(ω) = H(ω) A_c(ω)`,  `H(ω) = E D(ω)⁻¹ Eᵀ Λ(ω)`,
+//!
+//! where `A_c = −ω² Z` are the contact-point accelerations and `E` stacks
+//! the rows `e_i`. driveby inverts the `n_axles × n_axles` matrix `H` at
+//! every frequency of the record's FFT: each axle responds to both wheels on
+//! a coupled half-car, so the inversion is joint, not per axle (for one
+//! body DOF per axle it is Yang's `a_c = a + ä/ω_v²`, with damping).
+//! `H(0) = I`, and `|H⁻¹|` grows like ω (like ω² without suspension
+//! damping), so the inverse is band-limited: multiplied by a low-pass window
+//! `W(f)` = 1 up to `cutoff_hz`, a raised-cosine fall to 0 at
+//! `min(1.5·cutoff_hz, fs/2)`.
+//!
+//! # Assumptions
+//! The vehicle's parameters are known exactly; it moves at constant speed;
+//! the wheels keep contact (linear model); the record is the vehicle's
+//! response over the whole window. The record is mirror-extended to twice
+//! its length before the FFT, so the ends meet continuously; the result is
+//! exact for a response band-limited below `cutoff_hz` up to edge effects
+//! within about `2/cutoff_hz` s of each end (measured in
+//! `tests/contact_point.rs`: relative rms error ≤ 4e-5 beyond them). Where
+//! the measured DOFs are not the body's (a vehicle with unsprung masses:
+//! the axle channel is the wheel), the body modes become poles of the
+//! inverse, and the start effect decays with their time constant (1.8 s
+//! for the paper half-car on wheels): give such records a few seconds of
+//! approach.
+//!
+//! # Axle residual
+//! The rear wheel passes at time `t` where the front wheel was at
+//! `t − τ`, `τ = wheelbase / speed`: `residual(t) = a_c,2(t) − a_c,1(t − τ)`
+//! cancels the road common to both wheel paths and keeps what changed
+//! between the two passages (the bridge's motion). The delay is applied in
+//! the same FFT as a phase shift `e^{−iωτ}`, i.e. the ideal band-limited
+//! fractional-delay interpolator: exact for a signal band-limited below
+//! the window (a pure shift when `τ·fs` is whole). Before `τ` the rear wheel
+//! is on the approach and the front wheel's record does not reach back: the
+//! residual is 0 there.
+
+use nalgebra::{Complex, DMatrix};
+use realfft::RealFftPlanner;
+
+use super::vehicle::Vehicle;
+use crate::error::{Error, Result};
+
+/// Default low-pass corner of the reconstruction relative to the highest
+/// transform frequency asked for: the map sees nothing above it, and the
+/// inverse would only amplify noise there.
+pub const CUTOFF_OVER_FMAX: f64 = 1.2;
+
+/// `H(ω)`: axle accelerations from contact-point accelerations, `na × na`.
+pub fn transfer(v: &Vehicle, omega: f64) -> Result<DMatrix<Complex<f64>>> {
+    let n = v.n_dof;
+    let na = v.axles.len();
+    if n == 0 || na == 0 {
+        return Err(Error::invalid(
+            "vehicle",
+            &v.name,
+            "the contact-point response needs a vehicle with dynamics (not a moving force)",
+        ));
+    }
+    let m = v.mass_matrix();
+    let k = v.stiffness_on_ground();
+    let c = v.damping_on_ground();
+    let d = DMatrix::from_fn(n, n, |i, j| {
+        Complex::new(k[(i, j)] - omega * omega * m[(i, j)], omega * c[(i, j)])
+    });
+    let rhs = DMatrix::from_fn(n, na, |p, i| {
+        let a = &v.axles[i];
+        Complex::new(a.e[p] * a.k, a.e[p] * a.c * omega)
+    });
+    let x = d.lu().solve(&rhs).ok_or_else(|| singular(v, omega))?;
+    Ok(DMatrix::from_fn(na, na, |i, j| {
+        (0..n)
+            .map(|p| x[(p, j)] * v.axles[i].e[p])
+            .sum::<Complex<f64>>()
+    }))
+}
+
+fn singular(v: &Vehicle, omega: f64) -> Error {
+    Error::invalid(
+        "vehicle",
+        &v.name,
+        format!(
+            "its response matrix is singular at {:.3} Hz: the contact points cannot be reconstructed",
+            omega / std::f64::consts::TAU
+        ),
+    )
+}
+
+/// The low-pass window `W(f)` of the reconstruction.
+pub fn window(f: f64, cutoff_hz: f64, fs: f64) -> f64 {
+    let stop = (1.5 * cutoff_hz).min(0.5 * fs);
+    if f <= cutoff_hz {
+        1.0
+    } else if f >= stop {
+        0.0
+    } else {
+        let u = (f - cutoff_hz) / (stop - cutoff_hz);
+        0.5 * (1.0 + (std::f64::consts::PI * u).cos())
+    }
+}
+
+/// Validates the inputs shared by the reconstructions.
+fn check(v: &Vehicle, axle_acc: &[&[f64]], fs: f64, cutoff_hz: f64) -> Result<usize> {
+    if axle_acc.len() != v.axles.len() {
+        return Err(Error::invalid(
+            "axle signals",
+            axle_acc.len(),
+            format!("vehicle {} has {} axles", v.name, v.axles.len()),
+        ));
+    }
+    let n = axle_acc[0].len();
+    if n < 2 || axle_acc.iter().any(|a| a.len() != n) {
+        return Err(Error::invalid(
+            "axle signals",
+            n,
+            "need at least 2 samples each, all of one length",
+        ));
+    }
+    if !(fs.is_finite() && fs > 0.0) {
+        return Err(Error::invalid("fs", fs, "must be > 0 Hz"));
+    }
+    if !(cutoff_hz.is_finite() && cutoff_hz > 0.0 && cutoff_hz < 0.5 * fs) {
+        return Err(Error::invalid(
+            "contact cutoff",
+            cutoff_hz,
+            format!("must be in (0, fs/2 = {}) Hz", 0.5 * fs),
+        ));
+    }
+    Ok(n)
+}
+
+/// The windowed contact-point spectra of the mirror-extended record
+/// (length `2n`), one per axle.
+fn contact_spectra(
+    v: &Vehicle,
+    axle_acc: &[&[f64]],
+    fs: f64,
+    cutoff_hz: f64,
+) -> Result<(usize, Vec<Vec<Complex<f64>>>)> {
+    let n = check(v, axle_acc, fs, cutoff_hz)?;
+    let big = 2 * n;
+    let mut planner = RealFftPlanner::<f64>::new();
+    let fwd = planner.plan_fft_forward(big);
+    let mut spectra: Vec<Vec<Complex<f64>>> = Vec::with_capacity(axle_acc.len());
+    for a in axle_acc {
+        let mut buf: Vec<f64> = a.iter().chain(a.iter().rev()).copied().collect();
+        let mut out = fwd.make_output_vec();
+        fwd.process(&mut buf, &mut out)
+            .map_err(|e| Error::Input(format!("FFT: {e}")))?;
+        spectra.push(out);
+    }
+    let bins = spectra[0].len();
+    let na = axle_acc.len();
+    let df = fs / big as f64;
+    for b in 0..bins {
+        let f = b as f64 * df;
+        let w = window(f, cutoff_hz, fs);
+        if w == 0.0 {
+            for s in spectra.iter_mut() {
+                s[b] = Complex::new(0.0, 0.0);
+            }
+            continue;
+        }
+        let h = transfer(v, std::f64::consts::TAU * f)?;
+        let hinv = h
+            .try_inverse()
+            .ok_or_else(|| singular(v, std::f64::consts::TAU * f))?;
+        let a: Vec<Complex<f64>> = spectra.iter().map(|s| s[b]).collect();
+        for (i, s) in spectra.iter_mut().enumerate() {
+            s[b] = (0..na).map(|j| hinv[(i, j)] * a[j]).sum::<Complex<f64>>() * w;
+        }
+    }
+    Ok((n, spectra))
+}
+
+/// Back to the first `n` samples of a mirror-extended spectrum.
+fn inverse(mut spectrum: Vec<Complex<f64>>, n: usize) -> Result<Vec<f64>> {
+    let big = 2 * n;
+    let mut planner = RealFftPlanner::<f64>::new();
+    let inv = planner.plan_fft_inverse(big);
+    // A real signal's DC (and, for even lengths, Nyquist) bins are real.
+    let last = spectrum.len() - 1;
+    spectrum[0].im = 0.0;
+    spectrum[last].im = 0.0;
+    let mut out = inv.make_output_vec();
+    inv.process(&mut spectrum, &mut out)
+        .map_err(|e| Error::Input(format!("inverse FFT: {e}")))?;
+    out.truncate(n);
+    for x in out.iter_mut() {
+        *x /= big as f64;
+    }
+    Ok(out)
+}
+
+/// Contact-point accelerations (m/s²), one per axle, from the measured
+/// axle accelerations `axle_acc` (m/s², one slice per axle, sampled at `fs`
+/// Hz), band-limited at `cutoff_hz` (module docs).
+pub fn contact_point_response(
+    v: &Vehicle,
+    axle_acc: &[&[f64]],
+    fs: f64,
+    cutoff_hz: f64,
+) -> Result<Vec<Vec<f64>>> {
+    let (n, spectra) = contact_spectra(v, axle_acc, fs, cutoff_hz)?;
+    spectra.into_iter().map(|s| inverse(s, n)).collect()
+}
+
+/// The axle residual (m/s²): rear contact-point acceleration minus the
+/// front one delayed by wheelbase/speed (module docs); `speed` in m/s.
+pub fn axle_residual(
+    v: &Vehicle,
+    axle_acc: &[&[f64]],
+    fs: f64,
+    speed: f64,
+    cutoff_hz: f64,
+) -> Result<Vec<f64>> {
+    if v.axles.len() != 2 {
+        return Err(Error::invalid(
+            "vehicle",
+            &v.name,
+            "the axle residual needs a two-axle vehicle",
+        ));
+    }
+    if !(speed.is_finite() && speed > 0.0) {
+        return Err(Error::invalid("speed", speed, "must be > 0 m/s"));
+    }
+    let (n, spectra) = contact_spectra(v, axle_acc, fs, cutoff_hz)?;
+    let tau = v.wheelbase() / speed;
+    let big = 2 * n;
+    let df = fs / big as f64;
+    let res: Vec<Complex<f64>> = spectra[1]
+        .iter()
+        .zip(&spectra[0])
+        .enumerate()
+        .map(|(b, (&rear, &front))| {
+            let phase = -std::f64::consts::TAU * b as f64 * df * tau;
+            rear - front * Complex::new(phase.cos(), phase.sin())
+        })
+        .collect();
+    let mut out = inverse(res, n)?;
+    let start = ((tau * fs).ceil() as usize).min(n);
+    out[..start].iter_mut().for_each(|x| *x = 0.0);
+    Ok(out)
+}
