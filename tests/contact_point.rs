@@ -10,6 +10,9 @@
 //! the wheel, `d²r(x_i(t))/dt² = c²·r''(x_i)`, low-passed by the
 //! reconstruction's stated window (applied here with the test's own FFT).
 
+// Index loops mirror the equations of motion written out in the test.
+#![allow(clippy::needless_range_loop)]
+
 use driveby::physics::contact_point::{axle_residual, contact_point_response, window};
 use driveby::physics::vehicle::{lab_vehicle, with_wheels, Vehicle, VehicleSpec, MAX_DOF};
 use rand::{Rng, SeedableRng};
@@ -100,7 +103,7 @@ fn measure(v: &Vehicle, road: &Road, c: f64, fs: f64, t_end: f64) -> Vec<Vec<f64
     let start = (2.0 / h).round() as usize;
     let total = start + (n_out - 1) * per;
     for step in 0..=total {
-        if step >= start && (step - start) % per == 0 {
+        if step >= start && (step - start).is_multiple_of(per) {
             let acc = accel(t, &q, &qd);
             for (i, a) in v.axles.iter().enumerate() {
                 out[i].push((0..n).map(|p| a.e[p] * acc[p]).sum());

@@ -182,7 +182,7 @@ fn damaged_static_deflection_matches_unit_load() {
 fn damaged_frequencies_match_rayleigh_ritz() {
     let healthy = span15();
     let (l, ej, mu) = (healthy.span, healthy.ej, healthy.mu);
-    let fe_h = beam::natural_frequencies(&healthy);
+    let fe_h = beam::natural_frequencies(&healthy).unwrap();
     // The sine basis is exact for the uniform beam: Ritz's healthy values are f_n.
     let f_h = [healthy.analytic_frequency(1), healthy.analytic_frequency(2)];
     let disc = [fe_h[0] / f_h[0] - 1.0, fe_h[1] / f_h[1] - 1.0];
@@ -194,7 +194,7 @@ fn damaged_frequencies_match_rayleigh_ritz() {
     for (pos, a, b) in SITES {
         for s in SEVERITIES {
             let spec = damaged(pos, s);
-            let fe = beam::natural_frequencies(&spec);
+            let fe = beam::natural_frequencies(&spec).unwrap();
             let solver_f = BridgeModel::new(&spec).frequencies_hz();
             let ritz = ritz_extrapolated(l, ej, mu, (a, b, s)).map(|w| w / (2.0 * PI));
             let ritz_half = ritz_extrapolated(l, ej, mu, (a, b, s / 2.0)).map(|w| w / (2.0 * PI));

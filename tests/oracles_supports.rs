@@ -153,7 +153,7 @@ fn two_equal_spans_match_analytic() {
     let spec = span15().with_spans(&[15.0, 15.0]);
     spec.validate("").unwrap();
     assert_eq!((spec.span, spec.elements), (30.0, 60));
-    let f = beam::natural_frequencies(&spec);
+    let f = beam::natural_frequencies(&spec).unwrap();
     let f1 = single.analytic_frequency(1);
     let ratio = (3.9266f64 / PI).powi(2);
     let e1 = rel(f[0], f1);
@@ -183,7 +183,7 @@ fn three_spans_match_frequency_equation() {
     let lam = continuous_lambdas(&spans, 3);
     let spec = span15().with_spans(&spans);
     spec.validate("").unwrap();
-    let f = beam::natural_frequencies(&spec);
+    let f = beam::natural_frequencies(&spec).unwrap();
     for (i, l) in lam.iter().enumerate() {
         let want = freq_of_lambda(*l, spans[0], base.ej, base.mu);
         let e = rel(f[i], want);
@@ -198,7 +198,7 @@ fn three_spans_match_frequency_equation() {
     let mut plain = span15();
     plain.span = 39.0;
     plain.elements = 90;
-    assert!(rel(beam::natural_frequencies(&plain)[0], f[0]) > 0.5);
+    assert!(rel(beam::natural_frequencies(&plain).unwrap()[0], f[0]) > 0.5);
 }
 
 fn on_springs(k: f64, kr: Option<f64>) -> BeamSpec {
@@ -228,11 +228,11 @@ fn on_springs(k: f64, kr: Option<f64>) -> BeamSpec {
 #[test]
 fn span_on_springs_tends_to_pinned_and_to_bounce() {
     let base = span15();
-    let pinned = beam::natural_frequencies(&base)[0];
+    let pinned = beam::natural_frequencies(&base).unwrap()[0];
     let kb = 48.0 * base.ej / base.span.powi(3); // the span's midspan stiffness
     let mut last = f64::INFINITY;
     for m in [1e2, 1e3, 1e4, 1e5] {
-        let f = beam::natural_frequencies(&on_springs(m * kb, None))[0];
+        let f = beam::natural_frequencies(&on_springs(m * kb, None)).unwrap()[0];
         let e = rel(f, pinned);
         eprintln!("k = {m:e}·48EJ/L³: f1 {f:.8} vs pinned {pinned:.8} ({e:.2e})");
         assert!(f < pinned && e < last / 5.0, "{e:e} after {last:e}");
@@ -243,7 +243,7 @@ fn span_on_springs_tends_to_pinned_and_to_bounce() {
     let mut last = [f64::INFINITY; 2];
     for m in [1e-2, 1e-3, 1e-4] {
         let k = m * kb;
-        let f = beam::natural_frequencies(&on_springs(k, None));
+        let f = beam::natural_frequencies(&on_springs(k, None)).unwrap();
         let bounce = (2.0 * k / ml).sqrt() / (2.0 * PI);
         let rocking = (6.0 * k / ml).sqrt() / (2.0 * PI);
         let e = [rel(f[0], bounce), rel(f[1], rocking)];
@@ -262,7 +262,8 @@ fn span_on_springs_tends_to_pinned_and_to_bounce() {
     assert!(last[0] < 1e-4 && last[1] < 1e-4, "{last:?}");
     // Stiff rotational springs as well clamp the span: λ1 → 4.7300.
     let clamped = freq_of_lambda(4.730_040_7, 15.0, base.ej, base.mu);
-    let f = beam::natural_frequencies(&on_springs(1e6 * kb, Some(1e6 * kb * 15.0 * 15.0)))[0];
+    let f =
+        beam::natural_frequencies(&on_springs(1e6 * kb, Some(1e6 * kb * 15.0 * 15.0))).unwrap()[0];
     eprintln!("clamped by springs: {f:.6} vs {clamped:.6}");
     assert!(rel(f, clamped) < 1e-4);
     // ...and rigid restraints are the same beam exactly in the limit.
@@ -279,7 +280,7 @@ fn span_on_springs_tends_to_pinned_and_to_bounce() {
             rotational: Restraint::Rigid,
         },
     ];
-    assert!(rel(beam::natural_frequencies(&rigid)[0], clamped) < 1e-5);
+    assert!(rel(beam::natural_frequencies(&rigid).unwrap()[0], clamped) < 1e-5);
 }
 
 /// Explicit default supports are the default beam, bit for bit.
@@ -293,7 +294,10 @@ fn explicit_pins_are_the_default_beam() {
     let mut t = s.clone();
     t.supports = vec![Support::pin(0.0), Support::pin(15.0)];
     assert!(t.is_simply_supported());
-    assert_eq!(beam::natural_frequencies(&s), beam::natural_frequencies(&t));
+    assert_eq!(
+        beam::natural_frequencies(&s).unwrap(),
+        beam::natural_frequencies(&t).unwrap()
+    );
 }
 
 /// Bad supports and damage lists are one-line errors naming the field, the
@@ -377,9 +381,9 @@ fn ej_table_equals_element_damage() {
         severity: 0.1,
     }];
     let (fa, fb, fc) = (
-        beam::natural_frequencies(&a),
-        beam::natural_frequencies(&b),
-        beam::natural_frequencies(&c),
+        beam::natural_frequencies(&a).unwrap(),
+        beam::natural_frequencies(&b).unwrap(),
+        beam::natural_frequencies(&c).unwrap(),
     );
     let worst = |x: &[f64], y: &[f64]| {
         x.iter()
@@ -394,7 +398,7 @@ fn ej_table_equals_element_damage() {
     );
     assert!(worst(&fa, &fb) < 1e-12 && worst(&fa, &fc) < 1e-12);
     // The loss is there: f1 drops by ≈ 0.1 % (10 % over 1/30 of the span near midspan).
-    assert!(rel(fa[0], beam::natural_frequencies(&s)[0]) > 5e-4);
+    assert!(rel(fa[0], beam::natural_frequencies(&s).unwrap()[0]) > 5e-4);
     let veh = VehicleSpec::default().build("").unwrap();
     let cs = CrossingSpec::default();
     let xa = simulate(&BridgeModel::new(&a), &veh, &cs).unwrap();
@@ -430,7 +434,7 @@ fn interval_damage_off_nodes_converges() {
             severity: 0.3,
         }];
         s.validate("").unwrap();
-        beam::natural_frequencies(&s)
+        beam::natural_frequencies(&s).unwrap()
     };
     let (a, b, c) = (f_at(60), f_at(120), f_at(480));
     let d = rel(a[0], b[0]);

@@ -21,7 +21,7 @@ fn rel_l2(a: &[f64], b: &[f64]) -> f64 {
 fn table1_frequencies_match_analytic() {
     for p in [Preset::Span15, Preset::Span25, Preset::Span35] {
         let spec = BeamSpec::preset(p).unwrap();
-        let f = beam::natural_frequencies(&spec);
+        let f = beam::natural_frequencies(&spec).unwrap();
         for n in 1..=3 {
             let fa = spec.analytic_frequency(n);
             let err = (f[n - 1] - fa).abs() / fa;
@@ -37,14 +37,14 @@ fn table1_frequencies_match_analytic() {
         }
         let mut coarse = spec.clone();
         coarse.elements = 10;
-        let fc = beam::natural_frequencies(&coarse);
+        let fc = beam::natural_frequencies(&coarse).unwrap();
         for n in 1..=3 {
             let fa = spec.analytic_frequency(n);
             assert!((fc[n - 1] - fa).abs() / fa < 1e-3, "10 elements, mode {n}");
         }
     }
     // Paper Table 1 column: 5.66, 4.09, 3.01 Hz (rounded).
-    let f15 = beam::natural_frequencies(&BeamSpec::preset(Preset::Span15).unwrap())[0];
+    let f15 = beam::natural_frequencies(&BeamSpec::preset(Preset::Span15).unwrap()).unwrap()[0];
     assert!((f15 - 5.66).abs() < 0.01);
 }
 

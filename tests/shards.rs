@@ -176,7 +176,7 @@ fn an_interrupted_shard_resumes_and_keeps_its_finished_parts() {
     o.stop_after_runs = Some(8);
     let r = run(&study, &o).unwrap();
     assert!(
-        r.interrupted && r.crossings == 8 * 3,
+        r.interrupted && r.crossings == 8 * 4,
         "{} crossings",
         r.crossings
     );
@@ -197,7 +197,7 @@ fn an_interrupted_shard_resumes_and_keeps_its_finished_parts() {
     // Resumed, shard 0 computes only runs 8..20.
     let r = run(&study, &one(&dir, Some(s0))).unwrap();
     assert!(!r.interrupted && r.computed == vec!["s0000".to_string()]);
-    assert_eq!(r.crossings, 12 * 3, "the resumed shard redid finished runs");
+    assert_eq!(r.crossings, 12 * 4, "the resumed shard redid finished runs");
     assert!(!dir
         .join("shards/0-of-2/scenarios/s0000/partial.json")
         .exists());

@@ -187,7 +187,14 @@ fn bad_study_files_name_the_key() {
         ("[base]\nspeed = -1.0\n", &["base.speed", "-1"]),
         ("[base]\nbridge = \"16\"\n", &["base.bridge", "16"]),
         ("[base]\nroad = \"Z\"\n", &["base.road", "Z"]),
-        ("[montecarlo]\nruns = 10\nseed = 1\nsnr-db = 30.0\n", &["base.road", "smooth", "road class"]),
+        ("[montecarlo]\nruns = 10\nseed = 1\npairing = \"independent\"\n", &["base.road", "smooth", "road class"]),
+        ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\nsnr-db = 30.0\nnoise-rms = 0.01\n", &["montecarlo.noise-rms", "not both"]),
+        ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\nnoise-rms = -1.0\n", &["montecarlo.noise-rms", "-1"]),
+        ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\nsnr-db = 30.0\npasses = [1, 0]\n", &["montecarlo.passes", "[1, 64]"]),
+        ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\nsnr-db = 30.0\npasses = 65\n", &["montecarlo.passes", "65"]),
+        ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\nsnr-db = 30.0\nspeed-jitter = -0.1\n", &["montecarlo.speed-jitter", "-0.1"]),
+        ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\nsnr-db = 30.0\nbootstrap = 5\n", &["montecarlo.bootstrap", "5"]),
+        ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\nsnr-db = 30.0\nindicator = []\n", &["montecarlo.indicator"]),
         ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\n", &["montecarlo.snr-db"]),
         ("[base]\nroad = \"A\"\n[montecarlo]\nruns = 10\nseed = 1\npairing = \"twin\"\nsnr-db = 3.0\n", &["montecarlo.pairing", "twin"]),
         ("[transform]\nwavelet = \"cmor\"\n", &["transform.wavelet", "cmor"]),
@@ -244,7 +251,7 @@ maps = false
     let mut n = 0;
     for l in lines {
         let f: Vec<&str> = l.split(',').collect();
-        let loc: f64 = f[col("location_m")].parse().unwrap();
+        let loc: f64 = f[col("onset_location_m")].parse().unwrap();
         let a: f64 = f[col("element_start_m")].parse().unwrap();
         let b: f64 = f[col("element_end_m")].parse().unwrap();
         let peak: f64 = f[col("peak_position_m")].parse().unwrap();
@@ -280,10 +287,10 @@ pairing = "independent"
 frequencies = { min = 0.5, max = 10.0, count = 16 }
 "#;
     let study = Study::parse(text, "mc").unwrap();
-    assert_eq!(study.crossings(), 18);
+    assert_eq!(study.crossings(), 24);
     let dir = tempfile::tempdir().unwrap();
     let r = run(&study, &opts(dir.path())).unwrap();
-    assert_eq!(r.crossings, 18);
+    assert_eq!(r.crossings, 24);
     let j: serde_json::Value =
         serde_json::from_slice(&read(&dir.path().join("montecarlo.json"))).unwrap();
     let st = &j["scenarios"][0]["stats"];
@@ -408,7 +415,7 @@ pictures = false
     let study = Study::parse(text, "mcresume").unwrap();
     let clean = tempfile::tempdir().unwrap();
     let full = run(&study, &opts(clean.path())).unwrap();
-    assert_eq!(full.crossings, 2 * 20 * 3);
+    assert_eq!(full.crossings, 2 * 20 * 4);
     let dir = tempfile::tempdir().unwrap();
     // With 2 threads a chunk holds 16 runs: stop after the first chunk, with
     // scenario s0000 unfinished (16 of 20 runs).
@@ -416,13 +423,13 @@ pictures = false
     o.stop_after_runs = Some(16);
     let first = run(&study, &o).unwrap();
     assert!(first.interrupted);
-    assert_eq!(first.crossings, 16 * 3);
+    assert_eq!(first.crossings, 16 * 4);
     assert!(dir.path().join("scenarios/s0000/partial.json").exists());
     assert!(!dir.path().join("scenarios/s0000/result.json").exists());
     let second = run(&study, &opts(dir.path())).unwrap();
     assert_eq!(
         second.crossings,
-        (40 - 16) * 3,
+        (40 - 16) * 4,
         "resumed runs were recomputed"
     );
     assert!(!dir.path().join("scenarios/s0000/partial.json").exists());

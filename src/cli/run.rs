@@ -65,6 +65,10 @@ pub struct Args {
     /// 512M, 8G; default: half the memory available now).
     #[arg(long, value_name = "SIZE")]
     pub memory_budget: Option<String>,
+    /// Replace the study's `montecarlo.runs` (e.g. to run a shipped
+    /// Monte-Carlo study small); recorded in the study hash.
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub runs: Option<i64>,
 }
 
 /// The shard a `--shard` value names (`K/N`, or `auto` from the environment).
@@ -93,7 +97,7 @@ pub fn run(args: Args) -> Result<()> {
         Some(v) => Some(parse_shard(v, args.shard_count)?),
         None => None,
     };
-    let study = Study::load(&args.study)?;
+    let study = Study::load_with_runs(&args.study, args.runs)?;
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&study.name));

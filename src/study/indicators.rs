@@ -20,7 +20,24 @@
 //! (offset 0 for axle 1 and the midspan channel, the wheelbase for axle 2).
 //! MODEL.md §10 records that this half-maximum onset falls inside the
 //! damaged element; `tests/studies.rs` checks it within 0.5 m of the element
-//! centre on the 15 m span at 2 and 5 m/s.
+//! centre on the 15 m span at 2 and 5 m/s. It is kept as `onset_location_m`.
+//!
+//! # Location with an interval (`location_m`, `location_lo_m`, `location_hi_m`)
+//! On a contact-point channel (`contact1`, `contact2`, `residual`) the
+//! vehicle's own dynamics have been inverted
+//! ([`crate::physics::contact_point`]), so the response to the damaged
+//! element is no longer delayed by the vehicle's ringing: the quasi-static
+//! deflection difference under the wheel peaks, with a cusp, where the
+//! wheel is over the damage. `location_m` is the channel's axle position at
+//! the maximum of the band-peak row's envelope (parabolic refinement over
+//! three samples), and the interval is where that envelope stays above half
+//! its peak (the half-maximum crossings on both sides, interpolated
+//! linearly): the wavelet's resolution at the band's scale, widened by
+//! noise. All three are clamped to the bridge, [0, L]. On a raw axle
+//! channel the same rule is computed but lags (use `onset_location_m`).
+//! When a study has both `contact1` and `contact2`, both channels report
+//! the two-wheel location of [`joint_location`] instead, which rejects the
+//! bridge's time-locked vibration.
 
 use std::ops::Range;
 
@@ -50,10 +67,20 @@ pub struct Indicators {
     pub band_peak_freq_hz: f64,
     /// Front-axle position at the band peak (m).
     pub band_peak_position_m: f64,
+    /// Rms over the record of ΔW along the band-peak row (–): integrates a
+    /// change spread over the whole crossing, where the peak picks the
+    /// largest excursion of the noise.
+    pub band_rms_diff: f64,
     /// Half-maximum onset time of the band envelope (s).
     pub onset_time_s: f64,
-    /// Damage-location estimate: the channel's axle position at the onset (m).
+    /// Half-maximum-onset location estimate (the paper-style method) (m).
+    pub onset_location_m: f64,
+    /// Damage-location estimate: the axle position at the envelope peak, in [0, L] (m).
     pub location_m: f64,
+    /// Low end of the location's half-maximum interval, in [0, L] (m).
+    pub location_lo_m: f64,
+    /// High end of the location's half-maximum interval, in [0, L] (m).
+    pub location_hi_m: f64,
 }
 
 /// Every indicator a study can report, map and test: one table of names
@@ -80,10 +107,18 @@ pub enum Indicator {
     BandPeakFreq,
     /// Front-axle position at the band peak (m).
     BandPeakPosition,
+    /// Rms of ΔW along the band-peak row (–).
+    BandRmsDiff,
     /// Half-maximum onset of the band envelope (s).
     OnsetTime,
+    /// Half-maximum-onset location estimate (m).
+    OnsetLocation,
     /// Damage-location estimate (m).
     Location,
+    /// Low end of its interval (m).
+    LocationLo,
+    /// High end of its interval (m).
+    LocationHi,
     /// Location estimate minus the damaged element's centre (m).
     LocationError,
     /// Overall peak position minus the damaged element's centre (m).
@@ -98,7 +133,7 @@ pub enum Indicator {
 
 impl Indicator {
     /// Every indicator, map indicators first.
-    pub const ALL: [Indicator; 15] = [
+    pub const ALL: [Indicator; 19] = [
         Indicator::PeakAbsDiff,
         Indicator::PeakTime,
         Indicator::PeakFreq,
@@ -107,8 +142,12 @@ impl Indicator {
         Indicator::BandPeakTime,
         Indicator::BandPeakFreq,
         Indicator::BandPeakPosition,
+        Indicator::BandRmsDiff,
         Indicator::OnsetTime,
+        Indicator::OnsetLocation,
         Indicator::Location,
+        Indicator::LocationLo,
+        Indicator::LocationHi,
         Indicator::LocationError,
         Indicator::PeakPositionError,
         Indicator::Pd,
@@ -116,8 +155,8 @@ impl Indicator {
         Indicator::H1Mean,
     ];
 
-    /// The map indicators (the first ten), in `summary.csv` column order.
-    pub const MAP: &'static [Indicator] = Indicator::ALL.split_at(10).0;
+    /// The map indicators (the first fourteen), in `summary.csv` column order.
+    pub const MAP: &'static [Indicator] = Indicator::ALL.split_at(14).0;
 
     /// Column name in `summary.csv`, spelling in study files.
     pub fn column(self) -> &'static str {
@@ -130,8 +169,12 @@ impl Indicator {
             Indicator::BandPeakTime => "band_peak_time_s",
             Indicator::BandPeakFreq => "band_peak_freq_hz",
             Indicator::BandPeakPosition => "band_peak_position_m",
+            Indicator::BandRmsDiff => "band_rms_diff",
             Indicator::OnsetTime => "onset_time_s",
+            Indicator::OnsetLocation => "onset_location_m",
             Indicator::Location => "location_m",
+            Indicator::LocationLo => "location_lo_m",
+            Indicator::LocationHi => "location_hi_m",
             Indicator::LocationError => "location_error_m",
             Indicator::PeakPositionError => "peak_position_error_m",
             Indicator::Pd => "pd",
@@ -147,7 +190,10 @@ impl Indicator {
             Indicator::PeakFreq | Indicator::BandPeakFreq => "Hz",
             Indicator::PeakPosition
             | Indicator::BandPeakPosition
+            | Indicator::OnsetLocation
             | Indicator::Location
+            | Indicator::LocationLo
+            | Indicator::LocationHi
             | Indicator::LocationError
             | Indicator::PeakPositionError => "m",
             _ => "-",
@@ -164,7 +210,10 @@ impl Indicator {
 
     /// Whether a Monte-Carlo block may test it (a |ΔW| magnitude).
     pub fn testable(self) -> bool {
-        matches!(self, Indicator::PeakAbsDiff | Indicator::BandPeakAbsDiff)
+        matches!(
+            self,
+            Indicator::PeakAbsDiff | Indicator::BandPeakAbsDiff | Indicator::BandRmsDiff
+        )
     }
 
     /// Parses a column name; `key` names the field in errors.
@@ -189,8 +238,12 @@ impl Indicator {
             Indicator::BandPeakTime => i.band_peak_time_s,
             Indicator::BandPeakFreq => i.band_peak_freq_hz,
             Indicator::BandPeakPosition => i.band_peak_position_m,
+            Indicator::BandRmsDiff => i.band_rms_diff,
             Indicator::OnsetTime => i.onset_time_s,
+            Indicator::OnsetLocation => i.onset_location_m,
             Indicator::Location => i.location_m,
+            Indicator::LocationLo => i.location_lo_m,
+            Indicator::LocationHi => i.location_hi_m,
             _ => return None,
         })
     }
@@ -233,6 +286,8 @@ pub struct MapGeometry<'a> {
     pub axle_offset: f64,
     /// Rows of the band.
     pub band: Range<usize>,
+    /// Span (m): locations are clamped to [0, span].
+    pub span: f64,
 }
 
 /// Computes the [`Indicators`] of one map `[scales × n]`: its peaks by the
@@ -261,6 +316,8 @@ pub fn from_reductions(r: &MapReductions, band_row: &[f32], g: &MapGeometry) -> 
     let onset = half_max_onset(&env, r.band_peak.sample);
     let t_onset = onset / g.fs;
     let time = |k: usize| k as f64 / g.fs;
+    let at = |k: f64| (g.speed * k / g.fs - g.axle_offset).clamp(0.0, g.span.max(0.0));
+    let (lo, peak, hi) = half_max_interval(&env, r.band_peak.sample);
     Indicators {
         peak_abs_diff: r.peak.value as f64,
         peak_time_s: time(r.peak.sample),
@@ -274,9 +331,99 @@ pub fn from_reductions(r: &MapReductions, band_row: &[f32], g: &MapGeometry) -> 
             .kernel
             .scale_to_frequency(g.scales[r.band_peak.scale_index], g.fs),
         band_peak_position_m: g.speed * time(r.band_peak.sample),
+        band_rms_diff: if band_row.is_empty() {
+            0.0
+        } else {
+            (band_row.iter().map(|&v| v as f64 * v as f64).sum::<f64>() / band_row.len() as f64)
+                .sqrt()
+        },
         onset_time_s: t_onset,
-        location_m: g.speed * t_onset - g.axle_offset,
+        onset_location_m: g.speed * t_onset - g.axle_offset,
+        location_m: at(peak),
+        location_lo_m: at(lo),
+        location_hi_m: at(hi),
     }
+}
+
+/// Location from both wheels (the contact-point channels `contact1` and
+/// `contact2` of one map pair): the damaged element leaves a
+/// position-locked mark under each wheel, the front at `t`, the rear at
+/// `t + τ` (`tau` samples: wheelbase/speed·fs), while the bridge's own
+/// vibration is locked to time, not position. The joint envelope
+/// `E(t) = √(e₁(t)·e₂(t + τ))` (e₂ linearly interpolated) keeps what both
+/// wheels saw at one place; `location_m` is the front axle's position at
+/// its maximum and the interval its half-maximum extent, as
+/// [`half_max_interval`], clamped to [0, L]. Returns (lo, location, hi) in
+/// m, or `None` when the record is shorter than the delay.
+pub fn joint_location(
+    front_row: &[f32],
+    rear_row: &[f32],
+    tau: f64,
+    g: &MapGeometry,
+) -> Option<(f64, f64, f64)> {
+    let (e1, e2) = (upper_envelope(front_row), upper_envelope(rear_row));
+    let n = e1.len().min(e2.len());
+    if tau.is_nan() || tau < 0.0 || tau + 1.0 >= n as f64 {
+        return None;
+    }
+    let m = n - tau.ceil() as usize;
+    let joint: Vec<f32> = (0..m)
+        .map(|t| {
+            let x = t as f64 + tau;
+            let i = (x.floor() as usize).min(n - 1);
+            let f = x - i as f64;
+            let r = if i + 1 < n {
+                e2[i] as f64 * (1.0 - f) + e2[i + 1] as f64 * f
+            } else {
+                e2[i] as f64
+            };
+            (e1[t] as f64 * r).max(0.0).sqrt() as f32
+        })
+        .collect();
+    let k = joint
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map_or(0, |(k, _)| k);
+    let (lo, pk, hi) = half_max_interval(&joint, k);
+    let at = |k: f64| (g.speed * k / g.fs).clamp(0.0, g.span.max(0.0));
+    Some((at(lo), at(pk), at(hi)))
+}
+
+/// The half-maximum interval of `env` around sample `k` (a sample at or
+/// next to its maximum): `(left crossing, refined peak, right crossing)`
+/// in fractional samples; the peak by a parabola through the envelope's
+/// maximum and its neighbours, the crossings linearly interpolated (the
+/// record's ends where `env` stays above half).
+pub fn half_max_interval(env: &[f32], k: usize) -> (f64, f64, f64) {
+    let n = env.len();
+    if n == 0 {
+        return (0.0, 0.0, 0.0);
+    }
+    // Climb to the local maximum of the envelope from k.
+    let mut p = k.min(n - 1);
+    while p + 1 < n && env[p + 1] > env[p] {
+        p += 1;
+    }
+    while p > 0 && env[p - 1] > env[p] {
+        p -= 1;
+    }
+    let peak = if p > 0 && p + 1 < n {
+        let (a, b, c) = (env[p - 1] as f64, env[p] as f64, env[p + 1] as f64);
+        let d = a - 2.0 * b + c;
+        if d < 0.0 {
+            p as f64 + (0.5 * (a - c) / d).clamp(-0.5, 0.5)
+        } else {
+            p as f64
+        }
+    } else {
+        p as f64
+    };
+    let left = half_max_onset(env, p);
+    let rev: Vec<f32> = env.iter().rev().copied().collect();
+    // Mirrored: 0 (the record's end) when it never falls below half.
+    let right = (n - 1) as f64 - half_max_onset(&rev, n - 1 - p);
+    (left, peak, right)
 }
 
 /// Upper envelope of |x|: the linear interpolation through its local maxima
@@ -347,7 +494,7 @@ mod tests {
             assert!(seen.insert(i.column()), "duplicate column {}", i.column());
             assert!(!i.unit().is_empty());
         }
-        assert_eq!(Indicator::MAP.len(), 10);
+        assert_eq!(Indicator::MAP.len(), 14);
         assert!(Indicator::MAP.iter().all(|i| i.of_map(&Indicators {
             peak_abs_diff: 1.0,
             peak_time_s: 1.0,
@@ -357,8 +504,12 @@ mod tests {
             band_peak_time_s: 1.0,
             band_peak_freq_hz: 1.0,
             band_peak_position_m: 1.0,
+            band_rms_diff: 1.0,
             onset_time_s: 1.0,
+            onset_location_m: 1.0,
             location_m: 1.0,
+            location_lo_m: 1.0,
+            location_hi_m: 1.0,
         }) == Some(1.0)));
         let e = Indicator::parse("nope", "output.heatmap.indicator").unwrap_err();
         assert!(e.to_string().contains("output.heatmap.indicator"));
@@ -371,6 +522,37 @@ mod tests {
         let k = half_max_onset(&env, 4);
         assert!((k - 2.25).abs() < 1e-6, "{k}");
         assert_eq!(half_max_onset(&[1.0, 0.9, 0.8], 0), 0.0);
+    }
+
+    /// A triangle envelope peaking between samples 5 and 6: the parabola
+    /// puts the peak at 5.5 and the half-maximum crossings at 3.5 and 7.5.
+    #[test]
+    fn half_max_interval_brackets_the_peak() {
+        let env = [0.0f32, 0.0, 0.0, 0.25, 0.75, 1.0, 1.0, 0.75, 0.25, 0.0, 0.0];
+        let (lo, pk, hi) = half_max_interval(&env, 5);
+        assert!((pk - 5.5).abs() < 1e-9, "{pk}");
+        assert!(
+            (lo - 3.5).abs() < 1e-6 && (hi - 7.5).abs() < 1e-6,
+            "{lo} {hi}"
+        );
+        // Clamped to the bridge.
+        let scales = [10.0];
+        let g = MapGeometry {
+            kernel: KernelSpec::default(),
+            scales: &scales,
+            n: env.len(),
+            fs: 1.0,
+            speed: 3.0,
+            axle_offset: 0.0,
+            band: 0..1,
+            span: 20.0,
+        };
+        let ind = compute(&env, &g);
+        assert!((ind.location_m - 16.5).abs() < 1e-6, "{ind:?}");
+        assert_eq!(ind.location_hi_m, 20.0, "22.5 m clamped to L");
+        // The map's envelope runs linearly from sample 0 to the maximum at 5
+        // (0.2 per sample): half at 2.5 samples = 7.5 m.
+        assert!((ind.location_lo_m - 7.5).abs() < 1e-5, "{ind:?}");
     }
 
     #[test]
@@ -388,6 +570,7 @@ mod tests {
             speed: 2.0,
             axle_offset: 0.0,
             band: 1..3,
+            span: 15.0,
         };
         let ind = compute(&map, &g);
         assert_eq!(ind.peak_abs_diff, 3.0);

@@ -1,11 +1,16 @@
 //! Jobs: a study's pending work as (scenario, run) jobs, and the crossings of
-//! each job with their seeds. The seed rule lives here and nowhere else:
-//! run r of a Monte-Carlo scenario has reference road seed
-//! `derive_seed(master, r, 0)`, test road seed the same (paired) or
-//! `derive_seed(master, r, 1)` (independent), and the noise of crossing k
-//! (0 reference, 1 damaged, 2 healthy test) `derive_seed(master, r, 10 + k)`,
-//! and its channel c [`channel_noise_seed`]. Seeds depend on the run only,
-//! never on how the work is split.
+//! each job with their seeds. The seed rule lives here and nowhere else.
+//! Run r of a Monte-Carlo scenario simulates four groups g of K passes p
+//! (K the largest of `montecarlo.passes`): g = 0 the healthy reference of
+//! h1, 1 the damaged test, 2 the healthy reference of h0 (independent of
+//! g = 0), 3 the healthy test. One road per run: seed
+//! `derive_seed(master, r, 0)` for every crossing (paired), or that for the
+//! references and `derive_seed(master, r, 1)` for the tests (independent);
+//! the road never changes between passes. Crossing (g, p) has noise seed
+//! `derive_seed(master, r, 10 + g + 4p)` (its sensor s
+//! [`channel_noise_seed`]) and speed `c + σ·N(0, 1)` (clamped to ±3σ) drawn
+//! from `derive_seed(master, r, 1_000_000 + g + 4p)`. Seeds depend on the
+//! run only, never on how the work is split.
 
 use super::spec::{CrossingSetup, Pairing, Study};
 
@@ -21,7 +26,8 @@ pub fn derive_seed(master: u64, a: u64, b: u64) -> u64 {
     mix(mix(mix(master) ^ a) ^ b.wrapping_mul(0x9E37_79B9)) >> 11
 }
 
-/// Seed of the noise on channel `channel` of a crossing whose noise seed is `noise_seed`.
+/// Seed of the noise on sensor `channel` (0 axle 1, 1 axle 2, 2 midspan) of
+/// a crossing whose noise seed is `noise_seed`.
 pub fn channel_noise_seed(noise_seed: u64, channel: usize) -> u64 {
     derive_seed(noise_seed, channel as u64, 7)
 }
@@ -44,16 +50,31 @@ pub struct CrossingJob {
     pub road_seed: Option<u64>,
     /// Seed of the measurement noise, if any.
     pub noise_seed: Option<u64>,
+    /// Low-pass corner (Hz) of the contact-point reconstruction: the
+    /// study's at the nominal fs, scaled with a jittered pass's fs so that
+    /// it stays at one position frequency.
+    pub cutoff_hz: f64,
 }
 
-/// Crossings per job: reference and test, plus the healthy test crossing
-/// of a Monte-Carlo run.
+/// Crossings per job: reference and test, or 4 groups × K passes of a
+/// Monte-Carlo run (group-major: crossing `g·K + p`).
 pub fn crossings_per_job(study: &Study) -> usize {
-    if study.montecarlo.is_some() {
-        3
-    } else {
-        2
+    match &study.montecarlo {
+        Some(m) => 4 * m.max_passes(),
+        None => 2,
     }
+}
+
+/// Groups of a Monte-Carlo run, in crossing order.
+pub const GROUPS: usize = 4;
+
+/// A standard normal draw from `seed` (Box–Muller on ChaCha8).
+pub fn normal(seed: u64) -> f64 {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let u1: f64 = 1.0 - rng.random::<f64>();
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 /// Every run of every pending scenario, scenario by scenario.
@@ -79,11 +100,13 @@ pub fn crossing_jobs(study: &Study, job: Job) -> Vec<CrossingJob> {
                 setup: s.reference.clone(),
                 road_seed: None,
                 noise_seed: None,
+                cutoff_hz: study.contact_cutoff_hz(s.reference.crossing.fs),
             },
             CrossingJob {
                 setup: s.test.clone(),
                 road_seed: None,
                 noise_seed: None,
+                cutoff_hz: study.contact_cutoff_hz(s.test.crossing.fs),
             },
         ],
         Some(mc) => {
@@ -93,24 +116,40 @@ pub fn crossing_jobs(study: &Study, job: Job) -> Vec<CrossingJob> {
                 Pairing::Paired => ref_seed,
                 Pairing::Independent => derive_seed(mc.seed, r64, 1),
             };
-            let noise = |k: u64| mc.snr_db.map(|_| derive_seed(mc.seed, r64, 10 + k));
-            vec![
-                CrossingJob {
-                    setup: s.reference.clone(),
-                    road_seed: Some(ref_seed),
-                    noise_seed: noise(0),
-                },
-                CrossingJob {
-                    setup: s.test.clone(),
-                    road_seed: Some(test_seed),
-                    noise_seed: noise(1),
-                },
-                CrossingJob {
-                    setup: s.reference.clone(),
-                    road_seed: Some(test_seed),
-                    noise_seed: noise(2),
-                },
-            ]
+            let k = mc.max_passes();
+            let mut out = Vec::with_capacity(GROUPS * k);
+            for g in 0..GROUPS as u64 {
+                let (base, road) = match g {
+                    1 => (&s.test, test_seed),
+                    3 => (&s.reference, test_seed),
+                    _ => (&s.reference, ref_seed),
+                };
+                let cutoff0 = study.contact_cutoff_hz(base.crossing.fs);
+                for p in 0..k as u64 {
+                    let mut setup = base.clone();
+                    let mut cutoff_hz = cutoff0;
+                    if mc.speed_jitter > 0.0 {
+                        // Position-synchronous sampling: the pass is recorded at
+                        // fs·c_k/c, so its samples fall where the nominal pass's
+                        // do (the ideal resampling to position).
+                        let z = normal(derive_seed(mc.seed, r64, 1_000_000 + g + 4 * p));
+                        let c0 = setup.crossing.speed;
+                        let ck = c0 + mc.speed_jitter * z.clamp(-3.0, 3.0);
+                        setup.crossing.fs *= ck / c0;
+                        setup.crossing.speed = ck;
+                        cutoff_hz *= ck / c0;
+                    }
+                    out.push(CrossingJob {
+                        setup,
+                        road_seed: Some(road),
+                        noise_seed: mc
+                            .has_noise()
+                            .then(|| derive_seed(mc.seed, r64, 10 + g + 4 * p)),
+                        cutoff_hz,
+                    });
+                }
+            }
+            out
         }
     }
 }

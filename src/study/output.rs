@@ -61,10 +61,12 @@ pub fn row(study: &Study, r: &ScenarioResult, channel: usize) -> Vec<(String, St
     v.push(("liftoff".into(), lift(&r.test_lift)));
     v.push(("reference_liftoff".into(), lift(&r.reference_lift)));
     if study.montecarlo.is_some() {
-        if let Some((_, m)) = r.montecarlo.get(channel) {
+        if let Some(m) = r.primary_mc(channel) {
             let mut mc: Vec<(&str, f64)> = m.detection_columns().to_vec();
             mc[0].0 = "mc_runs";
             mc.push(("mc_location_median_m", m.location_median_m));
+            mc.push(("mc_location_lo_m", m.location_lo_m));
+            mc.push(("mc_location_hi_m", m.location_hi_m));
             mc.push((
                 "mc_location_abs_error_median_m",
                 m.location_abs_error_median_m,
@@ -117,18 +119,32 @@ pub fn write_runs_csv(
             "reference_road_seed".into(),
             "test_road_seed".into(),
         ];
-        for ch in &study.channels {
-            head.push(format!("{}_h0", ch.name()));
-            head.push(format!("{}_h1", ch.name()));
-            head.push(format!("{}_location_m", ch.name()));
+        let tests = study.mc_tests();
+        let nch = study.channels.len();
+        for t in &tests {
+            let stem = format!("{}_{}_k{}", t.channel, t.indicator, t.passes);
+            head.push(format!("{stem}_h0"));
+            head.push(format!("{stem}_h1"));
+        }
+        let passes = study
+            .montecarlo
+            .as_ref()
+            .map_or(vec![1], |m| m.passes.clone());
+        for k in &passes {
+            for ch in &study.channels {
+                head.push(format!("{}_k{k}_location_m", ch.name()));
+            }
         }
         writeln!(w, "{}", head.join(","))?;
+        let at = |v: &[f64], r: usize| v.get(r).copied().map(fmt).unwrap_or_default();
         for (r, s) in seeds.iter().enumerate() {
             let mut line = vec![r.to_string(), s.0.to_string(), s.1.to_string()];
-            for c in 0..study.channels.len() {
-                line.push(fmt(h0[c][r]));
-                line.push(fmt(h1[c][r]));
-                line.push(fmt(loc[c][r]));
+            for t in 0..tests.len() {
+                line.push(at(&h0[t], r));
+                line.push(at(&h1[t], r));
+            }
+            for l in loc.iter().take(passes.len() * nch) {
+                line.push(at(l, r));
             }
             writeln!(w, "{}", line.join(","))?;
         }
@@ -215,7 +231,8 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
         let mut rows = Vec::new();
         let mut json = Vec::new();
         for r in results {
-            for (ch, m) in r.montecarlo.iter() {
+            for t in r.montecarlo.iter() {
+                let m = &t.stats;
                 let mut rw: Vec<(String, String)> = vec![("id".into(), r.id.clone())];
                 if study.has_cases {
                     rw.push(("case".into(), r.case.clone()));
@@ -223,28 +240,86 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
                 for (k, x) in &r.swept {
                     rw.push((k.clone(), x.clone()));
                 }
-                rw.push(("channel".into(), ch.clone()));
+                rw.push(("channel".into(), t.channel.clone()));
+                rw.push(("indicator".into(), t.indicator.clone()));
+                rw.push(("passes".into(), t.passes.to_string()));
                 for (k, x) in m.detection_columns() {
+                    rw.push((k.into(), fmt(x)));
+                }
+                for (k, x) in [
+                    ("location_median_m", m.location_median_m),
+                    ("location_lo_m", m.location_lo_m),
+                    ("location_hi_m", m.location_hi_m),
+                    ("location_abs_error_median_m", m.location_abs_error_median_m),
+                ] {
                     rw.push((k.into(), fmt(x)));
                 }
                 rows.push(rw);
                 json.push(serde_json::json!({
-                    "id": r.id, "label": r.label, "channel": ch, "stats": m,
+                    "id": r.id, "label": r.label, "channel": t.channel,
+                    "indicator": t.indicator, "passes": t.passes, "stats": m,
                 }));
+            }
+            if study.output.pictures && !r.montecarlo.is_empty() {
+                detection_png(study, r, out)?;
             }
         }
         write_rows(&out.join("montecarlo.csv"), &rows)?;
         let doc = serde_json::json!({
-            "indicator": plan.indicator,
+            "indicators": plan.indicators,
+            "passes": plan.passes,
             "pairing": plan.pairing,
             "snr_db": plan.snr_db,
+            "noise_rms": plan.noise_rms,
+            "speed_jitter": plan.speed_jitter,
             "false_alarm": plan.false_alarm,
+            "bootstrap": plan.bootstrap,
+            "statistics": "threshold: (1 - false_alarm) quantile of h0 over the even runs; pfa: measured on the odd runs' h0 (held out); pd: fraction of h1 above the threshold; auc: Mann-Whitney over all runs; *_lo/*_hi: percentile-bootstrap 95 % intervals (h0 and h1 resampled apart, the threshold re-set on the resampled even half); location_lo/hi_m: 2.5-97.5 % of the runs' location estimates",
             "reference_distribution": reference_text(study),
             "scenarios": json,
         });
         write_json(&out.join("montecarlo.json"), &doc)?;
     }
     Ok(())
+}
+
+/// `detection-<id>.png`: AUC of every tested (channel, indicator) against
+/// the passes K, one heatmap per scenario.
+fn detection_png(study: &Study, r: &ScenarioResult, out: &Path) -> Result<()> {
+    let Some(plan) = &study.montecarlo else {
+        return Ok(());
+    };
+    let xs: Vec<String> = plan.passes.iter().map(|k| k.to_string()).collect();
+    let mut ys: Vec<String> = Vec::new();
+    for t in &r.montecarlo {
+        let y = format!("{} {}", t.channel, t.indicator);
+        if !ys.contains(&y) {
+            ys.push(y);
+        }
+    }
+    let grid: Vec<Vec<f64>> = ys
+        .iter()
+        .map(|y| {
+            plan.passes
+                .iter()
+                .map(|&k| {
+                    r.montecarlo
+                        .iter()
+                        .find(|t| &format!("{} {}", t.channel, t.indicator) == y && t.passes == k)
+                        .map_or(f64::NAN, |t| t.stats.auc)
+                })
+                .collect()
+        })
+        .collect();
+    plot::heatmap_png(
+        &out.join(format!("detection-{}.png", r.id)),
+        &xs,
+        &ys,
+        &grid,
+        "passes K",
+        "channel, indicator",
+        &format!("{}: AUC, {}", study.name, r.label),
+    )
 }
 
 /// What the Monte-Carlo reference distribution is, in words.
@@ -258,12 +333,23 @@ pub fn reference_text(study: &Study) -> String {
                     "a road profile independent of the reference crossing's"
                 }
             };
-            let noise = match m.snr_db {
-                Some(s) => format!("; every signal carries independent white noise at {s} dB SNR"),
-                None => String::new(),
+            let mut noise = match (m.snr_db, m.noise_rms) {
+                (Some(s), _) => {
+                    format!("; every measured signal carries independent white noise at {s} dB SNR")
+                }
+                (_, Some(r)) => format!(
+                    "; every measured signal carries independent white noise of {r} m/s² rms"
+                ),
+                _ => String::new(),
             };
+            if m.speed_jitter > 0.0 {
+                noise.push_str(&format!(
+                    "; each pass's speed is the nominal one + {} m/s x N(0,1) (clamped to 3 sigma), recorded at the rate that puts its samples at the nominal pass's positions",
+                    m.speed_jitter
+                ));
+            }
             format!(
-                "h0: indicator of (healthy crossing) - (healthy reference crossing); h1: (damaged crossing) - (healthy reference crossing); the tested crossings run on {road}{noise}"
+                "per run one road and 4 x K passes: h1: indicator of mean(K damaged passes) - mean(K healthy reference passes); h0: mean(K healthy test passes) - mean(K other healthy reference passes), the two references independent; the tested crossings run on {road}{noise}"
             )
         }
     }

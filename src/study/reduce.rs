@@ -7,16 +7,17 @@ use std::ops::Range;
 
 use super::indicators::{self, Indicators, MapGeometry};
 use super::jobs::{CrossingJob, Job};
-use super::results::{LiftInfo, ScenarioResult};
+use super::results::{LiftInfo, McResult, ScenarioResult};
 use super::simulate::Simulated;
 use super::spec::{Channel, Scenario, Study};
-use super::stats::{self, McStats};
+use super::stats;
 use super::transform::Transformer;
 use crate::cwt::maps::scale_band;
 use serde::{Deserialize, Serialize};
 
 use crate::cwt::maps::{DiffMap, DiffRequest, Keep};
 use crate::error::Result;
+use crate::physics::beam::BeamSpec;
 
 /// Band (Hz) of a scenario: the study's, or around the vehicle frequencies.
 pub fn band_for(study: &Study, vehicle_hz: &[f64]) -> [f64; 2] {
@@ -33,6 +34,37 @@ pub fn band_for(study: &Study, vehicle_hz: &[f64]) -> [f64; 2] {
     }
 }
 
+/// Band (Hz) of the contact-point channels: the study's, or
+/// `[f_hi/2, f_hi]` with `f_hi = min(1.25·f_max of the vehicle, f_b/2)` and
+/// `f_b = (π/2L²)√(EJ/µ)` the first bending frequency of a simply supported
+/// beam of the bridge's span, EJ and µ (a guide where supports differ): with
+/// the vehicle's dynamics inverted, the band is kept below the bridge's own
+/// vibration, which a damaged bridge changes everywhere in time, not at the
+/// damage (measured by `studies/location-span-speed.toml`).
+pub fn contact_band(study: &Study, vehicle_hz: &[f64], beam: &BeamSpec) -> [f64; 2] {
+    if let Some(b) = study.band_hz {
+        return b;
+    }
+    let fv = vehicle_hz.iter().cloned().fold(0.0, f64::max);
+    let fb = std::f64::consts::PI / (2.0 * beam.span * beam.span) * (beam.ej / beam.mu).sqrt();
+    let hi = (1.25 * fv).min(0.5 * fb);
+    if hi > 0.0 {
+        [0.5 * hi, hi]
+    } else {
+        band_for(study, vehicle_hz)
+    }
+}
+
+/// The band (Hz) of channel `ch`: [`contact_band`] for the reconstructed
+/// channels, [`band_for`] for the measured ones.
+pub fn channel_band(study: &Study, ch: Channel, vehicle_hz: &[f64], beam: &BeamSpec) -> [f64; 2] {
+    if ch.derived() {
+        contact_band(study, vehicle_hz, beam)
+    } else {
+        band_for(study, vehicle_hz)
+    }
+}
+
 /// What to keep of the maps of run 0.
 fn keep_of(study: &Study, run: usize) -> Keep {
     Keep {
@@ -42,10 +74,13 @@ fn keep_of(study: &Study, run: usize) -> Keep {
 }
 
 /// The difference maps of one channel of one job: (damaged test) −
-/// reference, and for Monte-Carlo runs (healthy test) − reference.
+/// reference, and for Monte-Carlo runs (healthy test) − (independent
+/// healthy reference), each the mean of K passes.
 pub struct ChannelMaps {
     /// The channel.
     pub channel: Channel,
+    /// Passes K averaged (1 outside Monte-Carlo studies).
+    pub passes: usize,
     /// Distance of the channel's axle behind the front axle (m).
     pub axle_offset: f64,
     /// Indicators of the test map.
@@ -66,8 +101,35 @@ pub struct JobMaps {
     pub vehicle_hz: Vec<f64>,
     /// The band (Hz) of the band indicators.
     pub band_hz: [f64; 2],
-    /// Per channel.
+    /// Per K of `montecarlo.passes` (one K outside Monte-Carlo), per channel:
+    /// entry `k·channels + c`.
     pub channels: Vec<ChannelMaps>,
+}
+
+/// The mean of passes `0..k` of group `g` (crossings `g·kmax + p`) of a
+/// job's channel `c`, truncated to `n` samples.
+fn pass_mean(
+    sims: &[Simulated],
+    base: usize,
+    kmax: usize,
+    g: usize,
+    k: usize,
+    c: usize,
+    n: usize,
+) -> Vec<f32> {
+    if k == 1 {
+        return sims[base + g * kmax].signals[c][..n].to_vec();
+    }
+    let mut acc = vec![0.0f64; n];
+    for p in 0..k {
+        for (a, &x) in acc
+            .iter_mut()
+            .zip(&sims[base + g * kmax + p].signals[c][..n])
+        {
+            *a += x as f64;
+        }
+    }
+    acc.iter().map(|&a| (a / k as f64) as f32).collect()
 }
 
 /// One batch for the backend: the pairs of a chunk that share (length, fs, band).
@@ -80,7 +142,7 @@ struct Group {
     others: Vec<f32>,
     reference_of: Vec<usize>,
     keep: Vec<Keep>,
-    /// Per other signal: (job in chunk, channel, 0 test / 1 healthy).
+    /// Per other signal: (job in chunk, slot k·channels + c, 0 test / 1 healthy).
     slots: Vec<(usize, usize, usize)>,
 }
 
@@ -100,59 +162,89 @@ pub fn reduce_chunk(
 ) -> Result<(Vec<JobMaps>, u64)> {
     let per_job = cjobs.len() / jobs.len().max(1);
     let mc = study.montecarlo.is_some();
+    let passes: Vec<usize> = study
+        .montecarlo
+        .as_ref()
+        .map_or(vec![1], |m| m.passes.clone());
+    let kmax = *passes.last().expect("at least one K");
+    let nch = study.channels.len();
     let mut groups: Vec<Group> = Vec::new();
-    // Per job: its maps (channels filled in below), band rows and wheelbase (m).
-    let mut shells: Vec<(JobMaps, Range<usize>, f64)> = Vec::with_capacity(jobs.len());
+    // Per job: its maps (channels filled in below), band rows per channel and wheelbase (m).
+    let mut shells: Vec<(JobMaps, Vec<Range<usize>>, f64)> = Vec::with_capacity(jobs.len());
     for (ji, job) in jobs.iter().enumerate() {
         let s = &study.scenarios[job.scenario];
         let base = ji * per_job;
-        let fs = cjobs[base].setup.crossing.fs;
-        let n = sims[base].signals[0].len();
+        // The nominal rate (a jittered pass is recorded at its own, onto the
+        // nominal pass's positions); jittered lengths may differ by a sample.
+        let fs = s.reference.crossing.fs;
+        let n = sims[base..base + per_job]
+            .iter()
+            .map(|x| x.signals[0].len())
+            .min()
+            .unwrap_or(0);
         let scales = study.scales(fs);
         let vehicle = s.test.vehicle.build("")?;
         let vehicle_hz = vehicle.frequencies_hz();
         let band_hz = band_for(study, &vehicle_hz);
-        let band = scale_band(
-            &study.kernel,
-            &scales,
-            fs,
-            band_hz[0],
-            band_hz[1],
-            "transform.band-hz",
-        )?;
-        let g = match groups
-            .iter()
-            .position(|g| g.n == n && g.fs.to_bits() == fs.to_bits() && g.band == band)
-        {
-            Some(g) => g,
-            None => {
-                groups.push(Group {
-                    n,
-                    fs,
-                    scales: scales.clone(),
-                    band: band.clone(),
-                    references: Vec::new(),
-                    others: Vec::new(),
-                    reference_of: Vec::new(),
-                    keep: Vec::new(),
-                    slots: Vec::new(),
-                });
-                groups.len() - 1
-            }
-        };
-        let g = &mut groups[g];
-        for c in 0..study.channels.len() {
-            let r = g.references.len() / n;
-            g.references.extend_from_slice(&sims[base].signals[c]);
-            g.others.extend_from_slice(&sims[base + 1].signals[c]);
-            g.reference_of.push(r);
-            g.keep.push(keep_of(study, job.run));
-            g.slots.push((ji, c, 0));
-            if mc {
-                g.others.extend_from_slice(&sims[base + 2].signals[c]);
+        let mut bands = Vec::with_capacity(nch);
+        for ch in &study.channels {
+            let b = channel_band(study, *ch, &vehicle_hz, &s.test.beam);
+            bands.push(scale_band(
+                &study.kernel,
+                &scales,
+                fs,
+                b[0],
+                b[1],
+                "transform.band-hz",
+            )?);
+        }
+        for (ki, &k) in passes.iter().enumerate() {
+            for (c, band) in bands.iter().enumerate() {
+                let gi = match groups
+                    .iter()
+                    .position(|g| g.n == n && g.fs.to_bits() == fs.to_bits() && g.band == *band)
+                {
+                    Some(g) => g,
+                    None => {
+                        groups.push(Group {
+                            n,
+                            fs,
+                            scales: scales.clone(),
+                            band: band.clone(),
+                            references: Vec::new(),
+                            others: Vec::new(),
+                            reference_of: Vec::new(),
+                            keep: Vec::new(),
+                            slots: Vec::new(),
+                        });
+                        groups.len() - 1
+                    }
+                };
+                let g = &mut groups[gi];
+                let slot = ki * nch + c;
+                let r = g.references.len() / n;
+                if mc {
+                    g.references.extend(pass_mean(sims, base, kmax, 0, k, c, n));
+                    g.others.extend(pass_mean(sims, base, kmax, 1, k, c, n));
+                } else {
+                    g.references.extend_from_slice(&sims[base].signals[c][..n]);
+                    g.others.extend_from_slice(&sims[base + 1].signals[c][..n]);
+                }
                 g.reference_of.push(r);
-                g.keep.push(Keep::default());
-                g.slots.push((ji, c, 1));
+                g.keep.push(if ki == 0 {
+                    keep_of(study, job.run)
+                } else {
+                    Keep::default()
+                });
+                g.slots.push((ji, slot, 0));
+                if mc {
+                    let r2 = g.references.len() / n;
+                    g.references.extend(pass_mean(sims, base, kmax, 2, k, c, n));
+                    g.others.extend(pass_mean(sims, base, kmax, 3, k, c, n));
+                    g.reference_of.push(r2);
+                    g.keep.push(Keep::default());
+                    g.slots.push((ji, slot, 1));
+                }
             }
         }
         let maps = JobMaps {
@@ -160,13 +252,13 @@ pub fn reduce_chunk(
             n,
             vehicle_hz,
             band_hz,
-            channels: Vec::with_capacity(study.channels.len()),
+            channels: Vec::with_capacity(passes.len() * nch),
         };
-        shells.push((maps, band, vehicle.wheelbase()));
+        shells.push((maps, bands, vehicle.wheelbase()));
     }
-    let nch = study.channels.len();
+    let slots = passes.len() * nch;
     let mut found: Vec<Vec<[Option<DiffMap>; 2]>> = (0..jobs.len())
-        .map(|_| (0..nch).map(|_| [None, None]).collect())
+        .map(|_| (0..slots).map(|_| [None, None]).collect())
         .collect();
     let mut coefficient_bytes = 0u64;
     for g in &groups {
@@ -191,13 +283,13 @@ pub fn reduce_chunk(
         }
     }
     let mut out = Vec::with_capacity(jobs.len());
-    for ((job, (mut maps, band, wheelbase)), per_channel) in jobs.iter().zip(shells).zip(found) {
+    for ((job, (mut maps, bands, wheelbase)), per_channel) in jobs.iter().zip(shells).zip(found) {
         let s = &study.scenarios[job.scenario];
-        for (ch, [test, healthy]) in study.channels.iter().zip(per_channel) {
-            let offset = match ch {
-                Channel::Axle2 => wheelbase,
-                _ => 0.0,
-            };
+        for (slot, [test, healthy]) in per_channel.into_iter().enumerate() {
+            let ch = &study.channels[slot % nch];
+            let band = &bands[slot % nch];
+            let k = passes[slot / nch];
+            let offset = ch.axle_offset(wheelbase);
             let geo = MapGeometry {
                 kernel: study.kernel,
                 scales: &maps.scales,
@@ -206,6 +298,7 @@ pub fn reduce_chunk(
                 speed: s.test.crossing.speed,
                 axle_offset: offset,
                 band: band.clone(),
+                span: s.test.beam.span,
             };
             let test = test.expect("every test map is reduced");
             let indicators = indicators::from_reductions(&test.reductions, &test.band_row, &geo);
@@ -213,11 +306,44 @@ pub fn reduce_chunk(
                 healthy.map(|h| indicators::from_reductions(&h.reductions, &h.band_row, &geo));
             maps.channels.push(ChannelMaps {
                 channel: *ch,
+                passes: k,
                 axle_offset: offset,
                 indicators,
                 test,
                 healthy,
             });
+        }
+        // Both contact points: the two-wheel location replaces each one's.
+        let c1 = study.channels.iter().position(|c| *c == Channel::Contact1);
+        let c2 = study.channels.iter().position(|c| *c == Channel::Contact2);
+        if let (Some(c1), Some(c2)) = (c1, c2) {
+            let geo = MapGeometry {
+                kernel: study.kernel,
+                scales: &maps.scales,
+                n: maps.n,
+                fs: s.test.crossing.fs,
+                speed: s.test.crossing.speed,
+                axle_offset: 0.0,
+                band: bands[c1].clone(),
+                span: s.test.beam.span,
+            };
+            let tau = wheelbase / s.test.crossing.speed * s.test.crossing.fs;
+            for ki in 0..passes.len() {
+                let (a, b) = (ki * nch + c1, ki * nch + c2);
+                if let Some((lo, loc, hi)) = indicators::joint_location(
+                    &maps.channels[a].test.band_row,
+                    &maps.channels[b].test.band_row,
+                    tau,
+                    &geo,
+                ) {
+                    for i in [a, b] {
+                        let ind = &mut maps.channels[i].indicators;
+                        ind.location_lo_m = lo;
+                        ind.location_m = loc;
+                        ind.location_hi_m = hi;
+                    }
+                }
+            }
         }
         out.push(maps);
     }
@@ -229,11 +355,12 @@ pub fn reduce_chunk(
 /// after its last finished run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScenarioAcc {
-    /// Per channel: the indicator of (healthy test) − (reference), per run.
+    /// Per Monte-Carlo test ([`Study::mc_tests`]): the indicator of
+    /// (healthy test) − (independent healthy reference), per run.
     pub h0: Vec<Vec<f64>>,
-    /// Per channel: the indicator of (damaged test) − (reference), per run.
+    /// Per test: the indicator of (damaged test) − (reference), per run.
     pub h1: Vec<Vec<f64>>,
-    /// Per channel: the location estimate of each run (m).
+    /// Per (K, channel) slot `k·channels + c`: the location estimate of each run (m).
     pub loc: Vec<Vec<f64>>,
     /// Per run: (reference road seed, test road seed).
     pub seeds: Vec<(u64, u64)>,
@@ -298,15 +425,6 @@ impl ScenarioAcc {
     }
 }
 
-/// The indicator a Monte-Carlo block tests.
-fn tested(study: &Study, i: &Indicators) -> f64 {
-    study
-        .montecarlo
-        .as_ref()
-        .and_then(|m| m.indicator.of_map(i))
-        .unwrap_or(i.band_peak_abs_diff)
-}
-
 /// Adds one job's reduction to its scenario's accumulator (created on the
 /// scenario's first run); its crossings start at `base`.
 pub fn accumulate(
@@ -318,11 +436,12 @@ pub fn accumulate(
     maps: &JobMaps,
     acc: &mut Option<ScenarioAcc>,
 ) {
+    let tests = study.mc_tests();
     let nch = study.channels.len();
     let acc = acc.get_or_insert_with(|| ScenarioAcc {
-        h0: vec![Vec::new(); nch],
-        h1: vec![Vec::new(); nch],
-        loc: vec![Vec::new(); nch],
+        h0: vec![Vec::new(); tests.len()],
+        h1: vec![Vec::new(); tests.len()],
+        loc: vec![Vec::new(); maps.channels.len()],
         seeds: Vec::new(),
         first: vec![None; nch],
         test_lift: LiftInfo::default(),
@@ -337,37 +456,59 @@ pub fn accumulate(
     let first = acc.done_jobs == 0;
     acc.test_lift.merge_worst(&sims[base + 1].lift, first);
     acc.reference_lift.merge_worst(&sims[base].lift, first);
+    let kmax = study.montecarlo.as_ref().map_or(1, |m| m.max_passes());
     acc.seeds.push((
         jobs[base].road_seed.unwrap_or(0),
-        jobs[base + 1].road_seed.unwrap_or(0),
+        jobs[base + kmax].road_seed.unwrap_or(0),
     ));
-    for (c, m) in maps.channels.iter().enumerate() {
-        acc.h1[c].push(tested(study, &m.indicators));
-        acc.loc[c].push(m.indicators.location_m);
-        if let Some(h) = &m.healthy {
-            acc.h0[c].push(tested(study, h));
+    for (slot, m) in maps.channels.iter().enumerate() {
+        acc.loc[slot].push(m.indicators.location_m);
+        if job.run == 0 && slot < nch {
+            acc.first[slot] = Some(m.indicators);
         }
-        if job.run == 0 {
-            acc.first[c] = Some(m.indicators);
+    }
+    for (t, test) in tests.iter().enumerate() {
+        let m = &maps.channels[test.passes_index * nch + test.channel_index];
+        let of = |i: &Indicators| test.indicator.of_map(i).unwrap_or(i.band_peak_abs_diff);
+        acc.h1[t].push(of(&m.indicators));
+        if let Some(h) = &m.healthy {
+            acc.h0[t].push(of(h));
         }
     }
     acc.done_jobs += 1;
 }
 
+/// The bootstrap seed of test `t` of scenario `id`: from the master seed
+/// and the scenario's id (stable however the study is split).
+pub fn bootstrap_seed(master: u64, id: &str, t: usize) -> u64 {
+    let h = id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
+    });
+    super::jobs::derive_seed(master, h, 5000 + t as u64)
+}
+
 /// A scenario's result from its accumulator: run 0's indicators and, for
 /// Monte-Carlo studies, the statistics per channel.
 pub fn finish(study: &Study, s: &Scenario, hash: &str, acc: &ScenarioAcc) -> ScenarioResult {
-    let mut mc: Vec<(String, McStats)> = Vec::new();
+    let mut mc: Vec<McResult> = Vec::new();
     if let Some(plan) = &study.montecarlo {
-        for (c, ch) in study.channels.iter().enumerate() {
+        let nch = study.channels.len();
+        for (t, test) in study.mc_tests().iter().enumerate() {
             let st = stats::mc_stats(
-                &acc.h0[c],
-                &acc.h1[c],
-                &acc.loc[c],
+                &acc.h0[t],
+                &acc.h1[t],
+                &acc.loc[test.passes_index * nch + test.channel_index],
                 plan.false_alarm,
                 s.test.beam.damaged_element_range(),
+                plan.bootstrap,
+                bootstrap_seed(plan.seed, &s.id, t),
             );
-            mc.push((ch.name().to_string(), st));
+            mc.push(McResult {
+                channel: test.channel.to_string(),
+                indicator: test.indicator.column().to_string(),
+                passes: test.passes,
+                stats: st,
+            });
         }
     }
     ScenarioResult {

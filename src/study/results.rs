@@ -100,8 +100,9 @@ pub struct ScenarioResult {
     pub swept: Vec<(String, String)>,
     /// Per channel (in study order): the indicators (Monte-Carlo: of run 0).
     pub indicators: Vec<(String, Indicators)>,
-    /// Per channel: Monte-Carlo statistics.
-    pub montecarlo: Vec<(String, McStats)>,
+    /// Per tested (channel, indicator, passes), in [`McTest`] order:
+    /// Monte-Carlo statistics.
+    pub montecarlo: Vec<McResult>,
     /// Damaged element of the tested bridge (m), if any.
     pub element_m: Option<(f64, f64)>,
     /// Samples per signal.
@@ -120,6 +121,34 @@ pub struct ScenarioResult {
     pub dt_s: f64,
 }
 
+/// One Monte-Carlo test: a channel's indicator compared over K passes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct McTest {
+    /// Channel name (`axle1`, `contact1`, …).
+    pub channel: &'static str,
+    /// Channel index in the study.
+    pub channel_index: usize,
+    /// Tested indicator.
+    pub indicator: Indicator,
+    /// Index of K in `montecarlo.passes`.
+    pub passes_index: usize,
+    /// Passes K per hypothesis.
+    pub passes: usize,
+}
+
+/// The statistics of one [`McTest`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct McResult {
+    /// Channel name.
+    pub channel: String,
+    /// Tested indicator (its column name).
+    pub indicator: String,
+    /// Passes K per hypothesis.
+    pub passes: usize,
+    /// The statistics.
+    pub stats: McStats,
+}
+
 impl LiftInfo {
     /// Folds `b` into `self`, keeping the smaller wheel load (or `b`'s when
     /// `first`) and every axle that lifted off, with its first time.
@@ -136,6 +165,18 @@ impl LiftInfo {
 }
 
 impl ScenarioResult {
+    /// The channel's headline Monte-Carlo test (what `summary.csv` and the
+    /// heatmaps of `auc`/`pd` show): its first indicator at the largest K.
+    pub fn primary_mc(&self, channel: usize) -> Option<&McStats> {
+        let name = &self.indicators.get(channel)?.0;
+        let first = self.montecarlo.iter().find(|m| &m.channel == name)?;
+        self.montecarlo
+            .iter()
+            .filter(|m| &m.channel == name && m.indicator == first.indicator)
+            .max_by_key(|m| m.passes)
+            .map(|m| &m.stats)
+    }
+
     /// Centre of the damaged element (m), if any.
     pub fn element_centre(&self) -> Option<f64> {
         self.element_m.map(|(a, b)| 0.5 * (a + b))
@@ -149,7 +190,7 @@ impl ScenarioResult {
         if let Some(v) = ind.of_map(map) {
             return Some(v);
         }
-        let mc = || self.montecarlo.get(channel).map(|(_, m)| m);
+        let mc = || self.primary_mc(channel);
         match ind {
             Indicator::LocationError => self.element_centre().map(|c| map.location_m - c),
             Indicator::PeakPositionError => self.element_centre().map(|c| map.peak_position_m - c),

@@ -30,7 +30,7 @@ use super::results::{RunReport, ScenarioResult};
 use super::shard::{Shard, ShardRecord, SHARDS_DIR};
 use super::simulate::{self, BridgeCache};
 use super::sink;
-use super::spec::{Channel, Scenario, Study};
+use super::spec::{Scenario, Study};
 use super::transform::{BackendChoice, Transformer};
 use crate::cwt::maps::scale_band;
 use crate::error::{Error, Result};
@@ -266,12 +266,37 @@ fn preflight(study: &Study) -> Result<()> {
                     .map_err(|e| Error::Input(format!("scenario {} ({}): {e}", s.id, s.label())))?;
             }
         }
-        if study.channels.contains(&Channel::Axle2) && v.axles.len() < 2 {
-            return Err(Error::invalid(
-                "output.channels",
-                "axle2",
-                format!("vehicle {} of scenario {} has one axle", v.name, s.id),
-            ));
+        if let Some(m) = &study.montecarlo {
+            let c = s.test.crossing.speed.min(s.reference.crossing.speed);
+            if 3.0 * m.speed_jitter >= c {
+                return Err(Error::invalid(
+                    "montecarlo.speed-jitter",
+                    m.speed_jitter,
+                    format!(
+                        "3 sigma must stay below scenario {}'s speed {c} m/s (draws are clamped to 3 sigma)",
+                        s.id
+                    ),
+                ));
+            }
+        }
+        for ch in &study.channels {
+            if ch.needs_two_axles() && v.axles.len() < 2 {
+                return Err(Error::invalid(
+                    "output.channels",
+                    ch.name(),
+                    format!("vehicle {} of scenario {} has one axle", v.name, s.id),
+                ));
+            }
+            if ch.derived() && v.n_dof == 0 {
+                return Err(Error::invalid(
+                    "output.channels",
+                    ch.name(),
+                    format!(
+                        "vehicle {} of scenario {} is a moving force: no dynamics to reconstruct the contact points from",
+                        v.name, s.id
+                    ),
+                ));
+            }
         }
     }
     Ok(())
@@ -422,7 +447,7 @@ fn run_inner(
     let chunk_jobs = (8 * threads).max(8);
     let mut interrupted = false;
     let mut last_summary = Instant::now();
-    let snr = study.montecarlo.as_ref().and_then(|m| m.snr_db);
+    let signal_plan = study.signal_plan();
     let chunks: Vec<&[jobs::Job]> = all_jobs.chunks(chunk_jobs).collect();
     let loop_start = Instant::now();
 
@@ -444,9 +469,7 @@ fn run_inner(
                         .collect();
                     bridges.prepare(&cjobs)?;
                     let sims =
-                        simulate::simulate_all(&bridges, &cjobs, &study.channels, snr, &|| {
-                            bar.inc(1)
-                        })?;
+                        simulate::simulate_all(&bridges, &cjobs, &signal_plan, &|| bar.inc(1))?;
                     Ok(Batch {
                         cjobs,
                         sims,

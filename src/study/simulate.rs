@@ -17,6 +17,7 @@ use super::spec::Channel;
 use crate::error::{Error, Result};
 use crate::physics::beam::BeamSpec;
 use crate::physics::bridge::BridgeModel;
+use crate::physics::contact_point::{axle_residual, contact_point_response};
 use crate::physics::crossing::{simulate, Crossing};
 
 /// Identity of a beam: every field of its [`BeamSpec`], floats by their bits.
@@ -85,53 +86,100 @@ pub struct Simulated {
     pub dt: f64,
 }
 
+/// Measurement noise added to every measured signal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Noise {
+    /// Standard deviation `std(x)·10^(−snr/20)` (dB).
+    SnrDb(f64),
+    /// Fixed rms (m/s²).
+    Rms(f64),
+}
+
+/// What the simulate stage delivers: the channels and the noise.
+#[derive(Debug, Clone)]
+pub struct SignalPlan {
+    /// Study channels.
+    pub channels: Vec<Channel>,
+    /// Noise, if any.
+    pub noise: Option<Noise>,
+}
+
 /// Simulates every job in parallel, in job order; `done` is called after each.
 pub fn simulate_all(
     bridges: &BridgeCache,
     jobs: &[CrossingJob],
-    channels: &[Channel],
-    snr_db: Option<f64>,
+    plan: &SignalPlan,
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<Simulated>> {
     jobs.par_iter()
         .map(|j| {
-            let s = simulate_one(bridges.get(&j.setup.beam), j, channels, snr_db);
+            let s = simulate_one(bridges.get(&j.setup.beam), j, plan);
             done();
             s
         })
         .collect()
 }
 
-/// Simulates one crossing job and extracts the study channels.
-pub fn simulate_one(
-    bridge: &BridgeModel,
-    j: &CrossingJob,
-    channels: &[Channel],
-    snr_db: Option<f64>,
-) -> Result<Simulated> {
+/// Simulates one crossing job and extracts the study channels: the
+/// measured sensors first, each with its own noise (seeded per sensor),
+/// then the derived channels from the noisy axle signals.
+pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) -> Result<Simulated> {
     let vehicle = j.setup.vehicle.build("")?;
     let mut spec = j.setup.crossing.clone();
     if let Some(s) = j.road_seed {
         spec.road.seed = s;
     }
     let c: Crossing = simulate(bridge, &vehicle, &spec)?;
-    let mut signals = Vec::with_capacity(channels.len());
-    for (k, ch) in channels.iter().enumerate() {
-        let src: &[f64] = match ch {
-            Channel::Axle1 => &c.axle_acc[0],
-            Channel::Axle2 => c.axle_acc.get(1).ok_or_else(|| {
-                Error::invalid(
-                    "output.channels",
-                    "axle2",
-                    format!("vehicle {} has one axle", vehicle.name),
-                )
-            })?,
-            Channel::Midspan => &c.mid_acc,
-        };
-        let mut x: Vec<f64> = src.to_vec();
-        if let (Some(snr), Some(seed)) = (snr_db, j.noise_seed) {
-            add_noise(&mut x, snr, channel_noise_seed(seed, k));
+    let noisy = |sensor: usize, src: &[f64]| -> Vec<f64> {
+        let mut x = src.to_vec();
+        if let (Some(noise), Some(seed)) = (plan.noise, j.noise_seed) {
+            add_noise(&mut x, noise, channel_noise_seed(seed, sensor));
         }
+        x
+    };
+    let axles: Vec<Vec<f64>> = c
+        .axle_acc
+        .iter()
+        .enumerate()
+        .map(|(i, a)| noisy(i, a))
+        .collect();
+    let need_axle2 = |name: &str| -> Result<()> {
+        if axles.len() < 2 {
+            return Err(Error::invalid(
+                "output.channels",
+                name,
+                format!("vehicle {} has one axle", vehicle.name),
+            ));
+        }
+        Ok(())
+    };
+    let cutoff = j.cutoff_hz;
+    let slices: Vec<&[f64]> = axles.iter().map(|a| a.as_slice()).collect();
+    let mut contact: Option<Vec<Vec<f64>>> = None;
+    let mut signals = Vec::with_capacity(plan.channels.len());
+    for ch in &plan.channels {
+        let x: Vec<f64> = match ch {
+            Channel::Axle1 => axles[0].clone(),
+            Channel::Axle2 => {
+                need_axle2("axle2")?;
+                axles[1].clone()
+            }
+            Channel::Midspan => noisy(2, &c.mid_acc),
+            Channel::Contact1 | Channel::Contact2 => {
+                if *ch == Channel::Contact2 {
+                    need_axle2("contact2")?;
+                }
+                if contact.is_none() {
+                    contact = Some(contact_point_response(&vehicle, &slices, spec.fs, cutoff)?);
+                }
+                let k = usize::from(*ch == Channel::Contact2);
+                contact.as_ref().expect("set above")[k].clone()
+            }
+            Channel::Residual => {
+                need_axle2("residual")?;
+                axle_residual(&vehicle, &slices, spec.fs, spec.speed, cutoff)?
+            }
+        };
         signals.push(x.iter().map(|&v| v as f32).collect());
     }
     let lift = LiftInfo {
@@ -149,12 +197,18 @@ pub fn simulate_one(
     })
 }
 
-/// Adds white Gaussian noise with standard deviation `std(x)·10^(−snr/20)`.
-pub fn add_noise(x: &mut [f64], snr_db: f64, seed: u64) {
-    let n = x.len() as f64;
-    let mean = x.iter().sum::<f64>() / n;
-    let sd = (x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt();
-    let sigma = sd * 10f64.powf(-snr_db / 20.0);
+/// Adds white Gaussian noise: standard deviation `std(x)·10^(−snr/20)`
+/// ([`Noise::SnrDb`]) or the given rms ([`Noise::Rms`], m/s²).
+pub fn add_noise(x: &mut [f64], noise: Noise, seed: u64) {
+    let sigma = match noise {
+        Noise::SnrDb(snr_db) => {
+            let n = x.len() as f64;
+            let mean = x.iter().sum::<f64>() / n;
+            let sd = (x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt();
+            sd * 10f64.powf(-snr_db / 20.0)
+        }
+        Noise::Rms(r) => r,
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut i = 0;
     while i < x.len() {

@@ -183,21 +183,42 @@ pub fn write_scenario(
 ) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     if let Some(plan) = &study.montecarlo {
+        // One histogram per channel: its first indicator at the largest K
+        // (the headline test of summary.csv).
+        let tests = study.mc_tests();
         for (c, ch) in study.channels.iter().enumerate() {
-            let st = &res.montecarlo[c].1;
+            let Some(t) = tests
+                .iter()
+                .rposition(|t| t.channel_index == c && t.indicator == plan.indicators[0])
+            else {
+                continue;
+            };
+            let st = &res.montecarlo[t].stats;
             if study.output.pictures {
                 plot::histogram_png(
                     &dir.join(format!("histogram-{}.png", ch.name())),
-                    &acc.h0[c],
-                    &acc.h1[c],
+                    &acc.h0[t],
+                    &acc.h1[t],
                     st.threshold,
-                    &format!("{} {}: {} {}", study.name, s.id, plan.indicator, ch.name()),
                     &format!(
-                        "{}; PD {:.3} at PFA {}, AUC {:.3}",
+                        "{} {}: {} {}, K = {}",
+                        study.name,
+                        s.id,
+                        plan.indicators[0],
+                        ch.name(),
+                        tests[t].passes
+                    ),
+                    &format!(
+                        "{}; PD {:.3} [{:.3}, {:.3}] at PFA {} (held out {:.3}), AUC {:.3} [{:.3}, {:.3}]",
                         s.label(),
                         st.pd,
+                        st.pd_lo,
+                        st.pd_hi,
                         plan.false_alarm,
-                        st.auc
+                        st.pfa,
+                        st.auc,
+                        st.auc_lo,
+                        st.auc_hi
                     ),
                 )?;
             }

@@ -264,19 +264,56 @@ pub struct MonteCarlo {
     pub runs: i64,
     /// Master seed; run r's seeds are derived from (seed, r) and recorded.
     pub seed: i64,
-    /// `paired`: the reference and the test crossing of a run share one road
-    /// profile; `independent`: each crossing gets its own profile.
+    /// `paired`: every crossing of a run shares one road profile;
+    /// `independent`: the reference crossings get one profile, the tested
+    /// crossings another.
     #[serde(default = "default_pairing")]
     pub pairing: String,
-    /// Measurement noise: white Gaussian noise added to every signal at this
-    /// signal-to-noise ratio (dB, by standard deviation). Required with `paired`.
+    /// Measurement noise: white Gaussian noise added to every measured
+    /// signal at this signal-to-noise ratio (dB, by standard deviation).
     pub snr_db: Option<f64>,
+    /// Measurement noise in absolute terms: white Gaussian noise of this rms
+    /// (m/s²) on every measured signal (instead of `snr-db`).
+    pub noise_rms: Option<f64>,
     /// False-alarm rate at which the probability of detection is stated.
     #[serde(default = "default_pfa")]
     pub false_alarm: f64,
-    /// Indicator whose distribution is studied: `band_peak_abs_diff` (default) or `peak_abs_diff`.
-    #[serde(default = "default_indicator")]
-    pub indicator: String,
+    /// Indicator(s) whose distributions are tested: `band_peak_abs_diff`
+    /// (default) and/or `peak_abs_diff`; one name or a list.
+    #[serde(default = "default_indicators")]
+    pub indicator: OneOrMany,
+    /// Repeat passes K per hypothesis on one road: an integer or a list
+    /// (nested: the first K passes of the largest K); default 1.
+    pub passes: Option<OneOrManyInt>,
+    /// Standard deviation (m/s) of each pass's speed about the nominal one.
+    #[serde(default)]
+    pub speed_jitter: f64,
+    /// Bootstrap resamples for the intervals of AUC, PD (default 1000).
+    pub bootstrap: Option<i64>,
+}
+
+/// A string or a list of strings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum OneOrMany {
+    /// One.
+    One(String),
+    /// Several.
+    Many(Vec<String>),
+}
+
+/// An integer or a list of integers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum OneOrManyInt {
+    /// One.
+    One(i64),
+    /// Several.
+    Many(Vec<i64>),
+}
+
+fn default_indicators() -> OneOrMany {
+    OneOrMany::One("band_peak_abs_diff".into())
 }
 
 fn default_pairing() -> String {
@@ -284,9 +321,6 @@ fn default_pairing() -> String {
 }
 fn default_pfa() -> f64 {
     0.05
-}
-fn default_indicator() -> String {
-    "band_peak_abs_diff".into()
 }
 
 /// Heatmap of an indicator over two swept axes.
@@ -383,7 +417,10 @@ struct StudyFile {
     output: OutputSpec,
 }
 
-/// Signals a study can transform.
+/// Signals a study can transform: three measured (the vehicle above each
+/// axle, the bridge at midspan) and three derived from the measured axle
+/// signals, noise included, with the vehicle's known parameters
+/// ([`crate::physics::contact_point`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Channel {
     /// Vehicle acceleration above the front axle.
@@ -392,17 +429,38 @@ pub enum Channel {
     Axle2,
     /// Bridge midspan acceleration.
     Midspan,
+    /// Contact-point acceleration under the front wheel (reconstructed).
+    Contact1,
+    /// Contact-point acceleration under the rear wheel (reconstructed).
+    Contact2,
+    /// Axle residual: rear contact point minus the front one delayed by
+    /// wheelbase/speed (the road common to both wheel paths cancels).
+    Residual,
 }
 
 impl Channel {
+    /// Every channel, in the order of [`Channel::name`]'s table.
+    pub const ALL: [Channel; 6] = [
+        Channel::Axle1,
+        Channel::Axle2,
+        Channel::Midspan,
+        Channel::Contact1,
+        Channel::Contact2,
+        Channel::Residual,
+    ];
+
     /// Parses a channel name; `key` names it in errors.
     pub fn parse(s: &str, key: &str) -> Result<Self> {
-        match s {
-            "axle1" => Ok(Channel::Axle1),
-            "axle2" => Ok(Channel::Axle2),
-            "midspan" => Ok(Channel::Midspan),
-            _ => Err(Error::invalid(key, s, "must be axle1, axle2 or midspan")),
-        }
+        Channel::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| {
+                Error::invalid(
+                    key,
+                    s,
+                    "must be axle1, axle2, midspan, contact1, contact2 or residual",
+                )
+            })
     }
 
     /// The name as written in files.
@@ -411,6 +469,33 @@ impl Channel {
             Channel::Axle1 => "axle1",
             Channel::Axle2 => "axle2",
             Channel::Midspan => "midspan",
+            Channel::Contact1 => "contact1",
+            Channel::Contact2 => "contact2",
+            Channel::Residual => "residual",
+        }
+    }
+
+    /// Whether the channel needs a two-axle vehicle.
+    pub fn needs_two_axles(self) -> bool {
+        matches!(self, Channel::Axle2 | Channel::Contact2 | Channel::Residual)
+    }
+
+    /// Whether the channel is reconstructed with the vehicle's dynamics.
+    pub fn derived(self) -> bool {
+        matches!(
+            self,
+            Channel::Contact1 | Channel::Contact2 | Channel::Residual
+        )
+    }
+
+    /// Distance behind the front axle (m) of the point whose position the
+    /// channel's time axis follows: the rear axle for its channels and the
+    /// residual (which is in the rear wheel's time), else the front axle.
+    pub fn axle_offset(self, wheelbase: f64) -> f64 {
+        if matches!(self, Channel::Axle2 | Channel::Contact2 | Channel::Residual) {
+            wheelbase
+        } else {
+            0.0
         }
     }
 }
@@ -519,10 +604,33 @@ pub struct MonteCarloPlan {
     pub pairing: Pairing,
     /// SNR (dB) of the added noise, if any.
     pub snr_db: Option<f64>,
+    /// Rms (m/s²) of the added noise, if any (exclusive with `snr_db`).
+    pub noise_rms: Option<f64>,
     /// False-alarm rate.
     pub false_alarm: f64,
-    /// The indicator whose distribution is tested.
-    pub indicator: Indicator,
+    /// The indicators whose distributions are tested.
+    pub indicators: Vec<Indicator>,
+    /// Repeat passes per hypothesis, ascending (nested subsets).
+    pub passes: Vec<usize>,
+    /// Pass-to-pass speed standard deviation (m/s).
+    pub speed_jitter: f64,
+    /// Bootstrap resamples.
+    pub bootstrap: usize,
+}
+
+/// Most repeat passes per hypothesis.
+pub const MAX_PASSES: usize = 64;
+
+impl MonteCarloPlan {
+    /// Whether measurement noise is added.
+    pub fn has_noise(&self) -> bool {
+        self.snr_db.is_some() || self.noise_rms.is_some()
+    }
+
+    /// The largest K.
+    pub fn max_passes(&self) -> usize {
+        *self.passes.last().expect("validated non-empty")
+    }
 }
 
 fn input_err(section: &str, e: impl std::fmt::Display) -> Error {
@@ -898,6 +1006,41 @@ impl Study {
         Study::parse_in(&text, &stem, dir)
     }
 
+    /// As [`Study::load`], with `montecarlo.runs` replaced by `runs` when
+    /// given (the CLI's `--runs`, e.g. to run a shipped study small): the
+    /// file's text is rewritten, so the study hash, the scenario hashes and
+    /// the manifest record the override.
+    pub fn load_with_runs(path: &Path, runs: Option<i64>) -> Result<Study> {
+        let Some(runs) = runs else {
+            return Study::load(path);
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let mut table: toml::Table =
+            toml::from_str(&text).map_err(|e| input_err("study file", e))?;
+        match table.get_mut("montecarlo") {
+            Some(toml::Value::Table(mc)) => {
+                mc.insert("runs".into(), toml::Value::Integer(runs));
+            }
+            _ => {
+                return Err(Error::invalid(
+                    "--runs",
+                    runs,
+                    "needs a study with a [montecarlo] block",
+                ))
+            }
+        }
+        let text = toml::to_string(&table).map_err(|e| Error::Input(format!("internal: {e}")))?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "study".into());
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        Study::parse_in(&text, &stem, dir)
+    }
+
     /// Parses and validates study text; `default_name` is used when the file
     /// has no `name`; road files are relative to the current folder.
     pub fn parse(text: &str, default_name: &str) -> Result<Study> {
@@ -1201,7 +1344,10 @@ impl Study {
                     }
                 };
                 let reference = rparams.resolve(&ref_name_of, &roads)?;
-                if montecarlo.is_some() && test.crossing.road.class.is_none() {
+                let varies = montecarlo
+                    .as_ref()
+                    .is_some_and(|m| m.has_noise() || m.speed_jitter > 0.0);
+                if montecarlo.is_some() && !varies && test.crossing.road.class.is_none() {
                     let (key, value) = match &params.road_file {
                         Some(f) => ("road-file", f.clone()),
                         None => (
@@ -1212,7 +1358,7 @@ impl Study {
                     return Err(Error::invalid(
                         name_of(key),
                         value,
-                        "a [montecarlo] block needs a road class A..H (realisations of a smooth road, or of a road from file, are all the same)",
+                        "a [montecarlo] block needs a road class A..H, measurement noise or speed jitter (realisations of a smooth road, or of a road from file, are otherwise all the same)",
                     ));
                 }
                 scenarios.push(Scenario {
@@ -1258,16 +1404,68 @@ impl Study {
         }
     }
 
+    /// Highest transform frequency (Hz) at sampling rate `fs` (Hz).
+    pub fn max_frequency(&self, fs: f64) -> f64 {
+        self.scales(fs)
+            .iter()
+            .map(|&s| self.kernel.scale_to_frequency(s, fs))
+            .fold(0.0, f64::max)
+    }
+
+    /// The contact-point reconstruction's low-pass corner (Hz) at `fs`:
+    /// [`crate::physics::contact_point::CUTOFF_OVER_FMAX`] × the highest
+    /// transform frequency, at most 0.45·fs.
+    pub fn contact_cutoff_hz(&self, fs: f64) -> f64 {
+        (crate::physics::contact_point::CUTOFF_OVER_FMAX * self.max_frequency(fs)).min(0.45 * fs)
+    }
+
+    /// The Monte-Carlo tests, passes-major, then channel, then indicator:
+    /// test `t = (k·channels + c)·indicators + i`.
+    pub fn mc_tests(&self) -> Vec<super::results::McTest> {
+        let Some(m) = &self.montecarlo else {
+            return Vec::new();
+        };
+        let mut v = Vec::new();
+        for (ki, &k) in m.passes.iter().enumerate() {
+            for (c, ch) in self.channels.iter().enumerate() {
+                for &ind in &m.indicators {
+                    v.push(super::results::McTest {
+                        channel: ch.name(),
+                        channel_index: c,
+                        indicator: ind,
+                        passes_index: ki,
+                        passes: k,
+                    });
+                }
+            }
+        }
+        v
+    }
+
+    /// What the simulate stage delivers for this study.
+    pub fn signal_plan(&self) -> super::simulate::SignalPlan {
+        super::simulate::SignalPlan {
+            channels: self.channels.clone(),
+            noise: self.montecarlo.as_ref().and_then(|m| {
+                m.snr_db
+                    .map(super::simulate::Noise::SnrDb)
+                    .or(m.noise_rms.map(super::simulate::Noise::Rms))
+            }),
+        }
+    }
+
     /// Number of crossings the study simulates.
     pub fn crossings(&self) -> usize {
         self.scenarios.len() * self.crossings_per_scenario()
     }
 
-    /// Crossings per scenario: 2, or 3 per Monte-Carlo run.
+    /// Crossings per scenario: 2, or 4 × K per Monte-Carlo run (two
+    /// independent healthy references, the damaged and the healthy test,
+    /// each K passes).
     pub fn crossings_per_scenario(&self) -> usize {
         match &self.montecarlo {
             None => 2,
-            Some(mc) => 3 * mc.runs,
+            Some(mc) => 4 * mc.max_passes() * mc.runs,
         }
     }
 }
@@ -1306,11 +1504,66 @@ fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
                 "must be in [-20, 200] dB",
             ));
         }
-    } else if pairing == Pairing::Paired {
+    }
+    if let Some(r) = mc.noise_rms {
+        if !(r.is_finite() && r > 0.0 && r <= 100.0) {
+            return Err(Error::invalid(
+                "montecarlo.noise-rms",
+                r,
+                "must be in (0, 100] m/s²",
+            ));
+        }
+        if mc.snr_db.is_some() {
+            return Err(Error::invalid(
+                "montecarlo.noise-rms",
+                r,
+                "give snr-db or noise-rms, not both",
+            ));
+        }
+    }
+    if !(mc.speed_jitter.is_finite() && (0.0..=5.0).contains(&mc.speed_jitter)) {
+        return Err(Error::invalid(
+            "montecarlo.speed-jitter",
+            mc.speed_jitter,
+            "must be in [0, 5] m/s",
+        ));
+    }
+    if mc.snr_db.is_none()
+        && mc.noise_rms.is_none()
+        && pairing == Pairing::Paired
+        && mc.speed_jitter == 0.0
+    {
         return Err(Error::invalid(
             "montecarlo.snr-db",
             "missing",
-            "is required with pairing = \"paired\": without noise the healthy-vs-healthy reference distribution is identically zero",
+            "a paired study needs noise (snr-db or noise-rms) or speed-jitter: without either the healthy-vs-healthy reference distribution is identically zero",
+        ));
+    }
+    let passes: Vec<i64> = match &mc.passes {
+        None => vec![1],
+        Some(OneOrManyInt::One(k)) => vec![*k],
+        Some(OneOrManyInt::Many(v)) => v.clone(),
+    };
+    if passes.is_empty()
+        || passes
+            .iter()
+            .any(|&k| !(1..=MAX_PASSES as i64).contains(&k))
+    {
+        return Err(Error::invalid(
+            "montecarlo.passes",
+            format!("{passes:?}"),
+            format!("must be integers in [1, {MAX_PASSES}] (at least one)"),
+        ));
+    }
+    let mut passes: Vec<usize> = passes.into_iter().map(|k| k as usize).collect();
+    passes.sort_unstable();
+    passes.dedup();
+    let bootstrap = mc.bootstrap.unwrap_or(1000);
+    if !(100..=100_000).contains(&bootstrap) {
+        return Err(Error::invalid(
+            "montecarlo.bootstrap",
+            bootstrap,
+            "must be an integer in [100, 100000]",
         ));
     }
     if !(mc.false_alarm > 0.0 && mc.false_alarm < 1.0) {
@@ -1320,12 +1573,29 @@ fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
             "must be in (0, 1)",
         ));
     }
-    let indicator = Indicator::parse(&mc.indicator, "montecarlo.indicator")?;
-    if !indicator.testable() {
+    let names: Vec<String> = match &mc.indicator {
+        OneOrMany::One(s) => vec![s.clone()],
+        OneOrMany::Many(v) => v.clone(),
+    };
+    let mut indicators = Vec::new();
+    for n in &names {
+        let i = Indicator::parse(n, "montecarlo.indicator")?;
+        if !i.testable() {
+            return Err(Error::invalid(
+                "montecarlo.indicator",
+                n,
+                "must be peak_abs_diff, band_peak_abs_diff or band_rms_diff",
+            ));
+        }
+        if !indicators.contains(&i) {
+            indicators.push(i);
+        }
+    }
+    if indicators.is_empty() {
         return Err(Error::invalid(
             "montecarlo.indicator",
-            &mc.indicator,
-            "must be peak_abs_diff or band_peak_abs_diff",
+            "[]",
+            "must name at least one indicator",
         ));
     }
     Ok(MonteCarloPlan {
@@ -1333,8 +1603,12 @@ fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
         seed: mc.seed as u64,
         pairing,
         snr_db: mc.snr_db,
+        noise_rms: mc.noise_rms,
         false_alarm: mc.false_alarm,
-        indicator,
+        indicators,
+        passes,
+        speed_jitter: mc.speed_jitter,
+        bootstrap: bootstrap as usize,
     })
 }
 
