@@ -44,6 +44,7 @@ TESTS = [
     "cli_physics",
     "diff_maps",
     "cwt_golden",
+    "contact_point",
 ]
 
 # name -> (what it breaks, [(file, old, new, count)])
@@ -212,6 +213,22 @@ MUTATIONS = {
     "contact-never-releases": (
         "unilateral contact: a pulled wheel stays on the road (the linear law)",
         [("src/physics/fleet.rs", "p - f >= 0.0", "p - f >= f64::NEG_INFINITY", 1)],
+    ),
+    "contact-delay-sign": (
+        "the axle residual advances the front wheel instead of delaying it",
+        [("src/physics/contact_point.rs", "let phase = -std::f64::consts::TAU * b as f64 * df * tau;", "let phase = std::f64::consts::TAU * b as f64 * df * tau;", 1)],
+    ),
+    "contact-damping-omega": (
+        "the suspension dashpot enters the contact transfer without its iω",
+        [("src/physics/contact_point.rs", "Complex::new(a.e[p] * a.k, a.e[p] * a.c * omega)", "Complex::new(a.e[p] * a.k, a.e[p] * a.c)", 1)],
+    ),
+    "contact-mass-sign": (
+        "D(ω) = K + ω²M + iωC (inertia with the wrong sign)",
+        [("src/physics/contact_point.rs", "k[(i, j)] - omega * omega * m[(i, j)]", "k[(i, j)] + omega * omega * m[(i, j)]", 1)],
+    ),
+    "contact-inverse-transposed": (
+        "the inverse transfer matrix applied transposed (wrong axle coupling)",
+        [("src/physics/contact_point.rs", "hinv[(i, j)] * a[j]", "hinv[(j, i)] * a[j]", 1)],
     ),
     "difference-sign": (
         "difference signal formed as reference - other (ΔW of the wrong sign)",

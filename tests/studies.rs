@@ -689,3 +689,121 @@ fn frequencies_above_nyquist_are_refused_as_on_the_command_line() {
     );
     assert!(!tmp.path().join("o").exists());
 }
+
+/// The two-wheel contact-point location (issue 9): on a smooth road without
+/// noise, 10 % at L/2, within 0.5 m of the damaged element's centre on the
+/// 15 m span at 2, 10 and 20 m/s and on 25 m at 2 m/s (where the raw
+/// axle's half-maximum onset is 0.86 m off), its half-maximum interval
+/// contains the element centre, and everything lies on the bridge.
+#[test]
+fn contact_point_location_within_half_a_metre() {
+    let text = r#"
+[base]
+severity = 0.1
+damage-at = "L/2"
+[[case]]
+label = "15 m, 2 m/s"
+bridge = "15"
+speed = 2.0
+[[case]]
+label = "15 m, 10 m/s"
+bridge = "15"
+speed = 10.0
+[[case]]
+label = "15 m, 20 m/s"
+bridge = "15"
+speed = 20.0
+[[case]]
+label = "25 m, 2 m/s"
+bridge = "25"
+speed = 2.0
+[reference]
+severity = 0.0
+[transform]
+frequencies = { min = 0.5, max = 10.0, count = 48 }
+[output]
+channels = ["contact1", "contact2"]
+maps = false
+"#;
+    let study = Study::parse(text, "cploc").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    run(&study, &opts(dir.path())).unwrap();
+    let summary = std::fs::read_to_string(dir.path().join("summary.csv")).unwrap();
+    let mut lines = summary.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |k: &str| head.iter().position(|c| *c == k).unwrap();
+    let mut n = 0;
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let num = |k: &str| -> f64 { f[col(k)].parse().unwrap() };
+        let centre = 0.5 * (num("element_start_m") + num("element_end_m"));
+        let span: f64 = if f[col("case")].starts_with("25") { 25.0 } else { 15.0 };
+        let (lo, loc, hi) = (num("location_lo_m"), num("location_m"), num("location_hi_m"));
+        assert!(
+            (loc - centre).abs() <= 0.5,
+            "{} {}: location {loc} m, centre {centre} m",
+            f[col("case")],
+            f[col("channel")]
+        );
+        assert!(lo <= centre && centre <= hi, "{lo} {centre} {hi}");
+        assert!(0.0 <= lo && hi <= span, "{lo}..{hi} off the {span} m bridge");
+        n += 1;
+    }
+    assert_eq!(n, 8);
+}
+
+/// Repeat passes with speed jitter and absolute sensor noise: the crossing
+/// count is 4 groups × K_max passes per run, and the results are bit
+/// identical on one thread and on two (seeds by run, bootstrap seeded).
+#[test]
+fn repeat_passes_are_reproducible_across_threads() {
+    let text = r#"
+[base]
+bridge = "15"
+speed = 5.0
+road = "A"
+severity = 0.4
+[montecarlo]
+runs = 4
+seed = 77
+noise-rms = 0.001
+passes = [2, 1]
+speed-jitter = 0.02
+indicator = ["band_peak_abs_diff", "band_rms_diff"]
+bootstrap = 200
+[transform]
+frequencies = { min = 0.5, max = 10.0, count = 12 }
+[output]
+channels = ["axle1", "contact1", "residual"]
+pictures = false
+"#;
+    let study = Study::parse(text, "passes").unwrap();
+    assert_eq!(study.crossings(), 4 * 2 * 4);
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    let mut o1 = opts(a.path());
+    o1.jobs = Some(1);
+    let r = run(&study, &o1).unwrap();
+    assert_eq!(r.crossings, 32);
+    let mut o2 = opts(b.path());
+    o2.jobs = Some(2);
+    run(&study, &o2).unwrap();
+    for f in ["montecarlo.csv", "montecarlo.json", "scenarios/s0000/runs.csv", "summary.csv"] {
+        same_file(&a.path().join(f), &b.path().join(f));
+    }
+    // 2 K × 3 channels × 2 indicators tests, each with ordered intervals.
+    let mc = std::fs::read_to_string(a.path().join("montecarlo.csv")).unwrap();
+    let mut lines = mc.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |k: &str| head.iter().position(|c| *c == k).unwrap();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 12);
+    for r in &rows {
+        let v = |k: &str| -> f64 { r[col(k)].parse().unwrap() };
+        assert!(v("auc_lo") <= v("auc") && v("auc") <= v("auc_hi"), "{r:?}");
+        assert!(v("pd_lo") <= v("pd_hi"), "{r:?}");
+    }
+    assert_eq!(rows[0][col("passes")], "1", "K ascending");
+}

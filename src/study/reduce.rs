@@ -106,6 +106,23 @@ pub struct JobMaps {
     pub channels: Vec<ChannelMaps>,
 }
 
+/// 1/σ of a reference signal (population std about its mean, as
+/// [`crate::cwt::prepare_signal`]), 1 for a constant signal.
+fn common_scale(x: &[f32]) -> f64 {
+    let n = x.len().max(1) as f64;
+    let mean = x.iter().map(|&v| v as f64).sum::<f64>() / n;
+    let var = x.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / n;
+    if var > 0.0 {
+        1.0 / var.sqrt()
+    } else {
+        1.0
+    }
+}
+
+fn scale(x: Vec<f32>, s: f64) -> Vec<f32> {
+    x.into_iter().map(|v| (v as f64 * s) as f32).collect()
+}
+
 /// The mean of passes `0..k` of group `g` (crossings `g·kmax + p`) of a
 /// job's channel `c`, truncated to `n` samples.
 fn pass_mean(
@@ -135,6 +152,9 @@ fn pass_mean(
 /// One batch for the backend: the pairs of a chunk that share (length, fs, band).
 struct Group {
     n: usize,
+    /// Each signal divided by its own std by the backend (the study's
+    /// `normalize` on measured channels); derived channels arrive scaled.
+    normalize: bool,
     fs: f64,
     scales: Vec<f64>,
     band: Range<usize>,
@@ -200,14 +220,19 @@ pub fn reduce_chunk(
         }
         for (ki, &k) in passes.iter().enumerate() {
             for (c, band) in bands.iter().enumerate() {
-                let gi = match groups
-                    .iter()
-                    .position(|g| g.n == n && g.fs.to_bits() == fs.to_bits() && g.band == *band)
-                {
+                let derived = study.channels[c].derived();
+                let normalize = study.normalize && !derived;
+                let gi = match groups.iter().position(|g| {
+                    g.n == n
+                        && g.fs.to_bits() == fs.to_bits()
+                        && g.band == *band
+                        && g.normalize == normalize
+                }) {
                     Some(g) => g,
                     None => {
                         groups.push(Group {
                             n,
+                            normalize,
                             fs,
                             scales: scales.clone(),
                             band: band.clone(),
@@ -223,13 +248,32 @@ pub fn reduce_chunk(
                 let g = &mut groups[gi];
                 let slot = ki * nch + c;
                 let r = g.references.len() / n;
-                if mc {
-                    g.references.extend(pass_mean(sims, base, kmax, 0, k, c, n));
-                    g.others.extend(pass_mean(sims, base, kmax, 1, k, c, n));
+                // A derived channel on a rough road is dominated by the road
+                // both signals share: dividing each by its own std would leak
+                // that road into ΔW by their small difference in std, so
+                // both are divided by the reference's.
+                let scaled = study.normalize && derived;
+                let pair = |a: Vec<f32>, b: Vec<f32>| -> (Vec<f32>, Vec<f32>) {
+                    if scaled {
+                        let s = common_scale(&a);
+                        (scale(a, s), scale(b, s))
+                    } else {
+                        (a, b)
+                    }
+                };
+                let (ra, oa) = if mc {
+                    pair(
+                        pass_mean(sims, base, kmax, 0, k, c, n),
+                        pass_mean(sims, base, kmax, 1, k, c, n),
+                    )
                 } else {
-                    g.references.extend_from_slice(&sims[base].signals[c][..n]);
-                    g.others.extend_from_slice(&sims[base + 1].signals[c][..n]);
-                }
+                    pair(
+                        sims[base].signals[c][..n].to_vec(),
+                        sims[base + 1].signals[c][..n].to_vec(),
+                    )
+                };
+                g.references.extend(ra);
+                g.others.extend(oa);
                 g.reference_of.push(r);
                 g.keep.push(if ki == 0 {
                     keep_of(study, job.run)
@@ -239,8 +283,12 @@ pub fn reduce_chunk(
                 g.slots.push((ji, slot, 0));
                 if mc {
                     let r2 = g.references.len() / n;
-                    g.references.extend(pass_mean(sims, base, kmax, 2, k, c, n));
-                    g.others.extend(pass_mean(sims, base, kmax, 3, k, c, n));
+                    let (rb, ob) = pair(
+                        pass_mean(sims, base, kmax, 2, k, c, n),
+                        pass_mean(sims, base, kmax, 3, k, c, n),
+                    );
+                    g.references.extend(rb);
+                    g.others.extend(ob);
                     g.reference_of.push(r2);
                     g.keep.push(Keep::default());
                     g.slots.push((ji, slot, 1));
@@ -273,7 +321,7 @@ pub fn reduce_chunk(
             references: &g.references,
             others: &g.others,
             reference_of: &g.reference_of,
-            normalize: study.normalize,
+            normalize: g.normalize,
             band: g.band.clone(),
             keep: &g.keep,
         };
