@@ -8,8 +8,10 @@
 //! maps. The model is restated in `MODEL.md` of the project's shared notes.
 
 pub mod cli;
+pub mod compare;
 pub mod csv;
 pub mod cwt;
+pub mod dsp;
 pub mod error;
 pub mod io;
 pub mod physics;
