@@ -7,6 +7,7 @@ use crate::error::Result;
 
 pub mod bench;
 pub mod bridge_args;
+pub mod compare;
 pub mod cwt;
 pub mod devices;
 pub mod merge;
@@ -43,6 +44,8 @@ enum Command {
     Merge(merge::Args),
     /// Write (and with --submit, submit) a Slurm job array for a study, plus its merge job.
     Slurm(slurm::Args),
+    /// Compare measured crossings (CSV/.npy records) with a healthy baseline: ΔW maps, z-scores, indicators.
+    Compare(Box<compare::Args>),
 }
 
 /// Runs the parsed command line.
@@ -56,5 +59,6 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Run(a) => run::run(a),
         Command::Merge(a) => merge::run(a),
         Command::Slurm(a) => slurm::run(a),
+        Command::Compare(a) => compare::run(*a),
     }
 }

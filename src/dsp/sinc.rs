@@ -109,7 +109,13 @@ impl Resampler {
     /// input sample within the half-width gets NaN (callers cut first, so
     /// that never happens inside the bridge window).
     pub fn resample(&self, t: &[f64], x: &[f64], at: &[f64]) -> Vec<f64> {
-        debug_assert_eq!(t.len(), x.len());
+        self.plan(t, at).apply(x)
+    }
+
+    /// The weights of [`Resampler::resample`] from sample times `t` to the
+    /// times `at`, computed once and applied to any number of signals on
+    /// the same times (the rows of a map, the channels of a record).
+    pub fn plan(&self, t: &[f64], at: &[f64]) -> ResamplePlan {
         let n = t.len();
         let hw = self.half_width_s();
         let spacing = |k: usize| -> f64 {
@@ -120,23 +126,67 @@ impl Resampler {
                 (k, _) => 0.5 * (t[k + 1] - t[k - 1]),
             }
         };
-        at.iter()
+        let taps = at
+            .iter()
             .map(|&tau| {
                 let lo = t.partition_point(|&v| v <= tau - hw);
                 let hi = t.partition_point(|&v| v < tau + hw);
-                let (mut num, mut den) = (0.0, 0.0);
-                for k in lo..hi {
-                    let h = spacing(k) * self.kernel(tau - t[k]);
-                    num += h * x[k];
-                    den += h;
+                let mut w: Vec<f64> = (lo..hi)
+                    .map(|k| spacing(k) * self.kernel(tau - t[k]))
+                    .collect();
+                let den: f64 = w.iter().sum();
+                if w.is_empty() || den == 0.0 {
+                    return (lo, Vec::new());
                 }
-                if hi > lo && den != 0.0 {
-                    num / den
-                } else {
-                    f64::NAN
+                w.iter_mut().for_each(|v| *v /= den);
+                (lo, w)
+            })
+            .collect();
+        ResamplePlan { taps, len: n }
+    }
+}
+
+/// Resampling weights from one set of sample times to another: per output
+/// time, the first input sample and the normalised weights that follow it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResamplePlan {
+    taps: Vec<(usize, Vec<f64>)>,
+    len: usize,
+}
+
+impl ResamplePlan {
+    /// Number of output times.
+    pub fn outputs(&self) -> usize {
+        self.taps.len()
+    }
+
+    /// The resampled signal (f64); NaN where no input sample was near.
+    pub fn apply(&self, x: &[f64]) -> Vec<f64> {
+        debug_assert_eq!(x.len(), self.len);
+        self.taps
+            .iter()
+            .map(|(lo, w)| {
+                if w.is_empty() {
+                    return f64::NAN;
                 }
+                w.iter().zip(&x[*lo..]).map(|(w, v)| w * v).sum()
             })
             .collect()
+    }
+
+    /// [`ResamplePlan::apply`] to an f32 signal, summed in f64, into `out`.
+    pub fn apply_f32(&self, x: &[f32], out: &mut [f32]) {
+        debug_assert_eq!(x.len(), self.len);
+        for (o, (lo, w)) in out.iter_mut().zip(&self.taps) {
+            *o = if w.is_empty() {
+                f32::NAN
+            } else {
+                w.iter()
+                    .zip(&x[*lo..])
+                    .map(|(w, &v)| w * v as f64)
+                    .sum::<f64>() as f32
+            };
+        }
     }
 }
 

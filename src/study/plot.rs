@@ -98,6 +98,11 @@ pub struct MapPicture<'a> {
 
 /// Draws a |map| picture.
 pub fn map_png(path: &Path, p: &MapPicture) -> Result<()> {
+    map_png_labelled(path, p, "|ΔW|")
+}
+
+/// [`map_png`] with the colour bar labelled `bar_label` (e.g. `|z|`).
+pub fn map_png_labelled(path: &Path, p: &MapPicture, bar_label: &str) -> Result<()> {
     let ns = p.scales.len();
     let n = p.n;
     let freqs: Vec<f64> = p
@@ -207,7 +212,7 @@ pub fn map_png(path: &Path, p: &MapPicture) -> Result<()> {
                     .map_err(perr)?;
             }
         }
-        colour_bar(&bar, 0.0, vmax, "|ΔW|")?;
+        colour_bar(&bar, 0.0, vmax, bar_label)?;
         Ok(())
     })
 }

@@ -1,0 +1,220 @@
+//! The outputs of `driveby compare`, all staged in one [`OutputSet`] and
+//! committed together (nothing is written when anything fails):
+//!
+//! * `summary.csv`: one row per comparison (`current_1` …, `current_mean`)
+//!   and channel: `comparison,channel,records`, then every map indicator of
+//!   the study table ([`Indicator::MAP`], same names and units as a study's
+//!   `summary.csv`), then `max_abs_z`;
+//! * `maps/<comparison>_<channel>.npy`: ΔW `[rows × grid]` (f32), and
+//!   `…​.z.npy` its z-scores (≥ 2 baseline records);
+//!   `maps/baseline_mean_<channel>.npy`, `maps/baseline_spread_<channel>.npy`;
+//! * `compare.json`: the axes (grid, scales, frequencies, band), the
+//!   settings and every record's rate, entry time and speeds;
+//! * `pictures/current_mean_<channel>.png` (|ΔW| by the channel's axle
+//!   position in m) and `…​.z.png` (|z|).
+
+use std::io::Write;
+use std::path::Path;
+
+use super::{CompareResult, CompareSpec, Crossing};
+use crate::error::{Error, Result};
+use crate::io::{stage_npy, OutputSet};
+use crate::study::indicators::Indicator;
+use crate::study::plot::{map_png_labelled, MapPicture};
+
+/// A channel name as a file-name part.
+fn file_part(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The `summary.csv` text.
+pub fn summary_csv(spec: &CompareSpec, r: &CompareResult) -> String {
+    let mut head = vec!["comparison", "channel", "records"];
+    head.extend(Indicator::MAP.iter().map(|i| i.column()));
+    head.push("max_abs_z");
+    let mut s = head.join(",") + "\n";
+    for c in &r.comparisons {
+        let mut row = vec![
+            c.name.clone(),
+            spec.layout.channels[c.channel].name.clone(),
+            c.records.len().to_string(),
+        ];
+        for i in Indicator::MAP {
+            row.push(
+                i.of_map(&c.indicators)
+                    .map_or(String::new(), |v| v.to_string()),
+            );
+        }
+        row.push(if c.max_abs_z.is_nan() {
+            String::new()
+        } else {
+            c.max_abs_z.to_string()
+        });
+        s += &(row.join(",") + "\n");
+    }
+    s
+}
+
+fn record_json(role: &str, c: &Crossing) -> serde_json::Value {
+    serde_json::json!({
+        "role": role,
+        "file": c.name,
+        "fs_in_hz": c.fs_in,
+        "entry_s": c.aligned.entry_s,
+        "samples_at_common_rate": c.aligned.x_front.len(),
+        "mean_speed_m_s": c.aligned.mean_speed,
+        "speed_min_m_s": c.aligned.speed_range.0,
+        "speed_max_m_s": c.aligned.speed_range.1,
+    })
+}
+
+/// Writes every output of `r` into `dir` (created if missing).
+pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
+    let inputs: Vec<(&str, &Path)> = spec
+        .baseline
+        .iter()
+        .map(|f| ("--baseline", f.path.as_path()))
+        .chain(spec.current.iter().map(|f| ("--current", f.path.as_path())))
+        .collect();
+    let maps_dir = dir.join("maps");
+    let pics = dir.join("pictures");
+    let mut outputs = vec![dir.join("summary.csv"), dir.join("compare.json")];
+    for c in &r.comparisons {
+        let ch = file_part(&spec.layout.channels[c.channel].name);
+        outputs.push(maps_dir.join(format!("{}_{ch}.npy", c.name)));
+    }
+    let out_refs: Vec<&Path> = outputs.iter().map(|p| p.as_path()).collect();
+    crate::io::check_outputs_spare_inputs(&inputs, &out_refs)?;
+    for d in [dir, &maps_dir, &pics] {
+        std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
+    }
+    let mut set = OutputSet::default();
+    let a = &r.axes;
+    let shape = [a.scales.len(), a.n];
+    let summary = summary_csv(spec, r);
+    set.stage(&dir.join("summary.csv"), |w| {
+        w.write_all(summary.as_bytes())
+    })?;
+    for (c, st) in r.baseline_stats.iter().enumerate() {
+        let ch = file_part(&spec.layout.channels[c].name);
+        let mean: Vec<f32> = st.mean.iter().map(|&v| v as f32).collect();
+        let spread: Vec<f32> = st.spread.iter().map(|&v| v as f32).collect();
+        stage_npy(
+            &mut set,
+            &maps_dir.join(format!("baseline_mean_{ch}.npy")),
+            &shape,
+            &mean,
+        )?;
+        stage_npy(
+            &mut set,
+            &maps_dir.join(format!("baseline_spread_{ch}.npy")),
+            &shape,
+            &spread,
+        )?;
+    }
+    let tmp = tempfile::tempdir_in(dir).map_err(|e| Error::io(dir, e))?;
+    for c in &r.comparisons {
+        let chs = &spec.layout.channels[c.channel];
+        let ch = file_part(&chs.name);
+        let stem = format!("{}_{ch}", c.name);
+        stage_npy(
+            &mut set,
+            &maps_dir.join(format!("{stem}.npy")),
+            &shape,
+            &c.delta,
+        )?;
+        if let Some(z) = &c.z {
+            stage_npy(&mut set, &maps_dir.join(format!("{stem}.z.npy")), &shape, z)?;
+        }
+        if c.name != "current_mean" {
+            continue;
+        }
+        let geo = a.geometry(spec.kernel, chs.axle_offset_m);
+        let subtitle = format!(
+            "mean of {} current vs mean of {} baseline crossings, {} ({} m span)",
+            r.current.len(),
+            r.baseline.len(),
+            chs.name,
+            spec.span_m
+        );
+        let mut pictures = vec![(
+            stem.clone(),
+            &c.delta,
+            "|ΔW|",
+            "ΔW: current mean − baseline mean",
+        )];
+        if let Some(z) = &c.z {
+            pictures.push((
+                format!("{stem}.z"),
+                z,
+                "|z|",
+                "z-score of the current mean against the baseline spread",
+            ));
+        }
+        for (file, data, label, title) in pictures {
+            let p = MapPicture {
+                data,
+                scales: &a.scales,
+                kernel: spec.kernel,
+                n: a.n,
+                fs: a.fs,
+                speed: geo.speed,
+                axle_offset: geo.axle_offset,
+                by_position: true,
+                title,
+                subtitle: &subtitle,
+                element: None,
+                marker: Some((c.indicators.location_m, c.indicators.band_peak_position_m)),
+            };
+            let png = tmp.path().join(format!("{file}.png"));
+            map_png_labelled(&png, &p, label)?;
+            let bytes = std::fs::read(&png).map_err(|e| Error::io(&png, e))?;
+            set.stage(&pics.join(format!("{file}.png")), |w| w.write_all(&bytes))?;
+        }
+    }
+    let records: Vec<serde_json::Value> = r
+        .baseline
+        .iter()
+        .map(|c| record_json("baseline", c))
+        .chain(r.current.iter().map(|c| record_json("current", c)))
+        .collect();
+    let json = serde_json::json!({
+        "grid": {
+            "quantity": "front-axle position (m from the left support)",
+            "x0_m": a.x0_m, "dx_m": a.dx_m, "n": a.n,
+            "note": "time columns of summary.csv are grid positions divided by the mean speed dx·fs (s from entry)",
+        },
+        "rows": { "scales_samples": a.scales, "frequencies_hz": a.frequencies_hz,
+                  "band_rows": [a.band.start, a.band.end] },
+        "fs_hz": a.fs,
+        "wavelet": spec.kernel.wavelet.name(),
+        "precision": spec.kernel.precision.get(),
+        "span_m": spec.span_m,
+        "vehicle_length_m": spec.vehicle_length_m,
+        "margin_before_m": spec.margin_before_m,
+        "margin_after_m": spec.margin_after_m,
+        "offset": spec.offset.name(),
+        "units": spec.layout.units.name(),
+        "normalize": "each cut signal divided by its population standard deviation, as the studies",
+        "spread_floor_relative": spec.spread_floor,
+        "spread_floor": r.baseline_stats.iter().map(|s| s.floor).collect::<Vec<_>>(),
+        "z": "z = ΔW / (spread · √(1/n + 1/n_baseline)), n = 1 per crossing, n_current for the mean; needs >= 2 baseline records",
+        "channels": spec.layout.channels.iter().map(|c| serde_json::json!({"name": c.name, "axle_offset_m": c.axle_offset_m})).collect::<Vec<_>>(),
+        "interpolators": {
+            "resampling_and_rows_to_position": "Kaiser-windowed sinc (beta 8, 16 zero crossings, cutoff 0.9 x the lower Nyquist frequency): error < 2e-4 of the amplitude below 0.75 x cutoff, gain < 2e-4 above 1.25 x cutoff",
+            "position_time": "piecewise linear, error <= h^2/8 max|x''|",
+        },
+        "records": records,
+    });
+    let text = serde_json::to_string_pretty(&json).expect("json");
+    set.stage(&dir.join("compare.json"), |w| w.write_all(text.as_bytes()))?;
+    set.commit()
+}
