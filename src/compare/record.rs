@@ -235,9 +235,9 @@ fn read_columns(file: &Path, layout: &Layout) -> Result<Vec<Vec<f64>>> {
             )));
         }
         let descr = npy.dtype().descr();
-        let flat: Vec<f64> = if descr.ends_with("f8") {
+        let flat: Vec<f64> = if descr.contains("f8") {
             npy.into_vec::<f64>()
-        } else if descr.ends_with("f4") {
+        } else if descr.contains("f4") {
             npy.into_vec::<f32>()
                 .map(|v| v.into_iter().map(f64::from).collect())
         } else {

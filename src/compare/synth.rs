@@ -13,9 +13,118 @@
 use std::io::Write;
 use std::path::Path;
 
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
 use super::record::{Units, G0};
 use crate::dsp::sinc::Resampler;
-use crate::error::Result;
+use crate::error::{Error, Result};
+use crate::physics::beam::{BeamSpec, Damage, Preset};
+use crate::physics::bridge::BridgeModel;
+use crate::physics::crossing::DEFAULT_DT;
+use crate::physics::road::RoadSpec;
+use crate::physics::traffic::{simulate_traffic, Motion, TrafficSpec};
+use crate::physics::vehicle::VehicleSpec;
+
+/// Nominal speed of the worked example (m/s).
+pub const EXAMPLE_SPEED: f64 = 2.0;
+/// Simulation output rate of the worked example (Hz), re-sampled to each record's rate.
+pub const EXAMPLE_FS_SIM: f64 = 1000.0;
+/// Noise of the worked example's measured records (dB).
+pub const EXAMPLE_SNR_DB: f64 = 40.0;
+/// Seed of every random draw of the worked example.
+pub const EXAMPLE_SEED: u64 = 15;
+
+/// The worked example's records (docs/compare.md): the paper's half-car
+/// crossing the 15 m span (Table 1) on a smooth road, healthy and with 10 %
+/// stiffness loss in the element at L/2 ([7.5, 8.0] m); 10 baseline and 5
+/// current crossings, each entering at 2 m/s and accelerating uniformly
+/// (engine: [`crate::physics::traffic`]) to an exit speed drawn in
+/// 2 m/s × (1 ± `amplitude`). Written to `dir/measured/` as real records
+/// (200 or 256 Hz, 2–4 s of lead-in, a clock offset of 100–1000 s,
+/// [`EXAMPLE_SNR_DB`] noise, g with the 1 g offset; columns
+/// `t_s,x_front_m,axle1_acc [g],axle2_acc [g]`) and to `dir/clean/` as the
+/// same crossings clean (100 Hz from the entry, m/s², no noise). Returns the
+/// vehicle's wheelbase (m).
+pub fn worked_example(dir: &Path, amplitude: f64) -> Result<f64> {
+    const SPEED: f64 = EXAMPLE_SPEED;
+    const FS_SIM: f64 = EXAMPLE_FS_SIM;
+    const SNR_DB: f64 = EXAMPLE_SNR_DB;
+    for d in ["measured", "clean"] {
+        std::fs::create_dir_all(dir.join(d)).map_err(|e| Error::io(dir.join(d), e))?;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(EXAMPLE_SEED);
+    let vehicle = VehicleSpec::default().build("")?;
+    let healthy = BeamSpec::preset(Preset::Span15)?;
+    let mut damaged = healthy.clone();
+    damaged.damage = Some(Damage {
+        position: 7.5,
+        severity: 0.10,
+    });
+    let bridges = [BridgeModel::new(&healthy), BridgeModel::new(&damaged)];
+    let length = healthy.span + vehicle.wheelbase();
+    for (role, count, bridge) in [("baseline", 10, &bridges[0]), ("current", 5, &bridges[1])] {
+        for i in 0..count {
+            // Entry at the nominal speed, then a constant acceleration to an
+            // exit speed drawn in 2 m/s ± amplitude.
+            let v0 = SPEED;
+            let v1 = SPEED * (1.0 + amplitude * rng.random_range(-1.0..1.0));
+            let motion = Motion {
+                start: 0.0,
+                speed: v0,
+                accel: (v1 * v1 - v0 * v0) / (2.0 * length),
+            };
+            let spec = TrafficSpec {
+                motions: vec![motion],
+                dt: DEFAULT_DT,
+                fs: FS_SIM,
+                road: RoadSpec::default(),
+                contact: Default::default(),
+            };
+            let sim = simulate_traffic(bridge, std::slice::from_ref(&vehicle), &spec)?;
+            let signals = [sim.axles[0].acc.as_slice(), sim.axles[1].acc.as_slice()];
+            // Before the entry the vehicle drove at its entry speed.
+            let x = |t: f64| {
+                if t < 0.0 {
+                    v0 * t
+                } else {
+                    v0 * t + 0.5 * motion.accel * t * t
+                }
+            };
+            let real = Synth {
+                fs_hz: if i % 2 == 0 { 200.0 } else { 256.0 },
+                lead_s: rng.random_range(2.0..4.0),
+                clock_at_entry_s: rng.random_range(100.0..1000.0),
+                snr_db: Some(SNR_DB),
+                noise_seed: rng.random(),
+                units: Units::G,
+            };
+            let clean = Synth {
+                fs_hz: 100.0,
+                lead_s: 0.0,
+                clock_at_entry_s: 0.0,
+                snr_db: None,
+                units: Units::MetresPerSecond2,
+                ..real.clone()
+            };
+            let names = ["axle1_acc", "axle2_acc"];
+            let file = format!("{role}_{:02}.csv", i + 1);
+            write_csv(
+                &dir.join("measured").join(&file),
+                &measured(&signals, FS_SIM, x, &real),
+                &names,
+                Units::G,
+            )?;
+            write_csv(
+                &dir.join("clean").join(&file),
+                &measured(&signals, FS_SIM, x, &clean),
+                &names,
+                Units::MetresPerSecond2,
+            )?;
+        }
+    }
+    Ok(vehicle.wheelbase())
+}
 
 /// How to make a measured record.
 #[derive(Debug, Clone, PartialEq)]

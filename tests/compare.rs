@@ -1,0 +1,444 @@
+//! `driveby compare` (issue 15): resampling and position mapping against a
+//! signal known in position, each refusal (exit code 2, nothing written),
+//! a record compared with itself, `.npy` input, and the worked example's
+//! targets.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use driveby::compare::align::{self, Offset, Window};
+use driveby::compare::record::{ChannelSpec, Layout, Motion, Record, RecordFile, TimeBase, Units};
+use driveby::compare::{compare, output, synth, CompareSpec};
+use driveby::cwt::KernelSpec;
+use driveby::dsp::sinc::PASSBAND_ERROR;
+use driveby::study::transform::BackendChoice;
+use std::f64::consts::TAU;
+
+/// A signal known in position (m): two tones of wavelength 2 m and 0.4 m
+/// (1 Hz and 5 Hz at 2 m/s), amplitude up to 1.5.
+fn s_of_x(x: f64) -> f64 {
+    (TAU * x / 2.0).sin() + 0.5 * (TAU * x / 0.4 + 0.3).cos()
+}
+
+/// Front-axle position (m) at time τ (s from the entry) for a speed
+/// 2 m/s × (1 + 0.05 sin(2πτ/6)): its exact integral.
+fn x_of_t(t: f64) -> f64 {
+    2.0 * t + 2.0 * 0.05 * 6.0 / TAU * (1.0 - (TAU * t / 6.0).cos())
+}
+
+fn warped_record(fs: f64) -> Record {
+    let t: Vec<f64> = (0..)
+        .map(|k| -3.0 + k as f64 / fs)
+        .take_while(|&t| t < 11.0)
+        .collect();
+    let x: Vec<f64> = t.iter().map(|&t| x_of_t(t)).collect();
+    let a: Vec<f64> = x.iter().map(|&x| s_of_x(x)).collect();
+    Record {
+        name: "warped".into(),
+        t: t.iter().map(|t| t + 500.0).collect(),
+        x_front: x,
+        channels: vec![a],
+        fs,
+    }
+}
+
+#[test]
+fn a_signal_known_in_position_comes_back_after_time_warping_and_resampling() {
+    // Two windowed-sinc passes (record → 100 Hz, 100 Hz row → grid), each
+    // within PASSBAND_ERROR of the amplitude for these tones (≤ 5.3 Hz, far
+    // below 0.75 × the 45 Hz cutoff), plus the linear t(x) inverse
+    // (h²/8·|x''| ≈ 1.3e-6 m at h = 10 ms, × |ds/dx| ≤ 11 /m: 1.5e-5) and
+    // f32 storage (1e-7): bound 2 × 2e-4 × 1.5 + 2e-5.
+    let bound = 2.0 * PASSBAND_ERROR * 1.5 + 2e-5;
+    for fs in [200.0, 256.0] {
+        let rec = warped_record(fs);
+        let w = Window {
+            before_m: 1.0,
+            length_m: 15.0,
+            after_m: 1.0,
+        };
+        let a = align::align(&rec, 100.0, &w, Offset::Mean).unwrap();
+        // The mean is removed: put it back to compare with s(x).
+        let mean = rec.channels[0].iter().sum::<f64>() / rec.channels[0].len() as f64;
+        let row: Vec<f32> = a.signals[0].iter().map(|&v| (v + mean) as f32).collect();
+        let grid: Vec<f64> = (0..=1500).map(|j| j as f64 * 0.01).collect();
+        let back = align::map_to_grid(&row, 1, &a, &grid);
+        let err = grid
+            .iter()
+            .zip(&back)
+            .map(|(&x, &v)| (v as f64 - s_of_x(x)).abs())
+            .fold(0.0, f64::max);
+        eprintln!("fs {fs} Hz: max error {err:.2e} (bound {bound:.2e})");
+        assert!(err < bound, "fs {fs}: {err}");
+        assert!((a.entry_s - 500.0).abs() < 1e-9, "{}", a.entry_s);
+        assert!((a.mean_speed - 15.0 / (inverse(15.0))).abs() < 1e-6);
+    }
+}
+
+/// Time (s) at which x_of_t reaches x (bisection).
+fn inverse(x: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 20.0);
+    for _ in 0..100 {
+        let m = 0.5 * (lo + hi);
+        if x_of_t(m) < x {
+            lo = m
+        } else {
+            hi = m
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// A plain CSV record: `t,x,a [UNIT],b [UNIT2]` at `fs` from −2 s, 2 m/s,
+/// covering a 10 m span plus margins; `edit` may change the rows.
+fn write_record(path: &Path, fs: f64, units: (&str, &str), edit: impl Fn(&mut Vec<[f64; 4]>)) {
+    let mut rows: Vec<[f64; 4]> = (0..)
+        .map(|k| -2.0 + k as f64 / fs)
+        .take_while(|&t| t < 8.0)
+        .map(|t| {
+            let x = 2.0 * t;
+            [
+                t,
+                x,
+                (TAU * 2.0 * t).sin() + 0.3 * (TAU * 0.7 * t).cos(),
+                (TAU * 1.5 * t).cos(),
+            ]
+        })
+        .collect();
+    edit(&mut rows);
+    let mut s = format!("t,x,a [{}],b [{}]\n", units.0, units.1);
+    for r in rows {
+        s += &format!("{},{},{},{}\n", r[0], r[1], r[2], r[3]);
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+fn driveby() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_driveby"))
+}
+
+/// Runs `driveby compare` on baseline (two copies of `base`) and `cur`;
+/// returns (exit code, stderr).
+fn run_cli(base: &Path, cur: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
+    let o = driveby()
+        .args(["compare", "--baseline"])
+        .arg(base)
+        .arg(base)
+        .arg("--current")
+        .arg(cur)
+        .arg("--out")
+        .arg(out)
+        .args([
+            "--time-column",
+            "t",
+            "--position-column",
+            "x",
+            "--channel",
+            "a",
+            "--span",
+            "10",
+        ])
+        .args(["--freqs", "0.5:10:16", "--backend", "cpu"])
+        .args(extra)
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn each_refusal_names_the_file_and_row_or_channel_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let good = d.join("good.csv");
+    write_record(&good, 100.0, ("m/s2", "m/s2"), |_| {});
+    let cases: Vec<(
+        &str,
+        f64,
+        (&str, &str),
+        Box<dyn Fn(&mut Vec<[f64; 4]>)>,
+        Vec<&str>,
+        Vec<&str>,
+    )> = vec![
+        // Ends at x = 9 m: the 10 m span (+ 1 m margin) is not covered.
+        (
+            "short.csv",
+            100.0,
+            ("m/s2", "m/s2"),
+            Box::new(|r| r.retain(|r| r[1] < 9.0)),
+            vec![],
+            vec!["short.csv", "does not cover the bridge"],
+        ),
+        // Rows 300..310 missing: a gap of 0.11 s.
+        (
+            "gap.csv",
+            100.0,
+            ("m/s2", "m/s2"),
+            Box::new(|r| {
+                r.drain(300..310);
+            }),
+            vec![],
+            vec!["gap.csv", "rows 300–301", "gap"],
+        ),
+        // Rows 101 and 102 swapped: time goes back at row 102.
+        (
+            "back.csv",
+            100.0,
+            ("m/s2", "m/s2"),
+            Box::new(|r| r.swap(100, 101)),
+            vec![],
+            vec!["back.csv", "row 102", "time must increase"],
+        ),
+        // 15 Hz < 2 × 10 Hz.
+        (
+            "slow.csv",
+            15.0,
+            ("m/s2", "m/s2"),
+            Box::new(|_| {}),
+            vec![],
+            vec!["slow.csv", "sampling rate 15", "below twice"],
+        ),
+        // Channel a in g, the records read as m/s2.
+        (
+            "g.csv",
+            100.0,
+            ("g", "m/s2"),
+            Box::new(|_| {}),
+            vec![],
+            vec!["g.csv", "channel 'a'", "mixed units"],
+        ),
+        // Read as g: channel b in m/s2 is refused.
+        (
+            "mixed.csv",
+            100.0,
+            ("g", "m/s2"),
+            Box::new(|_| {}),
+            vec!["--units", "g", "--channel", "b"],
+            vec!["mixed.csv", "channel 'b'", "mixed units"],
+        ),
+        // Position goes back at row 201.
+        (
+            "rev.csv",
+            100.0,
+            ("m/s2", "m/s2"),
+            Box::new(|r| r[200][1] -= 0.5),
+            vec![],
+            vec!["rev.csv", "row 201", "decreases"],
+        ),
+    ];
+    for (name, fs, units, edit, extra, expect) in cases {
+        let bad = d.join(name);
+        write_record(&bad, fs, units, edit);
+        let out = d.join(format!("out-{name}"));
+        // The good record as the baseline when the bad one is read as g.
+        let base = if name == "mixed.csv" {
+            bad.clone()
+        } else {
+            good.clone()
+        };
+        let (code, err) = run_cli(&base, &bad, &out, &extra);
+        assert_eq!(code, 2, "{name}: {err}");
+        for e in expect {
+            assert!(err.contains(e), "{name}: '{e}' not in: {err}");
+        }
+        assert_eq!(err.trim().lines().count(), 1, "{name}: one line: {err}");
+        assert!(!out.exists(), "{name}: nothing may be written");
+    }
+    // The good record passes, and writes the outputs.
+    let out = d.join("out-good");
+    let (code, err) = run_cli(&good, &good, &out, &[]);
+    assert_eq!(code, 0, "{err}");
+    for f in [
+        "summary.csv",
+        "compare.json",
+        "maps/current_mean_a.npy",
+        "maps/current_mean_a.z.npy",
+        "pictures/current_mean_a.png",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+}
+
+fn spec_for(
+    base: Vec<PathBuf>,
+    cur: Vec<PathBuf>,
+    channels: &[(&str, f64)],
+    span: f64,
+    len: f64,
+) -> CompareSpec {
+    CompareSpec {
+        layout: Layout {
+            time: TimeBase::Column("t_s".into()),
+            motion: Motion::Position("x_front_m".into()),
+            channels: channels
+                .iter()
+                .map(|&(n, o)| ChannelSpec {
+                    name: n.into(),
+                    axle_offset_m: o,
+                })
+                .collect(),
+            units: Units::MetresPerSecond2,
+        },
+        baseline: base
+            .into_iter()
+            .map(|p| RecordFile {
+                path: p,
+                entry_s: None,
+                exit_s: None,
+            })
+            .collect(),
+        current: cur
+            .into_iter()
+            .map(|p| RecordFile {
+                path: p,
+                entry_s: None,
+                exit_s: None,
+            })
+            .collect(),
+        span_m: span,
+        vehicle_length_m: len,
+        margin_before_m: 0.0,
+        margin_after_m: 0.0,
+        rate_hz: 100.0,
+        kernel: KernelSpec::default(),
+        frequencies_hz: driveby::cwt::log_frequencies(0.5, 10.0, 64).unwrap(),
+        band_hz: Some([1.1175, 3.125]),
+        offset: Offset::Mean,
+        spread_floor: 1e-3,
+        backend: BackendChoice::Cpu,
+    }
+}
+
+#[test]
+fn a_crossing_compared_with_itself_gives_zero_and_npy_reads_as_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let csv = d.join("a.csv");
+    write_record(&csv, 100.0, ("m/s2", "m/s2"), |_| {});
+    let text = std::fs::read_to_string(&csv)
+        .unwrap()
+        .replace("t,x,a [m/s2],b [m/s2]", "t_s,x_front_m,a,b");
+    std::fs::write(&csv, text).unwrap();
+    let spec = spec_for(
+        vec![csv.clone(), csv.clone()],
+        vec![csv.clone()],
+        &[("a", 0.0)],
+        10.0,
+        0.0,
+    );
+    let r = compare(&spec).unwrap();
+    for c in &r.comparisons {
+        assert!(c.delta.iter().all(|&v| v == 0.0), "{}: ΔW not zero", c.name);
+        assert!(
+            c.z.as_ref().unwrap().iter().all(|&v| v == 0.0),
+            "{}: z not zero",
+            c.name
+        );
+        assert_eq!(c.indicators.peak_abs_diff, 0.0);
+    }
+    // The same record as .npy (columns t_s, x_front_m, a): the same maps.
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').take(3).map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let flat: Vec<f64> = rows.concat();
+    let npy = d.join("a.npy");
+    driveby::io::write_npy(&npy, &[rows.len(), 3], &flat).unwrap();
+    let spec_n = spec_for(
+        vec![npy.clone(), csv.clone()],
+        vec![npy.clone()],
+        &[("a", 0.0)],
+        10.0,
+        0.0,
+    );
+    let rn = compare(&spec_n).unwrap();
+    assert_eq!(rn.current[0].maps, r.current[0].maps);
+    // Outputs: summary columns from the indicator table.
+    let out = d.join("out");
+    output::write(&spec, &r, &out).unwrap();
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let head = summary.lines().next().unwrap();
+    for i in driveby::study::indicators::Indicator::MAP {
+        assert!(head.contains(i.column()), "{head}");
+    }
+}
+
+/// The worked example (10 baseline, 5 current crossings) at speed variation
+/// `amp`: (measured, clean) results of current mean vs baseline mean, axle 1.
+fn example(amp: f64) -> (driveby::compare::Comparison, driveby::compare::Comparison) {
+    let dir = tempfile::tempdir().unwrap();
+    let wb = synth::worked_example(dir.path(), amp).unwrap();
+    let files = |k: &str, role: &str, n: usize| -> Vec<PathBuf> {
+        (1..=n)
+            .map(|i| dir.path().join(k).join(format!("{role}_{i:02}.csv")))
+            .collect()
+    };
+    let mut m = spec_for(
+        files("measured", "baseline", 10),
+        files("measured", "current", 5),
+        &[("axle1_acc", 0.0)],
+        15.0,
+        wb,
+    );
+    m.layout.units = Units::G;
+    m.margin_before_m = 1.0;
+    let c = spec_for(
+        files("clean", "baseline", 10),
+        files("clean", "current", 5),
+        &[("axle1_acc", 0.0)],
+        15.0,
+        wb,
+    );
+    let pick = |s: &CompareSpec| {
+        compare(s)
+            .unwrap()
+            .comparisons
+            .into_iter()
+            .find(|c| c.name == "current_mean")
+            .unwrap()
+    };
+    (pick(&m), pick(&c))
+}
+
+#[test]
+fn worked_example_peak_within_5_percent_of_the_clean_comparison() {
+    // ±5 % speed within each crossing: the measured records (200/256 Hz,
+    // lead-in, clock offset, 40 dB noise, g) against the same crossings
+    // clean at 100 Hz cut at entry and exit, as the studies cut them.
+    let (m, c) = example(0.05);
+    let rel = (m.indicators.peak_abs_diff / c.indicators.peak_abs_diff - 1.0).abs();
+    eprintln!(
+        "±5 %: peak |ΔW| measured {:.4} clean {:.4} ({:.2} %); location measured {:.3} m, clean {:.3} m; z location {:.3} m",
+        m.indicators.peak_abs_diff,
+        c.indicators.peak_abs_diff,
+        100.0 * rel,
+        m.indicators.location_m,
+        c.indicators.location_m,
+        m.z_indicators.unwrap().location_m
+    );
+    assert!(rel < 0.05, "{rel}");
+}
+
+#[test]
+fn worked_example_at_constant_speed_locates_the_damage_within_half_a_metre() {
+    let (m, c) = example(0.0);
+    let rel = (m.indicators.peak_abs_diff / c.indicators.peak_abs_diff - 1.0).abs();
+    eprintln!(
+        "constant speed: location measured {:.3} m, clean {:.3} m (element 7.5–8.0 m); peak {:.4} vs {:.4} ({:.2} %)",
+        m.indicators.location_m,
+        c.indicators.location_m,
+        m.indicators.peak_abs_diff,
+        c.indicators.peak_abs_diff,
+        100.0 * rel
+    );
+    assert!(
+        (m.indicators.location_m - 7.75).abs() <= 0.5,
+        "{}",
+        m.indicators.location_m
+    );
+    assert!(rel < 0.05, "{rel}");
+}
