@@ -148,20 +148,23 @@ fn run_cli(base: &Path, cur: &Path, out: &Path, extra: &[&str]) -> (i32, String)
     )
 }
 
+/// A refusal case: file, rate (Hz), units tags, row edit, extra options, expected message parts.
+type Case = (
+    &'static str,
+    f64,
+    (&'static str, &'static str),
+    Box<dyn Fn(&mut Vec<[f64; 4]>)>,
+    Vec<&'static str>,
+    Vec<&'static str>,
+);
+
 #[test]
 fn each_refusal_names_the_file_and_row_or_channel_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let good = d.join("good.csv");
     write_record(&good, 100.0, ("m/s2", "m/s2"), |_| {});
-    let cases: Vec<(
-        &str,
-        f64,
-        (&str, &str),
-        Box<dyn Fn(&mut Vec<[f64; 4]>)>,
-        Vec<&str>,
-        Vec<&str>,
-    )> = vec![
+    let cases: Vec<Case> = vec![
         // Ends at x = 9 m: the 10 m span (+ 1 m margin) is not covered.
         (
             "short.csv",

@@ -261,7 +261,7 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
     let dx = mean_speed / spec.rate_hz;
     let n = (window.length_m / dx).round() as usize + 1;
     let rows = spec.frequencies_hz.len();
-    if n > MAX_GRID || n < crate::physics::crossing::MIN_SAMPLES {
+    if !(crate::physics::crossing::MIN_SAMPLES..=MAX_GRID).contains(&n) {
         return Err(Error::Unsupported(format!(
             "the position grid would have {n} points (span + vehicle length {} m at {dx} m): \
              it must have {} to {MAX_GRID}",
@@ -304,7 +304,7 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
                 let mut maps = Vec::with_capacity(nch);
                 for (c, s) in aligned.signals.iter().enumerate() {
                     let sd = window_std(s, &aligned.x_front, window.length_m);
-                    if !(sd > 0.0) {
+                    if sd.is_nan() || sd <= 0.0 {
                         return Err(Error::Input(format!(
                             "{name}: channel '{}' is constant over the bridge: it cannot be normalised",
                             spec.layout.channels[c].name
@@ -380,10 +380,9 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
             ));
         }
     }
-    for c in 0..nch {
+    for (c, (_, cm)) in per_channel.iter().enumerate() {
         let names = current.iter().map(|x| x.name.clone()).collect();
-        let cm = per_channel[c].1.clone();
-        comparisons.push(compare_one("current_mean".into(), names, c, &cm, nc));
+        comparisons.push(compare_one("current_mean".into(), names, c, cm, nc));
     }
     for (stats, _) in per_channel {
         baseline_stats.push(stats);
