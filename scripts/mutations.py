@@ -44,6 +44,8 @@ TESTS = [
     "cli_physics",
     "diff_maps",
     "cwt_golden",
+    "compare_dsp",
+    "compare",
 ]
 
 # name -> (what it breaks, [(file, old, new, count)])
@@ -216,6 +218,23 @@ MUTATIONS = {
     "difference-sign": (
         "difference signal formed as reference - other (ΔW of the wrong sign)",
         [("src/cwt/maps.rs", ".map(|(a, b)| (a - b) as f32)", ".map(|(a, b)| (b - a) as f32)", 1)],
+    ),
+    "sinc-cutoff-halved": (
+        "dsp: the sinc's argument uses f_c instead of 2 f_c (cutoff halved)",
+        [("src/dsp/sinc.rs", "let u = 2.0 * self.cutoff_hz * d;", "let u = self.cutoff_hz * d;", 1)],
+    ),
+    "compare-constant-speed-grid": (
+        "compare: map rows carried to position at the mean speed instead of through x(t)",
+        [(
+            "src/compare/align.rs",
+            "let at = interp::linear_many(&a.x_front, &times, grid);",
+            "let at: Vec<f64> = grid.iter().map(|x| (x - a.x_front[0]) / a.mean_speed).collect();",
+            1,
+        )],
+    ),
+    "compare-entry-swapped": (
+        "compare: entry time read from the table t(x) the wrong way round",
+        [("src/compare/align.rs", "let entry_s = interp::linear(x_w, t_w, 0.0);", "let entry_s = interp::linear(t_w, x_w, 0.0);", 1)],
     ),
 }
 
