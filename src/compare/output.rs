@@ -6,12 +6,13 @@
 //!   the study table ([`Indicator::MAP`], same names and units as a study's
 //!   `summary.csv`), then `max_abs_z`;
 //! * `maps/<comparison>_<channel>.npy`: ΔW `[rows × grid]` (f32), and
-//!   `…​.z.npy` its z-scores (≥ 2 baseline records);
+//!   `….z.npy` its z-scores (≥ 2 baseline records);
 //!   `maps/baseline_mean_<channel>.npy`, `maps/baseline_spread_<channel>.npy`;
 //! * `compare.json`: the axes (grid, scales, frequencies, band), the
 //!   settings and every record's rate, entry time and speeds;
 //! * `pictures/current_mean_<channel>.png` (|ΔW| by the channel's axle
-//!   position in m) and `…​.z.png` (|z|).
+//!   position in m) and `….z.png` (|z|), each marked (magenta) at its own
+//!   location estimate.
 
 use std::io::Write;
 use std::path::Path;
@@ -150,16 +151,18 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
             &c.delta,
             "|ΔW|",
             "ΔW: current mean − baseline mean",
+            c.indicators,
         )];
-        if let Some(z) = &c.z {
+        if let (Some(z), Some(zi)) = (&c.z, c.z_indicators) {
             pictures.push((
                 format!("{stem}.z"),
                 z,
                 "|z|",
                 "z-score of the current mean against the baseline spread",
+                zi,
             ));
         }
-        for (file, data, label, title) in pictures {
+        for (file, data, label, title, ind) in pictures {
             let p = MapPicture {
                 data,
                 scales: &a.scales,
@@ -172,7 +175,7 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
                 title,
                 subtitle: &subtitle,
                 element: None,
-                marker: Some((c.indicators.location_m, c.indicators.band_peak_position_m)),
+                marker: Some((ind.location_m, ind.band_peak_position_m)),
             };
             let png = tmp.path().join(format!("{file}.png"));
             map_png_labelled(&png, &p, label)?;
