@@ -445,3 +445,59 @@ fn worked_example_at_constant_speed_locates_the_damage_within_half_a_metre() {
     );
     assert!(rel < 0.05, "{rel}");
 }
+
+#[test]
+fn speed_channel_and_entry_exit_times_give_the_position_channel_s_maps() {
+    // A constant 2 m/s record: x = 2t (position column), v = 2 (speed
+    // column, integrated from ENTRY = 0 s), or entry 0 s / exit 5 s on the
+    // 10 m span (constant speed 10 m / 5 s). The three positions agree to
+    // rounding (trapezoid and the entry/exit line are exact for a constant
+    // speed), so the maps agree to f32 rounding of the transform.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("m.csv");
+    let mut s = String::from("t_s,x_front_m,v,a\n");
+    for k in 0..1000 {
+        let t = -2.0 + k as f64 / 100.0;
+        let a = (TAU * 2.0 * t).sin() + 0.3 * (TAU * 0.7 * t).cos();
+        s += &format!("{t},{},2.0,{a}\n", 2.0 * t);
+    }
+    std::fs::write(&p, s).unwrap();
+    let at = |e: Option<f64>, x: Option<f64>| RecordFile {
+        path: p.clone(),
+        entry_s: e,
+        exit_s: x,
+    };
+    let mut by_x = spec_for(
+        vec![p.clone(), p.clone()],
+        vec![p.clone()],
+        &[("a", 0.0)],
+        10.0,
+        0.0,
+    );
+    by_x.margin_before_m = 1.0;
+    by_x.margin_after_m = 1.0;
+    let reference = compare(&by_x).unwrap().current[0].maps[0].clone();
+    let mut by_v = by_x.clone();
+    by_v.layout.motion = Motion::Speed("v".into());
+    by_v.baseline = vec![at(Some(0.0), None), at(Some(0.0), None)];
+    by_v.current = vec![at(Some(0.0), None)];
+    let mut by_t = by_x.clone();
+    by_t.layout.motion = Motion::EntryExit;
+    by_t.baseline = vec![at(Some(0.0), Some(5.0)), at(Some(0.0), Some(5.0))];
+    by_t.current = vec![at(Some(0.0), Some(5.0))];
+    let peak = reference.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+    for (what, spec) in [("speed", by_v), ("entry/exit", by_t)] {
+        let maps = compare(&spec).unwrap().current[0].maps[0].clone();
+        let err = maps
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
+        assert!(err <= 1e-5 * peak, "{what}: {err} of {peak}");
+    }
+    // Without the entry time the speed channel cannot be placed.
+    let mut no_entry = by_x.clone();
+    no_entry.layout.motion = Motion::Speed("v".into());
+    let e = compare(&no_entry).unwrap_err().to_string();
+    assert!(e.contains("m.csv") && e.contains("@ENTRY"), "{e}");
+}
