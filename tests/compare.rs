@@ -368,6 +368,7 @@ fn a_crossing_compared_with_itself_gives_zero_and_npy_reads_as_csv() {
     for i in driveby::study::indicators::Indicator::MAP {
         assert!(head.contains(i.column()), "{head}");
     }
+    assert!(head.ends_with("max_abs_z,z_location_m"), "{head}");
 }
 
 /// The worked example (10 baseline, 5 current crossings) at speed variation

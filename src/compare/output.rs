@@ -4,7 +4,8 @@
 //! * `summary.csv`: one row per comparison (`current_1` …, `current_mean`)
 //!   and channel: `comparison,channel,records`, then every map indicator of
 //!   the study table ([`Indicator::MAP`], same names and units as a study's
-//!   `summary.csv`), then `max_abs_z`;
+//!   `summary.csv`), then `max_abs_z` and `z_location_m` (the same
+//!   half-maximum onset rule on the z-score map);
 //! * `maps/<comparison>_<channel>.npy`: ΔW `[rows × grid]` (f32), and
 //!   `….z.npy` its z-scores (≥ 2 baseline records);
 //!   `maps/baseline_mean_<channel>.npy`, `maps/baseline_spread_<channel>.npy`;
@@ -41,6 +42,7 @@ pub fn summary_csv(spec: &CompareSpec, r: &CompareResult) -> String {
     let mut head = vec!["comparison", "channel", "records"];
     head.extend(Indicator::MAP.iter().map(|i| i.column()));
     head.push("max_abs_z");
+    head.push("z_location_m");
     let mut s = head.join(",") + "\n";
     for c in &r.comparisons {
         let mut row = vec![
@@ -59,6 +61,10 @@ pub fn summary_csv(spec: &CompareSpec, r: &CompareResult) -> String {
         } else {
             c.max_abs_z.to_string()
         });
+        row.push(
+            c.z_indicators
+                .map_or(String::new(), |z| z.location_m.to_string()),
+        );
         s += &(row.join(",") + "\n");
     }
     s
