@@ -1,5 +1,7 @@
 // Morlet CWT by direct convolution (MODEL.md §8), f32, for a chunk of
-// signals and a chunk of scales.
+// signals and a run of entries of the scale table (the plan's direct scales;
+// each entry names its output row, so the FFT path of shaders/fft.wgsl can
+// fill the other rows of the same buffer).
 //
 // For scale a with PyWavelets filter h (L taps), the §8 result is
 //   out[k] = −√a · (conv[k + lo + 1] − conv[k + lo]),  conv = x ∗ h (full),
@@ -23,8 +25,14 @@ struct CwtParams {
     n_signals: u32,
     // Index of the chunk's first scale in `scales`.
     scale_begin: u32,
-    // Scales in this chunk (the y extent of the dispatch).
+    // Scales in this dispatch (the y extent of the dispatch).
     n_scales: u32,
+    // Rows per signal in `coefs` (the chunk's scales).
+    out_rows: u32,
+    // Plan row of `coefs` row 0 (the chunk's first scale).
+    row_begin: u32,
+    _pad0: u32,
+    _pad1: u32,
 }
 
 // Keep in sync with src/cwt/gpu/types.rs (`ScaleInfo`).
@@ -35,7 +43,8 @@ struct ScaleInfo {
     taps: u32,
     // lo + 1: output k reads x[k + shift − j].
     shift: u32,
-    _pad: u32,
+    // Plan row of this scale (its row in `coefs` is row − row_begin).
+    row: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: CwtParams;
@@ -43,7 +52,7 @@ struct ScaleInfo {
 @group(0) @binding(2) var<storage, read> kernels: array<f32>;
 // [signal][sample], n_signals × n.
 @group(0) @binding(3) var<storage, read> signals: array<f32>;
-// [signal][scale in chunk][sample], n_signals × n_scales × n.
+// [signal][row][sample], n_signals × out_rows × n.
 @group(0) @binding(4) var<storage, read_write> coefs: array<f32>;
 
 const WG: u32 = 64u;
@@ -130,7 +139,7 @@ fn cwt(
         workgroupBarrier();
     }
 
-    let row = (wg.z * params.n_scales + wg.y) * n;
+    let row = (wg.z * params.out_rows + info.row - params.row_begin) * n;
     let k = k0 + R * lid;
     if (k < n) {
         coefs[row + k] = acc0;

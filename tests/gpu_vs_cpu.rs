@@ -590,3 +590,237 @@ pictures = false
     }
     eprintln!("study GPU vs CPU: magnitudes within {worst_mag:.2e}, times within {worst_t:.2e} s");
 }
+
+// ---------------------------------------------------------------------------
+// The FFT path (issue 14): shaders/fft.wgsl against the f64 reference, the
+// CPU mirror of its own algorithm, and the PyWavelets fixtures.
+
+/// Relative L2 bound per map of the FFT path (issue 14's target). An f32 FFT
+/// of size M = 2^k has a relative L2 error of about (k/2)·2^-24·(a few)
+/// ≈ 1e-6 at k = 12: 1e-5 leaves room for the products and the f32 output.
+const FFT_REL_L2: f64 = 1e-5;
+
+/// Relative L2 of `got` against `want` (f64).
+fn rel_l2(got: &[f32], want: &[f64]) -> f64 {
+    let (num, den) = got.iter().zip(want).fold((0.0, 0.0), |(n, d), (&g, &w)| {
+        (n + (g as f64 - w).powi(2), d + w * w)
+    });
+    if den > 0.0 {
+        (num / den).sqrt()
+    } else {
+        num.sqrt()
+    }
+}
+
+/// The f64 reference per signal: the naive §8 transform of the normalised
+/// signal (no f32 rounding of the result).
+fn reference_f64(signals: &[f32], n: usize, scales: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(signals.len() * scales.len());
+    for x in signals.chunks_exact(n) {
+        let v = driveby::cwt::prepare_signal(0, x, true).unwrap();
+        for &a in scales {
+            out.extend(kernel::naive_cwt_row(&v, a).unwrap());
+        }
+    }
+    out
+}
+
+/// Scales with filters from 17 to 2601 taps (the benchmark's 0.5–20 Hz
+/// range at 100 Hz spans 66 … 2601).
+const FFT_SCALES: [f64; 11] = [
+    1.0, 2.0, 4.1, 8.0, 16.0, 40.5, 80.0, 120.0, 162.5, 200.0, 250.0,
+];
+
+/// Powers of two, primes and odd lengths; FFT sizes from the adapter's
+/// largest down to 256 points (overlap-save with several blocks) and 64
+/// (everything direct); whole-signal
+/// and per-scale chunks. At the adapter's size every case must run its
+/// long scales by FFT, at 256 points the long signals by overlap-save; and
+/// the device must agree with the f64 reference and with the CPU mirror of
+/// the FFT kernels within [`FFT_REL_L2`] per map.
+#[test]
+fn fft_path_matches_the_f64_reference_and_its_mirror() {
+    let Some(mut gpu) = gpu_or_skip("fft_path_matches_the_f64_reference_and_its_mirror") else {
+        return;
+    };
+    let kernels = gpu.kernels_for_scales(&FFT_SCALES).unwrap();
+    let s = FFT_SCALES.len();
+    let adapter_max = gpu.max_fft();
+    assert!(
+        adapter_max >= 2048,
+        "the adapter's workgroup FFT: {adapter_max}"
+    );
+    let mut worst_ref = 0.0f64;
+    let mut worst_mirror = 0.0f64;
+    for (n, batch) in [
+        (1024usize, 3usize),
+        (256, 2),
+        (997, 3),
+        (127, 2),
+        (1001, 2),
+        (37, 2),
+    ] {
+        let signals = random_signals(7 * n as u64, batch, n);
+        let want = reference_f64(&signals, n, &FFT_SCALES);
+        for max_fft in [adapter_max, 256, 64] {
+            gpu.set_max_fft(Some(max_fft));
+            let plan = gpu.device_plan(&kernels, n).unwrap();
+            // Smaller blocks fit only shorter filters, which the model may
+            // run directly (64 points: everything direct).
+            assert!(
+                max_fft < adapter_max || !plan.groups.is_empty(),
+                "n {n} max_fft {max_fft}: no FFT group ({:?})",
+                plan.methods(&kernels)
+            );
+            if max_fft == 256 && n >= 997 {
+                assert!(
+                    plan.groups.iter().any(|g| g.group.blocks > 1),
+                    "n {n}: 256-point blocks must run overlap-save"
+                );
+            }
+            let mut mirror = vec![0.0f32; batch * s * n];
+            for (i, x) in signals.chunks_exact(n).enumerate() {
+                let v = driveby::cwt::prepare_signal(0, x, true).unwrap();
+                plan.mirror_transform(&kernels, &v, &mut mirror[i * s * n..(i + 1) * s * n]);
+            }
+            for limit in [(s * n * 4) as u64, (3 * n * 4) as u64, u64::MAX] {
+                gpu.set_chunk_limit(Some(limit));
+                gpu.reset_timings();
+                let mut out = vec![f32::NAN; batch * s * n];
+                gpu.transform_kernels_f32(&kernels, n, &signals, true, &mut out)
+                    .unwrap();
+                if limit != u64::MAX {
+                    assert!(gpu.timings().chunks > 1, "limit {limit} must chunk");
+                }
+                for m in 0..batch {
+                    let r = m * s * n..(m + 1) * s * n;
+                    let e_ref = rel_l2(&out[r.clone()], &want[r.clone()]);
+                    let mirror64: Vec<f64> = mirror[r.clone()].iter().map(|&v| v as f64).collect();
+                    let e_mir = rel_l2(&out[r], &mirror64);
+                    assert!(
+                        e_ref <= FFT_REL_L2 && e_mir <= FFT_REL_L2,
+                        "n {n} max_fft {max_fft} limit {limit} signal {m}: rel L2 {e_ref:e} vs f64, {e_mir:e} vs mirror"
+                    );
+                    worst_ref = worst_ref.max(e_ref);
+                    worst_mirror = worst_mirror.max(e_mir);
+                }
+            }
+            eprintln!(
+                "fft n={n} max_fft={max_fft}: methods {:?}",
+                plan.methods(&kernels)
+                    .iter()
+                    .map(|g| format!("{} x{} M={} B={}", g.method, g.scales, g.fft_size, g.blocks))
+                    .collect::<Vec<_>>()
+            );
+        }
+        // The mirror itself is the f64 algorithm: it matches the reference to f32 rounding.
+        let plan = gpu.device_plan(&kernels, n).unwrap();
+        let mut mirror = vec![0.0f32; s * n];
+        let v = driveby::cwt::prepare_signal(0, &signals[..n], true).unwrap();
+        plan.mirror_transform(&kernels, &v, &mut mirror);
+        assert!(rel_l2(&mirror, &want[..s * n]) <= 1e-7, "mirror n {n}");
+    }
+    gpu.set_max_fft(None);
+    gpu.set_chunk_limit(None);
+    eprintln!(
+        "fft path: worst rel L2 {worst_ref:.3e} vs the f64 reference, {worst_mirror:.3e} vs the CPU mirror"
+    );
+    assert_no_fallback(&gpu, "fft_path_matches_the_f64_reference_and_its_mirror");
+}
+
+/// The FFT path against PyWavelets itself (`pywt.cwt(x, scales, 'morl')`,
+/// float64 fixtures), raw and normalised, per fixture rel L2 ≤
+/// [`FFT_REL_L2`], at the adapter's FFT size and with 64-point blocks.
+#[test]
+fn fft_path_matches_pywavelets_fixtures() {
+    use driveby::cwt::{CwtBackend, CwtPlanner};
+    common::check_fixture_set();
+    let Some(mut gpu) = gpu_or_skip("fft_path_matches_pywavelets_fixtures") else {
+        return;
+    };
+    let mut ffts = 0;
+    for max_fft in [gpu.max_fft(), 64] {
+        gpu.set_max_fft(Some(max_fft));
+        for case in common::CASES {
+            let (xs, x) = common::load(&format!("{}.x.npy", case.name));
+            let (_, scales) = common::load(&format!("{}.scales.npy", case.name));
+            let n = xs[1];
+            let plan = CwtPlanner::new().plan(n, &scales).unwrap();
+            let kernels = gpu.kernels_for_plan(&plan).unwrap();
+            ffts += gpu.device_plan(&kernels, n).unwrap().groups.len();
+            for (suffix, normalize) in case.variants() {
+                let name = format!("{}.{suffix}", case.name);
+                let (_, want) = common::load(&format!("{name}.npy"));
+                let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
+                let mut out = vec![0.0f32; want.len()];
+                gpu.transform_f32(&plan, &x32, normalize, &mut out).unwrap();
+                let e = rel_l2(&out, &want);
+                eprintln!("fixture {name} (n {n}, max_fft {max_fft}): rel L2 {e:.3e}");
+                assert!(e <= FFT_REL_L2, "{name} max_fft {max_fft}: rel L2 {e:e}");
+            }
+        }
+    }
+    assert!(ffts > 0, "no fixture ran through an FFT group");
+    gpu.set_max_fft(None);
+    assert_no_fallback(&gpu, "fft_path_matches_pywavelets_fixtures");
+}
+
+/// The per-scale choice is a pure function of (filter lengths, n, largest
+/// FFT size): the same plan twice, short filters direct, long ones by FFT,
+/// and `set_max_fft(Some(0))` (or a size below 16) makes everything direct.
+#[test]
+fn per_scale_choice_is_deterministic() {
+    let Some(mut gpu) = gpu_or_skip("per_scale_choice_is_deterministic") else {
+        return;
+    };
+    let grid = driveby::cwt::gpu::bench::log_frequency_scales(0.5, 20.0, 64, 100.0);
+    let kernels = gpu.kernels_for_scales(&grid).unwrap();
+    let a = gpu.device_plan(&kernels, 1024).unwrap();
+    let b = gpu.device_plan(&kernels, 1024).unwrap();
+    assert_eq!(a.methods(&kernels), b.methods(&kernels));
+    assert_eq!(a.direct, b.direct);
+    let in_fft: usize = a.groups.iter().map(|g| g.group.members.len()).sum();
+    assert_eq!(in_fft + a.direct.len(), 64);
+    // The longest filter (0.5 Hz, 2601 taps) goes by FFT.
+    assert!(a.groups.iter().any(|g| g.group.members.contains(&63)));
+    gpu.set_max_fft(Some(0));
+    let d = gpu.device_plan(&kernels, 1024).unwrap();
+    assert!(d.groups.is_empty() && d.direct.len() == 64);
+    gpu.set_max_fft(None);
+}
+
+/// An odd FFT group: three long scales (all by FFT), so the last pair holds
+/// one scale (`row_b = NO_ROW` in `fft.wgsl`), within [`FFT_REL_L2`] of the
+/// f64 reference.
+#[test]
+fn fft_odd_group_matches_the_f64_reference() {
+    let Some(mut gpu) = gpu_or_skip("fft_odd_group_matches_the_f64_reference") else {
+        return;
+    };
+    let scales = [40.5, 80.0, 162.5];
+    let kernels = gpu.kernels_for_scales(&scales).unwrap();
+    let n = 301;
+    let signals = random_signals(11, 2, n);
+    let want = reference_f64(&signals, n, &scales);
+    {
+        let max_fft = gpu.max_fft();
+        let plan = gpu.device_plan(&kernels, n).unwrap();
+        assert!(
+            plan.groups
+                .iter()
+                .any(|g| g.pairs.iter().any(|p| p.1.is_none())),
+            "expected a pair with one scale: {:?}",
+            plan.methods(&kernels)
+        );
+        let mut out = vec![f32::NAN; 2 * scales.len() * n];
+        gpu.transform_kernels_f32(&kernels, n, &signals, true, &mut out)
+            .unwrap();
+        let e = rel_l2(&out, &want);
+        eprintln!(
+            "odd group, max_fft {max_fft}: rel L2 {e:.3e} ({:?})",
+            plan.methods(&kernels)
+        );
+        assert!(e <= FFT_REL_L2, "odd group max_fft {max_fft}: rel L2 {e:e}");
+    }
+    assert_no_fallback(&gpu, "fft_odd_group_matches_the_f64_reference");
+}

@@ -456,7 +456,10 @@ impl CwtPlanner {
 }
 
 /// The cost model (in nanoseconds of one core of the reference machine, f32)
-/// and the grouping it drives.
+/// and the grouping it drives. The grouping ([`cost::choose_with`]) takes
+/// its constants and FFT sizes from a [`cost::Model`], so the GPU planner
+/// (`crate::cwt::gpu::fft`) shares it with its own stated constants;
+/// [`cost::choose`] is the CPU's model ([`cost::Model::CPU`]).
 pub mod cost {
     use super::FftGroup;
 
@@ -470,6 +473,68 @@ pub mod cost {
     pub const FFT_PER_SAMPLE: f64 = 0.25;
     /// Fixed cost of one FFT call.
     pub const FFT_PER_CALL: f64 = 60.0;
+
+    /// Which FFT sizes a model may use.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Sizes {
+        /// The CPU's: single blocks of any even `2^a·3^b·5^c·7^d`, blocks of
+        /// overlap-save `2^k` or `3·2^k` ([`fast_sizes`]).
+        Fast,
+        /// Powers of two from 16 up to the given largest size (the GPU's
+        /// workgroup FFT), for single blocks and overlap-save alike.
+        PowersOfTwoUpTo(usize),
+    }
+
+    /// The constants of a cost model: time (any unit, the same for all
+    /// fields) of each part of a direct or FFT evaluation, and the sizes
+    /// allowed. A group of `c` scales on `B` blocks of size `M` costs
+    /// `B·(fft(M) + per_sample·M)·(1 + ⌈c / scales_per_inverse⌉)`.
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    pub struct Model {
+        /// Direct correlation: time per multiply–add.
+        pub direct_per_mac: f64,
+        /// Direct correlation: time per output.
+        pub direct_per_output: f64,
+        /// FFT: time per `M·log2 M`.
+        pub fft_per_nlogn: f64,
+        /// Per real sample of a block: complex multiply, copy in or out.
+        pub fft_per_sample: f64,
+        /// Fixed cost of one FFT (call or workgroup).
+        pub fft_per_call: f64,
+        /// Scales one inverse transform serves (1 on the CPU; 2 on the GPU,
+        /// which packs two real results into one complex inverse).
+        pub scales_per_inverse: usize,
+        /// Whether sizes with factors 3, 5, 7 cost more (rustfft).
+        pub factor_penalty: bool,
+        /// The FFT sizes allowed.
+        pub sizes: Sizes,
+    }
+
+    impl Model {
+        /// The CPU planner's model (the constants above).
+        pub const CPU: Model = Model {
+            direct_per_mac: DIRECT_PER_MAC,
+            direct_per_output: DIRECT_PER_OUTPUT,
+            fft_per_nlogn: FFT_PER_NLOGN,
+            fft_per_sample: FFT_PER_SAMPLE,
+            fft_per_call: FFT_PER_CALL,
+            scales_per_inverse: 1,
+            factor_penalty: true,
+            sizes: Sizes::Fast,
+        };
+
+        /// Time of one FFT of size `m`, forward or inverse.
+        pub fn fft(&self, m: usize) -> f64 {
+            let mf = m as f64;
+            let p = if self.factor_penalty { penalty(m) } else { 1.0 };
+            self.fft_per_call + self.fft_per_nlogn * mf * mf.log2() * p
+        }
+
+        /// Time of the direct evaluation of one scale with `l` filter taps.
+        pub fn direct(&self, n: usize, l: usize) -> f64 {
+            n as f64 * (self.direct_per_output + self.direct_per_mac * (l + 1) as f64)
+        }
+    }
 
     /// Relative speed penalty of an FFT size by its prime factors (rustfft is
     /// fastest on 2^a·3^b).
@@ -486,15 +551,14 @@ pub mod cost {
         p
     }
 
-    /// Time (ns) of one real FFT of size `m`, forward or inverse.
+    /// Time (ns) of one real FFT of size `m`, forward or inverse (CPU model).
     pub fn fft(m: usize) -> f64 {
-        let mf = m as f64;
-        FFT_PER_CALL + FFT_PER_NLOGN * mf * mf.log2() * penalty(m)
+        Model::CPU.fft(m)
     }
 
-    /// Time (ns) of the direct evaluation of one scale with `l` filter taps.
+    /// Time (ns) of the direct evaluation of one scale with `l` filter taps (CPU model).
     pub fn direct(n: usize, l: usize) -> f64 {
-        n as f64 * (DIRECT_PER_OUTPUT + DIRECT_PER_MAC * (l + 1) as f64)
+        Model::CPU.direct(n, l)
     }
 
     /// Even FFT sizes `2^a·3^b·5^c·7^d` from 8 up to `max`, sorted.
@@ -526,24 +590,29 @@ pub mod cost {
         n + (n - 1).min(l.div_ceil(2))
     }
 
-    /// Best way (cost, group geometry) to run filter lengths `lens` (sorted,
-    /// longest last) as one FFT group on `n` samples.
+    /// Best way (cost, size, lead, outputs per block, single block) to run
+    /// filter lengths `lens` (sorted, longest last) as one FFT group on `n`
+    /// samples; cost infinite when no allowed size fits.
     fn best_group(
+        model: &Model,
         n: usize,
         lens: &[usize],
         sizes: &[usize],
         block_sizes: &[usize],
     ) -> (f64, usize, usize, usize, bool) {
-        let count = lens.len() as f64;
+        let count = lens.len();
+        let inverses = count.div_ceil(model.scales_per_inverse) as f64;
         let lmax = *lens.last().expect("non-empty group");
         let bound = single_bound(n, lmax);
         let pos = sizes.partition_point(|&m| m < bound);
-        let m1 = sizes[pos];
-        let per_block = |m: usize| fft(m) + FFT_PER_SAMPLE * m as f64;
-        // Single block: one forward and `count` inverse transforms.
-        let mut best = (per_block(m1) * (1.0 + count), m1, 0, n, true);
+        let per_block = |m: usize| model.fft(m) + model.fft_per_sample * m as f64;
+        // Single block: one forward and `inverses` inverse transforms.
+        let mut best = match sizes.get(pos) {
+            Some(&m1) => (per_block(m1) * (1.0 + inverses), m1, 0, n, true),
+            None => (f64::INFINITY, 0, 0, n, true),
+        };
         // Overlap-save: A = ⌈L/2⌉, P = M − A − ⌊L/2⌋ = M − L (longest filter);
-        // block sizes 2^k and 3·2^k only, at least twice the filter.
+        // block sizes at least twice the filter.
         for &m in block_sizes.iter().take_while(|&&m| m < bound) {
             if m < 2 * (lmax + 1) {
                 continue;
@@ -553,7 +622,7 @@ pub mod cost {
             if blocks < 2 {
                 continue;
             }
-            let c = blocks as f64 * per_block(m) * (1.0 + count);
+            let c = blocks as f64 * per_block(m) * (1.0 + inverses);
             if c < best.0 {
                 best = (c, m, lmax.div_ceil(2), p, false);
             }
@@ -561,19 +630,39 @@ pub mod cost {
         best
     }
 
-    /// Chooses the method of every scale: returns the FFT groups and the
-    /// scale indices evaluated directly. `lens[i]` is the filter length of scale `i`.
+    /// Chooses the method of every scale with the CPU model: returns the
+    /// FFT groups and the scale indices evaluated directly. `lens[i]` is
+    /// the filter length of scale `i`.
     pub fn choose(n: usize, lens: &[usize]) -> (Vec<FftGroup>, Vec<usize>) {
+        choose_with(&Model::CPU, n, lens)
+    }
+
+    /// [`choose`] under `model`: a dynamic programme over the scales sorted
+    /// by filter length, each run of consecutive scales either direct or one
+    /// FFT group, minimising the model's total.
+    pub fn choose_with(model: &Model, n: usize, lens: &[usize]) -> (Vec<FftGroup>, Vec<usize>) {
         let mut order: Vec<usize> = (0..lens.len()).collect();
         order.sort_by_key(|&i| (lens[i], i));
         let sorted: Vec<usize> = order.iter().map(|&i| lens[i]).collect();
         let lmax = *sorted.last().expect("at least one scale");
-        let sizes = fast_sizes(2 * single_bound(n, lmax) + 16);
-        let block_sizes: Vec<usize> = sizes
-            .iter()
-            .copied()
-            .filter(|&m| m.is_power_of_two() || (m % 3 == 0 && (m / 3).is_power_of_two()))
-            .collect();
+        let (sizes, block_sizes) = match model.sizes {
+            Sizes::Fast => {
+                let sizes = fast_sizes(2 * single_bound(n, lmax) + 16);
+                let block_sizes: Vec<usize> = sizes
+                    .iter()
+                    .copied()
+                    .filter(|&m| m.is_power_of_two() || (m % 3 == 0 && (m / 3).is_power_of_two()))
+                    .collect();
+                (sizes, block_sizes)
+            }
+            Sizes::PowersOfTwoUpTo(max) => {
+                let sizes: Vec<usize> = (4..usize::BITS)
+                    .map(|k| 1usize << k)
+                    .take_while(|&m| m <= max)
+                    .collect();
+                (sizes.clone(), sizes)
+            }
+        };
         let s = sorted.len();
         // best[j] = cheapest way to run sorted[..j]; choice[j] = (start, kind).
         let mut best = vec![f64::INFINITY; s + 1];
@@ -582,13 +671,13 @@ pub mod cost {
         for j in 1..=s {
             let mut direct_sum = 0.0;
             for i in (0..j).rev() {
-                direct_sum += direct(n, sorted[i]);
+                direct_sum += model.direct(n, sorted[i]);
                 let base = best[i];
                 if base + direct_sum < best[j] {
                     best[j] = base + direct_sum;
                     choice[j] = (i, None);
                 }
-                let g = best_group(n, &sorted[i..j], &sizes, &block_sizes);
+                let g = best_group(model, n, &sorted[i..j], &sizes, &block_sizes);
                 if base + g.0 < best[j] {
                     best[j] = base + g.0;
                     choice[j] = (i, Some((g.1, g.2, g.3, g.4)));

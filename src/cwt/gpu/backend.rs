@@ -6,26 +6,28 @@ use std::ops::Range;
 use std::sync::{mpsc, Arc};
 use std::time::Instant;
 
-use wgpu::util::DeviceExt;
-
 use crate::cwt::gpu::context::{AdapterSummary, GpuContext};
+use crate::cwt::gpu::fft::{self, DevicePlan};
 use crate::cwt::gpu::kernels::{key_of, DiffKernels, KernelKey};
 use crate::cwt::gpu::types::{
-    CwtParams, GpuPeak, MapsParams, CWT_TILE, MAPS_WORKGROUP, MAX_WORKGROUPS_PER_DIM,
+    CwtParams, FftParams, GpuPeak, MapsParams, CWT_TILE, MAPS_WORKGROUP, MAX_WORKGROUPS_PER_DIM,
 };
 use crate::cwt::maps::{self, MapPeak, MapReductions, MapShape};
 use crate::cwt::prepare_signal;
 use crate::error::{Error, Result};
 
 /// Seconds spent in each phase of the GPU work since the last reset
-/// (wall-clock on the host, each phase waited for on its own).
+/// (wall-clock on the host). A chunk is one submission and one wait: the
+/// signals are queued with `write_buffer`, the dispatches and the copies to
+/// the staging buffers recorded in one command buffer.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct GpuTimings {
-    /// Writing signals (and kernels) into device buffers, s.
+    /// Preparing and queueing signals (and kernels, spectra) for the device, s.
     pub upload_s: f64,
-    /// Transform and map dispatches, s.
+    /// From the submission to the end of the wait: the transfers queued
+    /// with it, the dispatches and the copies to staging, s.
     pub compute_s: f64,
-    /// Copies to staging buffers, mapping and copying out, s.
+    /// Mapping the staging buffers and copying out, s.
     pub readback_s: f64,
     /// Chunks processed on the device.
     pub chunks: usize,
@@ -43,8 +45,30 @@ struct Chunk {
 struct UploadedKernels {
     key: KernelKey,
     kernels: Arc<DiffKernels>,
-    infos: wgpu::Buffer,
     taps: wgpu::Buffer,
+}
+
+/// The FFT pipelines of one size `M` (`shaders/fft.wgsl` instantiated).
+struct FftPipelines {
+    forward: wgpu::ComputePipeline,
+    scales: wgpu::ComputePipeline,
+}
+
+/// One FFT group's tables on the device.
+struct ResidentGroup {
+    twiddles: wgpu::Buffer,
+    pairs: wgpu::Buffer,
+    spectra: wgpu::Buffer,
+}
+
+/// A [`DevicePlan`] resident on the device: the direct scales' table and
+/// every group's twiddles, pair table and packed kernel spectra.
+struct ResidentPlan {
+    /// Kernels, signal length, largest FFT size.
+    key: (KernelKey, usize, usize),
+    plan: Arc<DevicePlan>,
+    direct_infos: wgpu::Buffer,
+    groups: Vec<ResidentGroup>,
 }
 
 /// The GPU CWT backend. Create it once and reuse it: the device, the
@@ -52,6 +76,14 @@ struct UploadedKernels {
 pub struct GpuBackend {
     ctx: Arc<GpuContext>,
     kernels: Option<UploadedKernels>,
+    /// The device plan of the last (kernels, n) transformed.
+    plan: Option<ResidentPlan>,
+    /// The bind group layout of `fft.wgsl` (made on first use).
+    fft_layout: Option<wgpu::BindGroupLayout>,
+    /// FFT pipelines by size.
+    fft_pipelines: HashMap<usize, FftPipelines>,
+    /// A lower largest FFT size than the adapter's (tests; 0 = direct only).
+    max_fft_override: Option<usize>,
     buffers: HashMap<&'static str, wgpu::Buffer>,
     chunk_limit: Option<u64>,
     timings: GpuTimings,
@@ -103,6 +135,10 @@ impl GpuBackend {
         GpuBackend {
             ctx,
             kernels: None,
+            plan: None,
+            fft_layout: None,
+            fft_pipelines: HashMap::new(),
+            max_fft_override: None,
             buffers: HashMap::new(),
             chunk_limit: None,
             timings: GpuTimings::default(),
@@ -124,6 +160,34 @@ impl GpuBackend {
     /// adapter's limit on its own.
     pub fn set_chunk_limit(&mut self, bytes: Option<u64>) {
         self.chunk_limit = bytes;
+    }
+
+    /// Caps the FFT size of the device plan below the adapter's workgroup
+    /// limit (tests force overlap-save with small sizes; `Some(0)` makes
+    /// every scale direct, the kernel of `shaders/cwt.wgsl` alone). `None`
+    /// restores the adapter's limit.
+    pub fn set_max_fft(&mut self, size: Option<usize>) {
+        self.max_fft_override = size;
+    }
+
+    /// The largest FFT size of the device plan: the largest power of two
+    /// whose complex f32 block fits the adapter's
+    /// `max_compute_workgroup_storage_size` ([`fft::max_fft_size`], at most
+    /// [`fft::FFT_CAP`]), or the lower cap of [`set_max_fft`](Self::set_max_fft).
+    pub fn max_fft(&self) -> usize {
+        let l = self.ctx.device.limits();
+        let m = fft::max_fft_size(
+            l.max_compute_workgroup_storage_size,
+            l.max_compute_invocations_per_workgroup
+                .min(l.max_compute_workgroup_size_x),
+        );
+        self.max_fft_override.map_or(m, |o| o.min(m))
+    }
+
+    /// The device plan (direct scales and FFT groups) of `kernels` on
+    /// signals of `n` samples, as this backend would run it.
+    pub fn device_plan(&self, kernels: &DiffKernels, n: usize) -> Result<DevicePlan> {
+        DevicePlan::new(kernels, n, self.max_fft())
     }
 
     /// The buffer size chunks are cut to (bytes).
@@ -232,25 +296,15 @@ impl GpuBackend {
             )));
         }
         let t = Instant::now();
-        let device = &self.ctx.device;
-        let infos = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("driveby scale table"),
-            contents: bytemuck::cast_slice(&kernels.infos),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        let taps = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("driveby kernels"),
-            contents: bytemuck::cast_slice(&kernels.packed),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+        let taps = init_buffer(
+            &self.ctx,
+            "driveby kernels",
+            bytemuck::cast_slice(&kernels.packed),
+            wgpu::BufferUsages::STORAGE,
+        );
         self.ctx.wait()?;
         self.timings.upload_s += t.elapsed().as_secs_f64();
-        self.kernels = Some(UploadedKernels {
-            key,
-            kernels,
-            infos,
-            taps,
-        });
+        self.kernels = Some(UploadedKernels { key, kernels, taps });
         Ok(())
     }
 
@@ -284,19 +338,31 @@ impl GpuBackend {
     /// chunks whose coefficient buffer fits [`chunk_bytes`](Self::chunk_bytes):
     /// whole signals when one signal's transform fits, else one signal's
     /// scales in pieces.
-    fn plan_chunks(&self, batch: usize, n_scales: usize, n: usize) -> Result<Vec<Chunk>> {
+    ///
+    /// `spectra` is the bytes of one signal's block spectra (the FFT
+    /// path's scratch, which is not chunked by scales): it bounds the
+    /// signals per chunk by the adapter's own binding limit.
+    fn plan_chunks(
+        &self,
+        batch: usize,
+        n_scales: usize,
+        n: usize,
+        spectra: u64,
+    ) -> Result<Vec<Chunk>> {
         let cap = self.chunk_bytes() as usize;
         let max_wg = self.max_workgroups();
         let row = n * 4;
-        if row > cap || n.div_ceil(CWT_TILE as usize) > max_wg {
+        let adapter = self.ctx.max_binding_bytes();
+        if row > cap || n.div_ceil(CWT_TILE as usize) > max_wg || spectra > adapter {
             return Err(Error::Unsupported(format!(
                 "a signal of {n} samples is too long for this GPU's buffers ({cap} bytes per chunk); use --backend cpu"
             )));
         }
+        let by_spectra = adapter.checked_div(spectra).unwrap_or(u64::MAX) as usize;
         let map = n_scales * row;
         let mut chunks = Vec::new();
         if map <= cap {
-            let per = (cap / map).min(max_wg).max(1);
+            let per = (cap / map).min(max_wg).min(by_spectra).max(1);
             let mut s = 0;
             while s < batch {
                 let e = (s + per).min(batch);
@@ -348,15 +414,18 @@ impl GpuBackend {
         let x: Vec<Vec<f64>> = (0..batch)
             .map(|i| prepare_signal(i, &signals[i * n..(i + 1) * n], normalize))
             .collect::<Result<_>>()?;
-        let chunks = self.plan_chunks(batch, s, n)?;
         if self.fallback.is_none() {
-            if let Err(e) = self.upload_kernels(kernels.clone()) {
+            if let Err(e) = self
+                .upload_kernels(kernels.clone())
+                .and_then(|()| self.ensure_plan(kernels, n))
+            {
                 match e {
                     Error::Backend(_) => self.fall_back(e),
                     other => return Err(other),
                 }
             }
         }
+        let chunks = self.plan_chunks(batch, s, n, self.spectra_per_signal())?;
         for c in chunks {
             if self.use_device() {
                 match self.device_transform_chunk(&x, n, &c, out) {
@@ -369,33 +438,190 @@ impl GpuBackend {
         Ok(())
     }
 
+    /// Queues `x` (rounded to f32) for `buf`; it reaches the device with
+    /// the next submission, before that submission's commands.
     fn upload_signals(&mut self, buf: &wgpu::Buffer, x: &[Vec<f64>]) -> Result<()> {
         let t = Instant::now();
         let flat: Vec<f32> = x.iter().flat_map(|r| r.iter().map(|&v| v as f32)).collect();
         self.ctx
             .queue
             .write_buffer(buf, 0, bytemuck::cast_slice(&flat));
-        self.ctx.queue.submit([]);
-        self.ctx.wait()?;
         self.timings.upload_s += t.elapsed().as_secs_f64();
-        Ok(())
+        self.ctx.check()
     }
 
+    /// Queues `data` for `buf` (see [`upload_signals`](Self::upload_signals)).
     fn upload_f32(&mut self, buf: &wgpu::Buffer, data: &[f32]) -> Result<()> {
         let t = Instant::now();
         self.ctx
             .queue
             .write_buffer(buf, 0, bytemuck::cast_slice(data));
-        self.ctx.queue.submit([]);
-        self.ctx.wait()?;
         self.timings.upload_s += t.elapsed().as_secs_f64();
+        self.ctx.check()
+    }
+
+    /// Bytes of one signal's block spectra in the resident plan (its
+    /// largest group), 0 without FFT groups.
+    fn spectra_per_signal(&self) -> u64 {
+        self.plan.as_ref().map_or(0, |p| {
+            p.plan
+                .groups
+                .iter()
+                .map(|g| g.spectrum_bytes_per_signal())
+                .max()
+                .unwrap_or(0)
+        })
+    }
+
+    /// The bind group layout of `fft.wgsl`, made on first use.
+    fn fft_layout(&mut self) -> wgpu::BindGroupLayout {
+        if let Some(l) = &self.fft_layout {
+            return l.clone();
+        }
+        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = self
+            .ctx
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("driveby fft"),
+                entries: &[
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 0,
+                        visibility: wgpu::ShaderStages::COMPUTE,
+                        ty: wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Uniform,
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                        count: None,
+                    },
+                    storage(1, true),
+                    storage(2, true),
+                    storage(3, false),
+                    storage(4, true),
+                    storage(5, true),
+                    storage(6, false),
+                ],
+            });
+        self.fft_layout = Some(layout.clone());
+        layout
+    }
+
+    /// The forward and fused inverse pipelines of size `m`, made on first use.
+    fn ensure_fft_pipelines(&mut self, m: usize) -> Result<()> {
+        if self.fft_pipelines.contains_key(&m) {
+            return Ok(());
+        }
+        let layout = self.fft_layout();
+        let device = &self.ctx.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("driveby fft"),
+            source: wgpu::ShaderSource::Wgsl(fft::shader_source(m)?.into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("driveby fft"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let make = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("driveby fft"),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let p = FftPipelines {
+            forward: make("forward"),
+            scales: make("scales"),
+        };
+        self.ctx.check()?;
+        self.fft_pipelines.insert(m, p);
         Ok(())
     }
 
-    /// Records one transform dispatch: `n_signals` signals of `signals` →
-    /// `coefs` rows for scales `scales`.
-    fn encode_cwt(
-        &self,
+    /// Makes the device plan of `kernels` (resident) on `n` samples the
+    /// resident plan: its tables uploaded, its pipelines built.
+    fn ensure_plan(&mut self, kernels: &Arc<DiffKernels>, n: usize) -> Result<()> {
+        let max_fft = self.max_fft();
+        let key = (kernels.key(), n, max_fft);
+        if self.plan.as_ref().is_some_and(|p| p.key == key) {
+            return Ok(());
+        }
+        let t = Instant::now();
+        let plan = Arc::new(DevicePlan::new(kernels, n, max_fft)?);
+        let limit = self.ctx.max_binding_bytes();
+        for g in &plan.groups {
+            let bytes = (g.spectra.len() * 8) as u64;
+            if bytes > limit {
+                return Err(Error::Unsupported(format!(
+                    "the kernel spectra of an FFT group ({bytes} bytes) exceed the adapter's buffer limit ({limit} bytes); use fewer scales, or --backend cpu"
+                )));
+            }
+            self.ensure_fft_pipelines(g.group.size)?;
+        }
+        let mut infos: Vec<_> = plan.direct.iter().map(|&i| kernels.infos[i]).collect();
+        if infos.is_empty() {
+            infos.push(kernels.infos[0]); // never dispatched; bindings cannot be empty
+        }
+        let direct_infos = init_buffer(
+            &self.ctx,
+            "driveby direct scale table",
+            bytemuck::cast_slice(&infos),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let c32 = |v: &[realfft::num_complex::Complex<f64>]| -> Vec<f32> {
+            v.iter().flat_map(|c| [c.re as f32, c.im as f32]).collect()
+        };
+        let groups = plan
+            .groups
+            .iter()
+            .map(|g| {
+                let init = |label, contents: &[u8]| {
+                    init_buffer(&self.ctx, label, contents, wgpu::BufferUsages::STORAGE)
+                };
+                ResidentGroup {
+                    twiddles: init(
+                        "driveby fft twiddles",
+                        bytemuck::cast_slice(&c32(&g.twiddles)),
+                    ),
+                    pairs: init("driveby fft pairs", bytemuck::cast_slice(&g.pair_table())),
+                    spectra: init(
+                        "driveby kernel spectra",
+                        bytemuck::cast_slice(&c32(&g.spectra)),
+                    ),
+                }
+            })
+            .collect();
+        self.ctx.check()?;
+        self.timings.upload_s += t.elapsed().as_secs_f64();
+        self.plan = Some(ResidentPlan {
+            key,
+            plan,
+            direct_infos,
+            groups,
+        });
+        Ok(())
+    }
+
+    /// Records the transform of `n_signals` signals of `signals` into the
+    /// `coefs` rows of plan scales `scales` (`[signal][scale − start][n]`)
+    /// with the resident plan: one direct dispatch for its direct scales in
+    /// the range, a forward and a fused inverse dispatch per FFT group with
+    /// a member there.
+    fn encode_transform(
+        &mut self,
         encoder: &mut wgpu::CommandEncoder,
         signals: &wgpu::Buffer,
         coefs: &wgpu::Buffer,
@@ -403,101 +629,195 @@ impl GpuBackend {
         n_signals: usize,
         scales: Range<usize>,
     ) -> Result<()> {
-        let k = self
-            .kernels
-            .as_ref()
-            .ok_or_else(|| Error::Backend("kernels not uploaded".into()))?;
-        let params = CwtParams {
-            n: n as u32,
-            n_signals: n_signals as u32,
-            scale_begin: scales.start as u32,
-            n_scales: scales.len() as u32,
+        let in_range = |i: &usize| scales.contains(i);
+        let spectra_bytes = {
+            let p = self
+                .plan
+                .as_ref()
+                .ok_or_else(|| Error::Backend("device plan not made".into()))?;
+            p.plan
+                .groups
+                .iter()
+                .filter(|g| g.group.members.iter().any(in_range))
+                .map(|g| g.spectrum_bytes_per_signal())
+                .max()
+                .unwrap_or(0)
         };
-        let device = &self.ctx.device;
-        let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("driveby cwt params"),
-            contents: bytemuck::bytes_of(&params),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("driveby cwt"),
-            layout: &self.ctx.cwt_layout,
-            entries: &[
-                entry(0, &ubuf),
-                entry(1, &k.infos),
-                entry(2, &k.taps),
-                entry(3, signals),
-                entry(4, coefs),
-            ],
-        });
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("driveby cwt"),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(&self.ctx.cwt_pipeline);
-        pass.set_bind_group(0, &bind, &[]);
-        pass.dispatch_workgroups(
-            n.div_ceil(CWT_TILE as usize) as u32,
-            scales.len() as u32,
-            n_signals as u32,
+        let spectra = self.buffer(
+            "driveby signal spectra",
+            spectra_bytes * n_signals as u64,
+            wgpu::BufferUsages::STORAGE,
         );
+        let layout = self.fft_layout();
+        let (k, rp) = match (&self.kernels, &self.plan) {
+            (Some(k), Some(rp)) => (k, rp),
+            _ => return Err(Error::Backend("kernels not uploaded".into())),
+        };
+        if rp.plan.n != n || rp.key.0 != k.key {
+            return Err(Error::Backend(
+                "the resident device plan belongs to other kernels".into(),
+            ));
+        }
+        let device = &self.ctx.device;
+        let out_rows = scales.len() as u32;
+        let lo = rp.plan.direct.partition_point(|&i| i < scales.start);
+        let hi = rp.plan.direct.partition_point(|&i| i < scales.end);
+        if hi > lo {
+            let params = CwtParams {
+                n: n as u32,
+                n_signals: n_signals as u32,
+                scale_begin: lo as u32,
+                n_scales: (hi - lo) as u32,
+                out_rows,
+                row_begin: scales.start as u32,
+                _pad0: 0,
+                _pad1: 0,
+            };
+            let ubuf = init_buffer(
+                &self.ctx,
+                "driveby cwt params",
+                bytemuck::bytes_of(&params),
+                wgpu::BufferUsages::UNIFORM,
+            );
+            let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("driveby cwt"),
+                layout: &self.ctx.cwt_layout,
+                entries: &[
+                    entry(0, &ubuf),
+                    entry(1, &rp.direct_infos),
+                    entry(2, &k.taps),
+                    entry(3, signals),
+                    entry(4, coefs),
+                ],
+            });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("driveby cwt"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.ctx.cwt_pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(
+                n.div_ceil(CWT_TILE as usize) as u32,
+                (hi - lo) as u32,
+                n_signals as u32,
+            );
+        }
+        for (g, res) in rp.plan.groups.iter().zip(&rp.groups) {
+            if !g.group.members.iter().any(in_range) {
+                continue;
+            }
+            let pipes = self
+                .fft_pipelines
+                .get(&g.group.size)
+                .ok_or_else(|| Error::Backend("FFT pipeline missing".into()))?;
+            let params = FftParams {
+                n: n as u32,
+                n_signals: n_signals as u32,
+                blocks: g.group.blocks as u32,
+                block_outputs: g.group.block_outputs as u32,
+                lead: g.group.lead as u32,
+                pair_begin: 0,
+                out_rows,
+                row_begin: scales.start as u32,
+            };
+            let ubuf = init_buffer(
+                &self.ctx,
+                "driveby fft params",
+                bytemuck::bytes_of(&params),
+                wgpu::BufferUsages::UNIFORM,
+            );
+            let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("driveby fft"),
+                layout: &layout,
+                entries: &[
+                    entry(0, &ubuf),
+                    entry(1, &res.twiddles),
+                    entry(2, signals),
+                    entry(3, &spectra),
+                    entry(4, &res.pairs),
+                    entry(5, &res.spectra),
+                    entry(6, coefs),
+                ],
+            });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("driveby fft"),
+                timestamp_writes: None,
+            });
+            pass.set_bind_group(0, &bind, &[]);
+            pass.set_pipeline(&pipes.forward);
+            pass.dispatch_workgroups(g.group.blocks as u32, n_signals as u32, 1);
+            pass.set_pipeline(&pipes.scales);
+            pass.dispatch_workgroups(
+                g.pairs.len() as u32,
+                g.group.blocks as u32,
+                n_signals as u32,
+            );
+        }
         Ok(())
     }
 
-    /// Submits `encoder` and waits, counting the time as compute.
-    fn submit_compute(&mut self, encoder: wgpu::CommandEncoder) -> Result<()> {
-        let t = Instant::now();
-        self.ctx.queue.submit([encoder.finish()]);
-        self.ctx.wait()?;
-        self.timings.compute_s += t.elapsed().as_secs_f64();
-        Ok(())
-    }
-
-    /// Copies `bytes` of `src` through the staging buffer `staging_name` and
-    /// hands them to `f` as f32 (or any Pod) values; counted as readback.
-    fn read_back<T: bytemuck::Pod>(
+    /// Records a copy of `bytes` of `src` into the staging buffer
+    /// `staging_name` (made or grown as needed) and returns that buffer.
+    fn encode_readback(
         &mut self,
+        encoder: &mut wgpu::CommandEncoder,
         src: &wgpu::Buffer,
         staging_name: &'static str,
         bytes: u64,
-        f: impl FnOnce(&[T]),
-    ) -> Result<()> {
-        let t = Instant::now();
+    ) -> wgpu::Buffer {
         let staging = self.buffer(
             staging_name,
             bytes,
             wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         );
-        let mut encoder = self
-            .ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("driveby readback"),
-            });
         encoder.copy_buffer_to_buffer(src, 0, &staging, 0, bytes);
+        staging
+    }
+
+    /// Submits `encoder` (dispatches and copies to staging), maps the first
+    /// `bytes` of every staging buffer and waits once; then hands each
+    /// buffer's values to `f` (with its index) as `T`. The submission and
+    /// wait count as compute, the copying out as readback.
+    fn submit_and_read<T: bytemuck::Pod>(
+        &mut self,
+        encoder: wgpu::CommandEncoder,
+        staged: &[(wgpu::Buffer, u64)],
+        mut f: impl FnMut(usize, &[T]),
+    ) -> Result<()> {
+        let t = Instant::now();
         self.ctx.queue.submit([encoder.finish()]);
-        let (tx, rx) = mpsc::channel();
-        staging.map_async(wgpu::MapMode::Read, 0..bytes, move |r| {
-            let _ = tx.send(r);
-        });
-        self.ctx.wait()?;
-        let mapped = rx
-            .recv()
-            .map_err(|_| Error::Backend("GPU readback never completed".into()))?;
-        mapped.map_err(|e| Error::Backend(format!("GPU readback failed: {e}")))?;
-        {
-            let view = staging
-                .get_mapped_range(0..bytes)
-                .map_err(|e| Error::Backend(format!("GPU readback failed: {e}")))?;
-            f(bytemuck::cast_slice(&view));
+        let mut pending = Vec::with_capacity(staged.len());
+        for (staging, bytes) in staged {
+            let (tx, rx) = mpsc::channel();
+            staging.map_async(wgpu::MapMode::Read, 0..*bytes, move |r| {
+                let _ = tx.send(r);
+            });
+            pending.push(rx);
         }
-        staging.unmap();
+        self.ctx.wait()?;
+        self.timings.compute_s += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        for (i, ((staging, bytes), rx)) in staged.iter().zip(pending).enumerate() {
+            let mapped = rx
+                .recv()
+                .map_err(|_| Error::Backend("GPU readback never completed".into()))?;
+            mapped.map_err(|e| Error::Backend(format!("GPU readback failed: {e}")))?;
+            {
+                let view = staging
+                    .get_mapped_range(0..*bytes)
+                    .map_err(|e| Error::Backend(format!("GPU readback failed: {e}")))?;
+                f(i, bytemuck::cast_slice(&view));
+            }
+            staging.unmap();
+            self.bytes_read += bytes;
+        }
         self.ctx.check()?;
-        self.bytes_read += bytes;
         self.timings.readback_s += t.elapsed().as_secs_f64();
         Ok(())
     }
 
+    /// One chunk of a transform: signals queued, dispatches and the copy
+    /// to staging in one command buffer, one submission, one wait.
     fn device_transform_chunk(
         &mut self,
         x: &[Vec<f64>],
@@ -529,11 +849,11 @@ impl GpuBackend {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("driveby cwt"),
             });
-        self.encode_cwt(&mut encoder, &sig_buf, &coef_buf, n, ns, c.scales.clone())?;
-        self.submit_compute(encoder)?;
+        self.encode_transform(&mut encoder, &sig_buf, &coef_buf, n, ns, c.scales.clone())?;
+        let staging = self.encode_readback(&mut encoder, &coef_buf, "driveby staging", out_bytes);
         let sig0 = c.signals.start;
         let scales = c.scales.clone();
-        self.read_back::<f32>(&coef_buf, "driveby staging", out_bytes, |data| {
+        self.submit_and_read::<f32>(encoder, &[(staging, out_bytes)], |_, data| {
             for i in 0..ns {
                 let dst = ((sig0 + i) * total_scales + scales.start) * n;
                 out[dst..dst + cs * n].copy_from_slice(&data[i * cs * n..(i + 1) * cs * n]);
@@ -647,16 +967,26 @@ impl GpuBackend {
         let xo: Vec<Vec<f64>> = (0..n_others)
             .map(|i| prepare_signal(i, &others[i * n..(i + 1) * n], normalize))
             .collect::<Result<_>>()?;
-        let per = self.maps_per_chunk(shape)?;
         let pairwise = n_refs > 1;
         if self.fallback.is_none() {
-            if let Err(e) = self.upload_kernels(kernels.clone()) {
+            if let Err(e) = self
+                .upload_kernels(kernels.clone())
+                .and_then(|()| self.ensure_plan(kernels, n))
+            {
                 match e {
                     Error::Backend(_) => self.fall_back(e),
                     other => return Err(other),
                 }
             }
         }
+        // The signal spectra of a chunk's others (and references) must fit
+        // the adapter's binding limit too.
+        let by_spectra = self
+            .ctx
+            .max_binding_bytes()
+            .checked_div(self.spectra_per_signal())
+            .map_or(usize::MAX, |v| v as usize);
+        let per = self.maps_per_chunk(shape)?.min(by_spectra).max(1);
         let mut result = Vec::with_capacity(n_others);
         let mut ref_resident = false;
         let mut cpu_ref: Option<Vec<f32>> = None;
@@ -823,7 +1153,7 @@ impl GpuBackend {
                     wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                 );
                 self.upload_signals(&oth_sig, others)?;
-                self.encode_cwt(
+                self.encode_transform(
                     &mut encoder,
                     &oth_sig,
                     &oth_coefs,
@@ -838,7 +1168,7 @@ impl GpuBackend {
                         wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                     );
                     self.upload_signals(&ref_sig, refs)?;
-                    self.encode_cwt(
+                    self.encode_transform(
                         &mut encoder,
                         &ref_sig,
                         &ref_coefs,
@@ -861,11 +1191,12 @@ impl GpuBackend {
         };
         {
             let device = &self.ctx.device;
-            let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("driveby maps params"),
-                contents: bytemuck::bytes_of(&params),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+            let ubuf = init_buffer(
+                &self.ctx,
+                "driveby maps params",
+                bytemuck::bytes_of(&params),
+                wgpu::BufferUsages::UNIFORM,
+            );
             let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("driveby maps"),
                 layout: &self.ctx.maps_layout,
@@ -886,22 +1217,31 @@ impl GpuBackend {
             pass.dispatch_workgroups(n_maps as u32, 1, 1);
         }
         debug_assert_eq!(MAPS_WORKGROUP, 256);
-        self.submit_compute(encoder)?;
-
-        let mut peaks: Vec<GpuPeak> = Vec::new();
-        self.read_back::<GpuPeak>(&peaks_buf, "driveby peaks staging", peak_bytes, |p| {
-            peaks.extend_from_slice(&p[..n_maps * 2]);
-        })?;
-        if let Some(out) = maps_out {
-            self.read_back::<f32>(
-                &maps_buf,
-                "driveby staging",
-                n_maps as u64 * map_bytes,
-                |d| {
-                    out.copy_from_slice(&d[..out.len()]);
-                },
-            )?;
+        let mut staged = vec![(
+            self.encode_readback(
+                &mut encoder,
+                &peaks_buf,
+                "driveby peaks staging",
+                peak_bytes,
+            ),
+            peak_bytes,
+        )];
+        let maps_bytes = n_maps as u64 * map_bytes;
+        if maps_out.is_some() {
+            staged.push((
+                self.encode_readback(&mut encoder, &maps_buf, "driveby staging", maps_bytes),
+                maps_bytes,
+            ));
         }
+        let mut peaks: Vec<GpuPeak> = Vec::new();
+        let mut maps_out = maps_out;
+        self.submit_and_read::<u8>(encoder, &staged, |i, bytes| {
+            if i == 0 {
+                peaks.extend_from_slice(&bytemuck::cast_slice::<u8, GpuPeak>(bytes)[..n_maps * 2]);
+            } else if let Some(out) = maps_out.as_deref_mut() {
+                out.copy_from_slice(&bytemuck::cast_slice::<u8, f32>(bytes)[..out.len()]);
+            }
+        })?;
         self.timings.chunks += 1;
         let to_peak = |p: &GpuPeak| MapPeak {
             value: p.value,
@@ -944,6 +1284,25 @@ fn check_maps_out(maps_out: Option<&[f32]>, want: usize) -> Result<()> {
         )),
         _ => Ok(()),
     }
+}
+
+/// A buffer holding `contents`: made unmapped and filled through the queue
+/// (no mapping at creation, so a lost device reports an error at the next
+/// wait instead of panicking here).
+fn init_buffer(
+    ctx: &GpuContext,
+    label: &str,
+    contents: &[u8],
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    let b = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: (contents.len() as u64).max(4).next_multiple_of(4),
+        usage: usage | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    ctx.queue.write_buffer(&b, 0, contents);
+    b
 }
 
 fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {

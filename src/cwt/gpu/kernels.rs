@@ -52,7 +52,7 @@ impl DiffKernels {
         let mut rows = Vec::with_capacity(scales.len());
         let mut infos = Vec::with_capacity(scales.len());
         let mut packed = Vec::new();
-        for (&a, g) in scales.iter().zip(taps) {
+        for (row, (&a, g)) in scales.iter().zip(taps).enumerate() {
             let l = g.len().saturating_sub(1);
             if l < 2 {
                 return Err(Error::Unsupported(format!(
@@ -66,7 +66,7 @@ impl DiffKernels {
                 offset,
                 taps: g.len() as u32,
                 shift: shift as u32,
-                _pad: 0,
+                row: row as u32,
             });
             packed.extend(g.iter().map(|&v| v as f32));
             rows.push((g, shift));

@@ -17,6 +17,7 @@
 mod backend;
 pub mod bench;
 pub mod context;
+pub mod fft;
 pub mod kernels;
 pub mod types;
 

@@ -1,7 +1,8 @@
 //! Host mirrors of the shader parameter structs: `#[repr(C)]` + bytemuck,
 //! field for field, so they can be uploaded as bytes.
 //!
-//! Keep in sync with `shaders/cwt.wgsl` (`CwtParams`, `ScaleInfo`) and
+//! Keep in sync with `shaders/cwt.wgsl` (`CwtParams`, `ScaleInfo`),
+//! `shaders/fft.wgsl` (`FftParams`, `FftPair`) and
 //! `shaders/maps.wgsl` (`MapsParams`, `Peak`): same fields, same order, all
 //! 4-byte scalars, sizes multiples of 16 bytes for the uniforms.
 
@@ -27,8 +28,16 @@ pub struct CwtParams {
     pub n_signals: u32,
     /// Index of the chunk's first scale in the scale table.
     pub scale_begin: u32,
-    /// Scales in this chunk (y extent of the dispatch).
+    /// Entries of the scale table in this dispatch (y extent of the dispatch).
     pub n_scales: u32,
+    /// Rows per signal in the coefficient buffer (the chunk's scales).
+    pub out_rows: u32,
+    /// Plan row of the coefficient buffer's row 0.
+    pub row_begin: u32,
+    /// Padding to 32 bytes.
+    pub _pad0: u32,
+    /// Padding to 32 bytes.
+    pub _pad1: u32,
 }
 
 /// One scale's entry in the scale table of `cwt.wgsl`. Keep in sync with
@@ -42,8 +51,8 @@ pub struct ScaleInfo {
     pub taps: u32,
     /// ⌊(L − 2)/2⌋ + 1: output k reads signal sample k + shift − j.
     pub shift: u32,
-    /// Padding to 16 bytes.
-    pub _pad: u32,
+    /// Plan row (scale index) this entry writes.
+    pub row: u32,
 }
 
 /// Uniform of `maps.wgsl`. Keep in sync with `shaders/maps.wgsl` (`MapsParams`).
@@ -77,3 +86,43 @@ pub struct GpuPeak {
     /// Flat index scale_index · n + sample.
     pub index: u32,
 }
+
+/// Uniform of `fft.wgsl`. Keep in sync with `shaders/fft.wgsl` (`FftParams`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
+pub struct FftParams {
+    /// Samples per signal.
+    pub n: u32,
+    /// Signals in this chunk.
+    pub n_signals: u32,
+    /// Blocks per signal.
+    pub blocks: u32,
+    /// Outputs per block `P`.
+    pub block_outputs: u32,
+    /// Input lead `A`: block j starts at sample j·P − A.
+    pub lead: u32,
+    /// First entry of this dispatch in the pair table.
+    pub pair_begin: u32,
+    /// Rows per signal in the coefficient buffer (the chunk's scales).
+    pub out_rows: u32,
+    /// Plan row of the coefficient buffer's row 0.
+    pub row_begin: u32,
+}
+
+/// One entry of the pair table of `fft.wgsl`: two scales of a group that
+/// share one complex inverse FFT. Keep in sync with `shaders/fft.wgsl` (`FftPair`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
+pub struct FftPair {
+    /// First complex value of the pair's packed spectrum `Ka + i·Kb`.
+    pub spectrum: u32,
+    /// Plan row of scale a (the real part of the result).
+    pub row_a: u32,
+    /// Plan row of scale b (the imaginary part), or [`NO_ROW`].
+    pub row_b: u32,
+    /// Padding to 16 bytes.
+    pub _pad: u32,
+}
+
+/// `FftPair::row_b` of a pair with one scale (`NO_ROW` in `fft.wgsl`).
+pub const NO_ROW: u32 = u32::MAX;
