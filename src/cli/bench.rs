@@ -58,12 +58,30 @@ pub struct CwtArgs {
     /// GPU only: timed repetitions (the best is reported).
     #[arg(long, default_value_t = 3)]
     repeats: usize,
+    /// GPU only: `auto` chooses direct or FFT per scale (the device plan's
+    /// cost model); `direct` runs every scale by the direct kernel (the
+    /// baseline before the FFT path).
+    #[arg(long, value_enum, default_value_t = GpuMethod::Auto)]
+    gpu_method: GpuMethod,
+    /// GPU only, transform mode: also time the CPU backend on the same
+    /// batch in the same run and report the GPU/CPU throughput ratio.
+    #[arg(long)]
+    vs_cpu: bool,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
     /// The wavelet and precision (the scales stay the morl grid above).
     #[command(flatten)]
     kernel: super::cwt::KernelArgs,
+}
+
+/// `--gpu-method` of `driveby bench cwt`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GpuMethod {
+    /// Direct or FFT per scale, from the device plan's cost model.
+    Auto,
+    /// Every scale by the direct kernel.
+    Direct,
 }
 
 /// Runs `driveby bench …`.
@@ -75,7 +93,8 @@ pub fn run(args: Args) -> Result<()> {
 
 /// `--backend gpu`: upload, compute and readback timed apart on the adapter.
 fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
-    use crate::cwt::gpu::{bench::run_gpu_bench, bench::GpuBenchMode, GpuBackend};
+    use crate::cwt::gpu::bench::{run_gpu_bench, GpuBenchMode, GpuBenchOptions};
+    use crate::cwt::gpu::GpuBackend;
     if a.f64 {
         return Err(Error::invalid(
             "--f64",
@@ -93,15 +112,20 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
     } else {
         GpuBenchMode::Transform
     };
-    let r = run_gpu_bench(
-        &mut backend,
-        spec,
-        a.signals,
-        a.samples,
-        a.scales,
+    if a.vs_cpu && a.maps {
+        return Err(Error::invalid(
+            "--vs-cpu",
+            "true",
+            "compares the transform only; drop --maps",
+        ));
+    }
+    let opts = GpuBenchOptions {
         mode,
-        a.repeats,
-    )?;
+        repeats: a.repeats,
+        direct_only: a.gpu_method == GpuMethod::Direct,
+        vs_cpu: a.vs_cpu,
+    };
+    let r = run_gpu_bench(&mut backend, spec, a.signals, a.samples, a.scales, opts)?;
     if a.json {
         let text = serde_json::to_string(&r)
             .map_err(|e| Error::Backend(format!("cannot encode JSON: {e}")))?;
@@ -124,6 +148,29 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
             r.readback_s,
             r.chunks
         );
+        println!(
+            "  method {} (largest FFT {} points):",
+            r.method, r.max_fft
+        );
+        for g in &r.methods {
+            println!(
+                "    {:6} {:3} scale(s), filters {}..{} taps{}",
+                g.method,
+                g.scales,
+                g.filter_taps.0,
+                g.filter_taps.1,
+                if g.method == "fft" {
+                    format!(", M = {}, {} block(s) per signal", g.fft_size, g.blocks)
+                } else {
+                    String::new()
+                }
+            );
+        }
+        if let (Some(c), Some(q)) = (r.cpu_coefficients_per_second, r.gpu_over_cpu) {
+            println!(
+                "  CPU backend, same batch, same run: {c:.3e} coefficients/s; GPU/CPU = {q:.4}"
+            );
+        }
     }
     Ok(())
 }

@@ -8,6 +8,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::cwt::gpu::fft::MethodGroup;
 use crate::cwt::gpu::{AdapterSummary, DiffKernels, GpuBackend};
 use crate::error::{Error, Result};
 
@@ -56,6 +57,31 @@ pub struct GpuBenchReport {
     pub compute_coefficients_per_second: f64,
     /// Chunks each batch was cut into.
     pub chunks: usize,
+    /// "auto" (the device plan's per-scale choice) or "direct" (the direct
+    /// kernel for every scale: the baseline before the FFT path).
+    pub method: &'static str,
+    /// The largest FFT size of the device plan (0: direct only).
+    pub max_fft: usize,
+    /// How the scales ran: one line per group (direct scales first).
+    pub methods: Vec<MethodGroup>,
+    /// With `vs_cpu`: the CPU backend's best rate on the same batch
+    /// (transform into host memory, all threads), coefficients/s.
+    pub cpu_coefficients_per_second: Option<f64>,
+    /// With `vs_cpu`: `coefficients_per_second / cpu_coefficients_per_second`.
+    pub gpu_over_cpu: Option<f64>,
+}
+
+/// How the GPU benchmark runs, besides its shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GpuBenchOptions {
+    /// What is timed.
+    pub mode: GpuBenchMode,
+    /// Timed repetitions (the best is reported).
+    pub repeats: usize,
+    /// Every scale by the direct kernel (`set_max_fft(Some(0))`).
+    pub direct_only: bool,
+    /// Also time the CPU backend on the same batch (transform mode only).
+    pub vs_cpu: bool,
 }
 
 /// Scales (samples) of `count` log-spaced pseudo-frequencies from `f_hi`
@@ -77,9 +103,14 @@ pub fn run_gpu_bench(
     signals: usize,
     samples: usize,
     scales: usize,
-    mode: GpuBenchMode,
-    repeats: usize,
+    opts: GpuBenchOptions,
 ) -> Result<GpuBenchReport> {
+    let GpuBenchOptions {
+        mode,
+        repeats,
+        direct_only,
+        vs_cpu,
+    } = opts;
     if signals == 0 || samples == 0 || scales == 0 || repeats == 0 {
         return Err(Error::invalid(
             "bench shape",
@@ -88,7 +119,9 @@ pub fn run_gpu_bench(
         ));
     }
     let grid = log_frequency_scales(0.5, 20.0, scales, 100.0);
+    backend.set_max_fft(direct_only.then_some(0));
     let kernels: Arc<DiffKernels> = backend.kernels_for(spec, &grid)?;
+    let methods = backend.device_plan(&kernels, samples)?.methods(&kernels);
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let x: Vec<f32> = (0..signals * samples)
         .map(|_| rng.random_range(-1.0f32..1.0))
@@ -131,6 +164,12 @@ pub fn run_gpu_bench(
         }
     }
     let (seconds, t) = best.unwrap_or_default();
+    let rate = coefficients as f64 / seconds;
+    let cpu_rate = if vs_cpu && mode == GpuBenchMode::Transform {
+        Some(coefficients as f64 / cpu_best_seconds(spec, &grid, samples, &x, &mut out, repeats)?)
+    } else {
+        None
+    };
     Ok(GpuBenchReport {
         backend: "gpu",
         adapter: backend.adapter().clone(),
@@ -142,11 +181,40 @@ pub fn run_gpu_bench(
         repeats,
         coefficients,
         seconds,
-        coefficients_per_second: coefficients as f64 / seconds,
+        coefficients_per_second: rate,
         upload_s: t.upload_s,
         compute_s: t.compute_s,
         readback_s: t.readback_s,
         compute_coefficients_per_second: coefficients as f64 / t.compute_s,
         chunks: t.chunks,
+        method: if direct_only { "direct" } else { "auto" },
+        max_fft: backend.max_fft(),
+        methods,
+        cpu_coefficients_per_second: cpu_rate,
+        gpu_over_cpu: cpu_rate.map(|c| rate / c),
     })
+}
+
+/// The CPU backend's best time (s) of `repeats` transforms of `x` (after
+/// one warm-up that builds the plan's tables), into `out`.
+fn cpu_best_seconds(
+    spec: crate::cwt::KernelSpec,
+    grid: &[f64],
+    samples: usize,
+    x: &[f32],
+    out: &mut [f32],
+    repeats: usize,
+) -> Result<f64> {
+    use crate::cwt::CwtBackend;
+    let plan = crate::cwt::CwtPlanner::new().plan_for(spec, samples, grid)?;
+    let mut cpu = crate::cwt::CpuBackend::new();
+    let mut best = f64::INFINITY;
+    for rep in 0..=repeats {
+        let t = Instant::now();
+        cpu.transform_f32(&plan, x, true, out)?;
+        if rep > 0 {
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+    }
+    Ok(best)
 }
