@@ -44,6 +44,7 @@ TESTS = [
     "cli_physics",
     "diff_maps",
     "cwt_golden",
+    "gpu_vs_cpu",
 ]
 
 # name -> (what it breaks, [(file, old, new, count)])
@@ -216,6 +217,35 @@ MUTATIONS = {
     "difference-sign": (
         "difference signal formed as reference - other (ΔW of the wrong sign)",
         [("src/cwt/maps.rs", ".map(|(a, b)| (a - b) as f32)", ".map(|(a, b)| (b - a) as f32)", 1)],
+    ),
+    # Issue 14, the GPU FFT path (caught by gpu_vs_cpu on lavapipe or a GPU).
+    "fft-twiddle-sign": (
+        "fft.wgsl: the inverse FFT uses the forward twiddles (twiddle sign)",
+        [("shaders/fft.wgsl", "return vec2<f32>(w.x, -w.y);", "return w;", 1)],
+    ),
+    "fft-stage-stride": (
+        "fft.wgsl: the radix-4 stage's twiddle stride M/(4p) taken as M/(2p) (wrong stage index)",
+        [("shaders/fft.wgsl", "let ts = M / (4u * p);", "let ts = M / (2u * p);", 1)],
+    ),
+    "fft-butterfly-rotation": (
+        "fft.wgsl: radix-4 outputs 1 and 3 swapped (the ∓i rotation of the wrong sign)",
+        [("shaders/fft.wgsl", "buf[j + p] = d02 + rot;", "buf[j + p] = d02 - rot;", 1),
+         ("shaders/fft.wgsl", "buf[j + 3u * p] = d02 - rot;", "buf[j + 3u * p] = d02 + rot;", 1)],
+    ),
+    "fft-pair-packing": (
+        "fft.rs: the pair spectrum packed as Ka - i·Kb (scale b's row negated)",
+        [("src/cwt/gpu/fft.rs", "spectra.extend(ka.iter().zip(&kb).map(|(x, y)| x + i * y));",
+          "spectra.extend(ka.iter().zip(&kb).map(|(x, y)| x - i * y));", 1)],
+    ),
+    "fft-kernel-lead": (
+        "fft.rs: kernel taps rotated by +A instead of -A (overlap-save blocks misaligned)",
+        [("src/cwt/gpu/fft.rs", "buf[(d - a).rem_euclid(m as isize) as usize].re = ek / m as f64;",
+          "buf[(d + a).rem_euclid(m as isize) as usize].re = ek / m as f64;", 1)],
+    ),
+    "fft-mirror-twiddle-sign": (
+        "fft.rs: the CPU mirror's inverse FFT uses the forward twiddles",
+        [("src/cwt/gpu/fft.rs", "let w = |t: usize| if inverse { tw[t].conj() } else { tw[t] };",
+          "let w = |t: usize| tw[t];", 1)],
     ),
 }
 
