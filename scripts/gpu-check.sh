@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # GPU check: builds driveby, names the adapter, runs the GPU golden tests and
-# the naga shader test, then the GPU benchmark (issue 4's target case,
-# 4096 signals x 1024 samples x 64 scales, maps reduced on the device, plus
-# the plain transform read back), a study end to end (GPU vs VBI-only), and
-# prints a short table.
+# the naga shader test, then the GPU benchmark for 4096 x 1024 x 64 and
+# 256 x 16384 x 128 (issue 14; the transform read back with a read-back
+# bandwidth probe of the same size, and the maps reduced on the device),
+# writes a JSON summary ($SUMMARY, default gpu-check-summary.json), runs a
+# study end to end (GPU vs VBI-only), and prints a short table.
 #
 # Meant for a machine with a real GPU; budget < 10 minutes (build included
 # on a 16-core machine). On a software adapter (lavapipe) it runs too, but
@@ -11,6 +12,7 @@
 #
 #   scripts/gpu-check.sh            # real GPU
 #   SMALL=1 scripts/gpu-check.sh    # software adapter
+#   BIN=target/debug/driveby SKIP_TESTS=1 SKIP_STUDY=1 SMALL=1 scripts/gpu-check.sh   # dry run
 #
 # Exit status: non-zero when no adapter is found, a test fails or the bench fails.
 set -euo pipefail
@@ -25,9 +27,13 @@ target=20e9   # coefficients/s with maps reduced on the device (issue 4, item 6)
 log=$(mktemp -d)
 trap 'rm -rf "$log"' EXIT
 
-echo "== build (release)"
-cargo build --release --quiet
-bin=target/release/driveby
+if [[ -n "${BIN:-}" ]]; then
+  bin=$BIN   # a binary built already (e.g. BIN=target/debug/driveby for a dry run)
+else
+  echo "== build (release)"
+  cargo build --release --quiet
+  bin=target/release/driveby
+fi
 
 echo "== adapter"
 "$bin" devices 2>/dev/null | tee "$log/devices.txt"
@@ -36,44 +42,67 @@ if grep -q "no GPU adapter" "$log/devices.txt"; then
   exit 1
 fi
 
-echo "== golden tests (CI=true: a missing adapter fails)"
-CI=true cargo test --release --quiet --test gpu_vs_cpu --test shaders_naga -- --nocapture --test-threads 1 \
-  >"$log/tests.txt" 2>&1 || { cat "$log/tests.txt"; echo "gpu-check: tests FAILED" >&2; exit 1; }
-grep -E "worst rel L2|worst relative peak|bit-identical|test result" "$log/tests.txt" | sed 's/^/  /'
-
-echo "== bench"
-run_bench() { # mode flag...
-  local name=$1; shift
-  "$bin" bench cwt --backend gpu --signals "$signals" --samples "$samples" --scales "$scales" --json "$@" \
-    >"$log/$name.json" 2>"$log/$name.err" || { cat "$log/$name.err" >&2; exit 1; }
-}
-run_bench transform
-run_bench maps --maps
-
-key() { # file key -> number
-  grep -o "\"$2\": *[-0-9.eE+]*" "$1" | head -1 | sed 's/.*: *//'
-}
-
-printf '\n%-10s %14s %12s %10s %10s %10s\n' mode "coef/s" "compute c/s" upload_s compute_s readback_s
-for m in transform maps; do
-  f="$log/$m.json"
-  printf '%-10s %14.3e %12.3e %10.4f %10.4f %10.4f\n' "$m" \
-    "$(key "$f" coefficients_per_second)" "$(key "$f" compute_coefficients_per_second)" \
-    "$(key "$f" upload_s)" "$(key "$f" compute_s)" "$(key "$f" readback_s)"
-done
-adapter=$(grep -o '"name": *"[^"]*"' "$log/maps.json" | head -1 | sed 's/.*: *//')
-software=$(grep -o '"software": *[a-z]*' "$log/maps.json" | head -1 | sed 's/.*: *//')
-echo
-echo "adapter: $adapter (software: $software); shape ${signals} x ${samples} x ${scales}"
-rate=$(key "$log/maps.json" coefficients_per_second)
-if [[ "$software" == true || "${SMALL:-0}" == 1 ]]; then
-  echo "target (>= $target coef/s, maps on device): not judged on a software adapter or SMALL=1"
-elif awk -v r="$rate" -v t="$target" 'BEGIN { exit !(r >= t) }'; then
-  echo "target (>= $target coef/s, maps on device): MET ($rate)"
-else
-  echo "target (>= $target coef/s, maps on device): NOT MET ($rate)"
+if [[ "${SKIP_TESTS:-0}" != 1 ]]; then
+  echo "== golden tests (CI=true: a missing adapter fails)"
+  CI=true cargo test --release --quiet --test gpu_vs_cpu --test shaders_naga -- --nocapture --test-threads 1 \
+    >"$log/tests.txt" 2>&1 || { cat "$log/tests.txt"; echo "gpu-check: tests FAILED" >&2; exit 1; }
+  grep -E "worst rel L2|worst relative peak|bit-identical|rel L2|test result" "$log/tests.txt" | sed 's/^/  /'
 fi
 
+echo "== bench (issue 14: transform and maps, two shapes; JSON summary)"
+# Each case: the transform with every coefficient read back, and the maps
+# reduced on the device (peaks read back); then the host-device read-back
+# bandwidth probe of the same byte count (bench --readback-probe).
+summary=${SUMMARY:-gpu-check-summary.json}
+cases=("$signals 1024 64" "256 16384 128")
+[[ "${SMALL:-0}" == 1 ]] && cases=("64 1024 64" "8 16384 128")
+run_bench() { # name signals samples scales flag...
+  local name=$1 b=$2 n=$3 s=$4; shift 4
+  "$bin" bench cwt --backend gpu --signals "$b" --samples "$n" --scales "$s" --json "$@" \
+    >"$log/$name.json" 2>"$log/$name.err" || { cat "$log/$name.err" >&2; exit 1; }
+}
+names=()
+for c in "${cases[@]}"; do
+  read -r b n s <<<"$c"
+  tag="${b}x${n}x${s}"
+  run_bench "transform-$tag" "$b" "$n" "$s" --readback-probe
+  run_bench "maps-$tag" "$b" "$n" "$s" --maps
+  names+=("transform-$tag" "maps-$tag")
+done
+
+python3 - "$log" "$summary" "$target" "${names[@]}" <<'PY'
+import json, sys
+log, out, target, names = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4:]
+runs = {n: json.load(open(f"{log}/{n}.json")) for n in names}
+first = next(iter(runs.values()))
+summary = {"adapter": first["adapter"], "target_maps_coefficients_per_second": target, "runs": runs}
+print(f"{'run':28} {'coef/s':>11} {'compute c/s':>12} {'upload':>8} {'compute':>8} {'readback':>8}  methods")
+for n, r in runs.items():
+    m = ", ".join(f"{g['method']} x{g['scales']}" + (f" M={g['fft_size']} B={g['blocks']}" if g['method'] == 'fft' else "") for g in r["methods"])
+    print(f"{n:28} {r['coefficients_per_second']:11.3e} {r['compute_coefficients_per_second']:12.3e} "
+          f"{r['upload_s']:8.4f} {r['compute_s']:8.4f} {r['readback_s']:8.4f}  {m}")
+    if r.get("readback_bandwidth_bytes_per_second"):
+        rate = 4 * r["coefficients"] / r["seconds"]
+        bw = r["readback_bandwidth_bytes_per_second"]
+        print(f"{'':28} coefficient bytes {rate:.3e} B/s end to end vs read-back bandwidth {bw:.3e} B/s: {rate / bw:.2f} (target >= 0.8)")
+        r["coefficient_bytes_per_second_over_bandwidth"] = rate / bw
+sw = first["adapter"]["software"]
+maps = [r for n, r in runs.items() if n.startswith("maps-") and r["signals"] >= 4096]
+if sw or not maps:
+    verdict = "not judged (software adapter or SMALL=1)"
+else:
+    rate = maps[0]["coefficients_per_second"]
+    verdict = f"{'MET' if rate >= target else 'NOT MET'} ({rate:.3e})"
+summary["target_verdict"] = verdict
+print(f"\nadapter: {first['adapter']['name']} (software: {sw})")
+print(f"target (>= {target:.0e} coef/s, 4096 x 1024 x 64, maps on device): {verdict}")
+json.dump(summary, open(out, "w"), indent=1)
+print(f"summary: {out}")
+PY
+
+if [[ "${SKIP_STUDY:-0}" == 1 ]]; then
+  exit 0
+fi
 echo "== study end to end (montecarlo-roughness: 1200 crossings; GPU vs VBI-only, alternating)"
 # With a real GPU the transform should hide behind the crossings: the end-to-end
 # rate equals the VBI-only rate within noise (issue 10). SMALL=1 keeps one pair.

@@ -824,3 +824,37 @@ fn fft_odd_group_matches_the_f64_reference() {
     }
     assert_no_fallback(&gpu, "fft_odd_group_matches_the_f64_reference");
 }
+
+/// `driveby bench cwt --backend gpu` reports how every scale ran: the
+/// method lines cover each scale once, direct-only mode has no FFT line,
+/// and `vs_cpu` gives a positive ratio.
+#[test]
+fn bench_reports_the_method_per_scale_group() {
+    use driveby::cwt::gpu::bench::{run_gpu_bench, GpuBenchMode, GpuBenchOptions};
+    let Some(mut gpu) = gpu_or_skip("bench_reports_the_method_per_scale_group") else {
+        return;
+    };
+    for direct_only in [false, true] {
+        let opts = GpuBenchOptions {
+            mode: GpuBenchMode::Transform,
+            repeats: 1,
+            direct_only,
+            vs_cpu: true,
+            readback_probe: true,
+        };
+        let spec = driveby::cwt::KernelSpec::default();
+        let r = run_gpu_bench(&mut gpu, spec, 2, 512, 8, opts).unwrap();
+        let covered: usize = r.methods.iter().map(|g| g.scales).sum();
+        assert_eq!(covered, 8, "{:?}", r.methods);
+        assert_eq!(
+            r.methods.iter().any(|g| g.method == "fft"),
+            !direct_only,
+            "{:?}",
+            r.methods
+        );
+        assert!(r.gpu_over_cpu.unwrap() > 0.0);
+        assert!(r.readback_bandwidth_bytes_per_second.unwrap() > 0.0);
+    }
+    gpu.set_max_fft(None);
+    assert_no_fallback(&gpu, "bench_reports_the_method_per_scale_group");
+}

@@ -67,6 +67,10 @@ pub struct CwtArgs {
     /// batch in the same run and report the GPU/CPU throughput ratio.
     #[arg(long)]
     vs_cpu: bool,
+    /// GPU only: also measure the host–device read-back bandwidth for the
+    /// batch's coefficient bytes (`readback_bandwidth_bytes_per_second`).
+    #[arg(long)]
+    readback_probe: bool,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -124,6 +128,7 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
         repeats: a.repeats,
         direct_only: a.gpu_method == GpuMethod::Direct,
         vs_cpu: a.vs_cpu,
+        readback_probe: a.readback_probe,
     };
     let r = run_gpu_bench(&mut backend, spec, a.signals, a.samples, a.scales, opts)?;
     if a.json {
@@ -148,10 +153,7 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
             r.readback_s,
             r.chunks
         );
-        println!(
-            "  method {} (largest FFT {} points):",
-            r.method, r.max_fft
-        );
+        println!("  method {} (largest FFT {} points):", r.method, r.max_fft);
         for g in &r.methods {
             println!(
                 "    {:6} {:3} scale(s), filters {}..{} taps{}",
@@ -164,6 +166,12 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
                 } else {
                     String::new()
                 }
+            );
+        }
+        if let Some(bw) = r.readback_bandwidth_bytes_per_second {
+            println!(
+                "  read-back bandwidth {bw:.3e} B/s; coefficient bytes end to end {:.3e} B/s",
+                4.0 * r.coefficients_per_second
             );
         }
         if let (Some(c), Some(q)) = (r.cpu_coefficients_per_second, r.gpu_over_cpu) {
@@ -221,16 +229,25 @@ fn bench_cwt(a: CwtArgs) -> Result<()> {
             return Err(Error::invalid(name, v, format!("must be in [1, {max}]")));
         }
     }
-    // Two f32 coefficient buffers (reused and fresh output) must fit.
+    // Two f32 coefficient buffers (reused and fresh output) must fit; the
+    // GPU bench holds one, so it allows twice as many (256 × 16384 × 128,
+    // 2 GiB, is issue 14's long case).
     let coefficients = a.signals as u128 * a.samples as u128 * a.scales as u128;
-    if coefficients > MAX_COEFFICIENTS as u128 {
+    let max_coefficients = if a.backend == BackendKind::Gpu {
+        2 * MAX_COEFFICIENTS as u128
+    } else {
+        MAX_COEFFICIENTS as u128
+    };
+    if coefficients > max_coefficients {
         return Err(Error::invalid(
             "--signals",
             a.signals,
             format!(
                 "with --samples {} and --scales {} gives {coefficients} coefficients; at most \
-                 {MAX_COEFFICIENTS} (1 GiB of f32)",
-                a.samples, a.scales
+                 {max_coefficients} ({} GiB of f32)",
+                a.samples,
+                a.scales,
+                max_coefficients * 4 >> 30
             ),
         ));
     }

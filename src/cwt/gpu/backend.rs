@@ -816,6 +816,42 @@ impl GpuBackend {
         Ok(())
     }
 
+    /// The host–device read-back bandwidth (bytes/s, best of `repeats`
+    /// after one warm-up): a device buffer of `bytes` (capped at the
+    /// binding limit) copied to a staging buffer, mapped and copied out, as
+    /// a transform chunk's coefficients are. For `scripts/gpu-check.sh`,
+    /// which compares the transform's read-back rate with it.
+    pub fn measure_readback(&mut self, bytes: u64, repeats: usize) -> Result<f64> {
+        let bytes = bytes.min(self.ctx.max_binding_bytes()).max(4) / 4 * 4;
+        let src = self.buffer(
+            "driveby coefficients",
+            bytes,
+            wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
+        );
+        let mut host = vec![0u8; bytes as usize];
+        let mut best = f64::INFINITY;
+        for rep in 0..=repeats.max(1) {
+            let mut encoder =
+                self.ctx
+                    .device
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                        label: Some("driveby readback probe"),
+                    });
+            let staging = self.encode_readback(&mut encoder, &src, "driveby staging", bytes);
+            let t = Instant::now();
+            self.submit_and_read::<u8>(encoder, &[(staging, bytes)], |_, d| {
+                let len = host.len();
+                host.copy_from_slice(&d[..len]);
+            })?;
+            if rep > 0 {
+                best = best.min(t.elapsed().as_secs_f64());
+            }
+        }
+        Ok(bytes as f64 / best)
+    }
+
     /// One chunk of a transform: signals queued, dispatches and the copy
     /// to staging in one command buffer, one submission, one wait.
     fn device_transform_chunk(

@@ -69,6 +69,10 @@ pub struct GpuBenchReport {
     pub cpu_coefficients_per_second: Option<f64>,
     /// With `vs_cpu`: `coefficients_per_second / cpu_coefficients_per_second`.
     pub gpu_over_cpu: Option<f64>,
+    /// With `readback_probe`: the bytes/s of copying a device buffer of the
+    /// batch's coefficient bytes (capped at the binding limit) to the host
+    /// ([`GpuBackend::measure_readback`]).
+    pub readback_bandwidth_bytes_per_second: Option<f64>,
 }
 
 /// How the GPU benchmark runs, besides its shape.
@@ -82,6 +86,8 @@ pub struct GpuBenchOptions {
     pub direct_only: bool,
     /// Also time the CPU backend on the same batch (transform mode only).
     pub vs_cpu: bool,
+    /// Also measure the read-back bandwidth for the batch's coefficient bytes.
+    pub readback_probe: bool,
 }
 
 /// Scales (samples) of `count` log-spaced pseudo-frequencies from `f_hi`
@@ -110,6 +116,7 @@ pub fn run_gpu_bench(
         repeats,
         direct_only,
         vs_cpu,
+        readback_probe,
     } = opts;
     if signals == 0 || samples == 0 || scales == 0 || repeats == 0 {
         return Err(Error::invalid(
@@ -170,6 +177,11 @@ pub fn run_gpu_bench(
     } else {
         None
     };
+    let bandwidth = if readback_probe {
+        Some(backend.measure_readback(coefficients * 4, repeats)?)
+    } else {
+        None
+    };
     Ok(GpuBenchReport {
         backend: "gpu",
         adapter: backend.adapter().clone(),
@@ -192,6 +204,7 @@ pub fn run_gpu_bench(
         methods,
         cpu_coefficients_per_second: cpu_rate,
         gpu_over_cpu: cpu_rate.map(|c| rate / c),
+        readback_bandwidth_bytes_per_second: bandwidth,
     })
 }
 
