@@ -683,6 +683,7 @@ fn fft_path_matches_the_f64_reference_and_its_mirror() {
                 let v = driveby::cwt::prepare_signal(0, x, true).unwrap();
                 plan.mirror_transform(&kernels, &v, &mut mirror[i * s * n..(i + 1) * s * n]);
             }
+            let mut case_worst = 0.0f64;
             for limit in [(s * n * 4) as u64, (3 * n * 4) as u64, u64::MAX] {
                 gpu.set_chunk_limit(Some(limit));
                 gpu.reset_timings();
@@ -703,10 +704,11 @@ fn fft_path_matches_the_f64_reference_and_its_mirror() {
                     );
                     worst_ref = worst_ref.max(e_ref);
                     worst_mirror = worst_mirror.max(e_mir);
+                    case_worst = case_worst.max(e_ref);
                 }
             }
             eprintln!(
-                "fft n={n} max_fft={max_fft}: methods {:?}",
+                "fft n={n} max_fft={max_fft}: worst rel L2 {case_worst:.2e}, methods {:?}",
                 plan.methods(&kernels)
                     .iter()
                     .map(|g| format!("{} x{} M={} B={}", g.method, g.scales, g.fft_size, g.blocks))

@@ -247,7 +247,7 @@ fn bench_cwt(a: CwtArgs) -> Result<()> {
                  {max_coefficients} ({} GiB of f32)",
                 a.samples,
                 a.scales,
-                max_coefficients * 4 >> 30
+                (max_coefficients * 4) >> 30
             ),
         ));
     }
