@@ -1,7 +1,11 @@
 //! The GPU backend of the Morlet CWT (MODEL.md §8) on wgpu: WGSL compute
-//! shaders (`shaders/cwt.wgsl`, `shaders/maps.wgsl`) for the transform of
-//! batches of signals and for difference maps with their reductions.
+//! shaders (`shaders/cwt.wgsl` direct, `shaders/fft.wgsl` FFT,
+//! `shaders/maps.wgsl`) for the transform of batches of signals and for
+//! difference maps with their reductions.
 //!
+//! * [`fft::DevicePlan`]: the per-scale choice between the direct kernel and
+//!   FFT groups (the CPU planner's grouping under [`fft::gpu_model`]), the
+//!   kernel spectra, and the CPU mirror of the FFT kernels.
 //! * [`GpuContext`]: adapter, device, queue and pipelines, made once.
 //! * [`GpuBackend`]: kernels uploaded once per set of scales, signals
 //!   uploaded per chunk, buffers chunked to the adapter's limits (or a lower
@@ -11,8 +15,9 @@
 //!   backend to the CPU for the rest of its life, with a warning on stderr;
 //!   the chunk that failed is recomputed on the CPU, so no result is lost.
 //!
-//! The shader's arithmetic is f32; the CPU mirror
-//! ([`DiffKernels::mirror_row`]) does the same sums in f64.
+//! The shaders' arithmetic is f32; the CPU mirrors
+//! ([`DiffKernels::mirror_row`], [`fft::DevicePlan::mirror_transform`]) do
+//! the same sums in f64.
 
 mod backend;
 pub mod bench;
