@@ -224,13 +224,21 @@ MUTATIONS = {
         [("shaders/fft.wgsl", "return vec2<f32>(w.x, -w.y);", "return w;", 1)],
     ),
     "fft-stage-stride": (
-        "fft.wgsl: the radix-4 stage's twiddle stride M/(4p) taken as M/(2p) (wrong stage index)",
+        "fft.wgsl: the (tail) radix-4 stage's twiddle stride M/(4p) taken as M/(2p) (wrong stage index)",
         [("shaders/fft.wgsl", "let ts = M / (4u * p);", "let ts = M / (2u * p);", 1)],
     ),
     "fft-butterfly-rotation": (
         "fft.wgsl: radix-4 outputs 1 and 3 swapped (the ∓i rotation of the wrong sign)",
         [("shaders/fft.wgsl", "buf[j + p] = d02 + rot;", "buf[j + p] = d02 - rot;", 1),
          ("shaders/fft.wgsl", "buf[j + 3u * p] = d02 - rot;", "buf[j + 3u * p] = d02 + rot;", 1)],
+    ),
+    "fft-radix8-stride": (
+        "fft.wgsl: the radix-8 stage's twiddle stride M/(8p) taken as M/(4p) (wrong stage index)",
+        [("shaders/fft.wgsl", "let ts8 = M / (8u * p);", "let ts8 = M / (4u * p);", 1)],
+    ),
+    "fft-radix8-root": (
+        "fft.wgsl: the radix-8 butterfly's eighth root of unity conjugated",
+        [("shaders/fft.wgsl", "let o1 = w8(o[1], inverse);", "let o1 = w8(o[1], !inverse);", 1)],
     ),
     "fft-pair-packing": (
         "fft.rs: the pair spectrum packed as Ka - i·Kb (scale b's row negated)",

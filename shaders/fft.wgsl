@@ -13,16 +13,17 @@
 //   on the host in f64), inverse FFT in workgroup memory; since both
 //   results are real, Re z is scale a's block and Im z scale b's.
 //
-// The FFT: Stockham autosort, radix 4 (plus one radix-2 stage when log2 M is
-// odd), in place in workgroup memory: every invocation reads all its
-// butterflies' inputs into registers, a barrier, then writes the outputs.
-// Stage with span p (1, 4, 16, …), butterfly i (0 … M/R − 1), k = i mod p:
+// The FFT: Stockham autosort, radix 8 (then one radix-4 or radix-2 stage
+// when log2 M is not a multiple of 3), in place in workgroup memory: every
+// invocation reads all its butterflies' inputs into registers, a barrier,
+// then writes the outputs.
+// Stage with span p (1, 8, 64, …), butterfly i (0 … M/R − 1), k = i mod p:
 //   u_r = x[i + r·M/R] · w^(r·k),  w = e^(∓2πi/(p·R)),  y = DFT_R(u),
 //   x'[(i − k)·R + k + r·p] = y_r.
 // Twiddles come from a table e^(−2πi t/M), t = 0 … M − 1, computed on the host
 // in f64 (WGSL's sin/cos are only 2^-11 accurate).
 //
-// The host substitutes the three `const` lines marked TEMPLATE with the
+// The host substitutes the four `const` lines marked TEMPLATE with the
 // group's size (src/cwt/gpu/fft.rs, `shader_source`); the values below are
 // one valid instance, for naga.
 
@@ -61,17 +62,23 @@ const NO_ROW: u32 = 0xffffffffu;
 
 // TEMPLATE: FFT size (a power of two, 16 … 8192).
 const M: u32 = 2048u;
-// TEMPLATE: invocations per workgroup, min(256, M / 4).
+// TEMPLATE: invocations per workgroup, min(256, M / 8).
 const WG: u32 = 256u;
-// TEMPLATE: radix-4 stages ⌊log2 M / 2⌋.
-const R4_STAGES: u32 = 5u;
+// TEMPLATE: radix-8 stages ⌊log2 M / 3⌋.
+const R8_STAGES: u32 = 3u;
+// TEMPLATE: radix-4 stages after them: 1 when log2 M mod 3 = 2, else 0.
+const R4_STAGES: u32 = 1u;
 
 // Complex values held per invocation: M / WG.
 const RV: u32 = M / WG;
+// Radix-8 butterflies per invocation and stage.
+const BF8: u32 = M / (8u * WG);
 // Radix-4 butterflies per invocation and stage.
 const BF4: u32 = M / (4u * WG);
-// True when a final radix-2 stage follows (log2 M odd).
-const HAS_R2: bool = (1u << (2u * R4_STAGES)) != M;
+// True when a final radix-2 stage follows (log2 M mod 3 = 1).
+const HAS_R2: bool = (1u << (3u * R8_STAGES + 2u * R4_STAGES)) != M;
+// 1/√2, for the eighth roots of unity.
+const SQRT1_2: f32 = 0.70710678118654752;
 
 @group(0) @binding(0) var<uniform> params: FftParams;
 // e^(−2πi t/M), t = 0 … M − 1, as (re, im).
@@ -101,11 +108,74 @@ fn twiddle(t: u32, inverse: bool) -> vec2<f32> {
     return w;
 }
 
+// v · (∓i): forward −i, inverse +i.
+fn rot(v: vec2<f32>, inverse: bool) -> vec2<f32> {
+    if (inverse) {
+        return vec2<f32>(-v.y, v.x);
+    }
+    return vec2<f32>(v.y, -v.x);
+}
+
+// v · e^(∓2πi/8) = v · (1 ∓ i)/√2.
+fn w8(v: vec2<f32>, inverse: bool) -> vec2<f32> {
+    if (inverse) {
+        return SQRT1_2 * vec2<f32>(v.x - v.y, v.x + v.y);
+    }
+    return SQRT1_2 * vec2<f32>(v.x + v.y, v.y - v.x);
+}
+
+// The 4-point DFT of (b0, b1, b2, b3), forward or inverse.
+fn dft4(b0: vec2<f32>, b1: vec2<f32>, b2: vec2<f32>, b3: vec2<f32>, inverse: bool) -> array<vec2<f32>, 4> {
+    let s02 = b0 + b2;
+    let d02 = b0 - b2;
+    let s13 = b1 + b3;
+    let r13 = rot(b1 - b3, inverse);
+    return array<vec2<f32>, 4>(s02 + s13, d02 + r13, s02 - s13, d02 - r13);
+}
+
 // The FFT of `buf` (unnormalised), forward (e^−) or inverse (e^+). Expects
 // `buf` complete (a barrier before the call); leaves it complete.
 fn fft(lid: u32, inverse: bool) {
     var u: array<vec2<f32>, RV>;
     var p = 1u;
+    for (var s = 0u; s < R8_STAGES; s++) {
+        for (var b = 0u; b < BF8; b++) {
+            let i = lid + b * WG;
+            for (var r = 0u; r < 8u; r++) {
+                u[8u * b + r] = buf[i + r * (M / 8u)];
+            }
+        }
+        workgroupBarrier();
+        // w^(r·k) with w = e^(−2πi/(8p)) is table entry r·k·M/(8p).
+        let ts8 = M / (8u * p);
+        for (var b = 0u; b < BF8; b++) {
+            let i = lid + b * WG;
+            let k = i & (p - 1u);
+            var a: array<vec2<f32>, 8>;
+            a[0] = u[8u * b];
+            for (var r = 1u; r < 8u; r++) {
+                a[r] = cmul(u[8u * b + r], twiddle(r * k * ts8, inverse));
+            }
+            // 8 = 2 × 4: DFT4 of the even and the odd inputs, then
+            // y[m] = E[m] + ω^m O[m], y[m + 4] = E[m] − ω^m O[m].
+            let e = dft4(a[0], a[2], a[4], a[6], inverse);
+            let o = dft4(a[1], a[3], a[5], a[7], inverse);
+            let o1 = w8(o[1], inverse);
+            let o2 = rot(o[2], inverse);
+            let o3 = rot(w8(o[3], inverse), inverse);
+            let j = ((i - k) << 3u) + k;
+            buf[j] = e[0] + o[0];
+            buf[j + p] = e[1] + o1;
+            buf[j + 2u * p] = e[2] + o2;
+            buf[j + 3u * p] = e[3] + o3;
+            buf[j + 4u * p] = e[0] - o[0];
+            buf[j + 5u * p] = e[1] - o1;
+            buf[j + 6u * p] = e[2] - o2;
+            buf[j + 7u * p] = e[3] - o3;
+        }
+        workgroupBarrier();
+        p *= 8u;
+    }
     for (var s = 0u; s < R4_STAGES; s++) {
         for (var b = 0u; b < BF4; b++) {
             let i = lid + b * WG;

@@ -21,7 +21,7 @@
 //! in f64 on the host and cached on the device with the plan.
 //!
 //! [`DevicePlan::mirror_transform`] is the CPU mirror: the same blocks,
-//! pairs and Stockham radix-4/2 stages ([`mirror_fft`]) in f64.
+//! pairs and Stockham radix-8/4/2 stages ([`mirror_fft`]) in f64.
 
 use std::sync::Arc;
 
@@ -79,18 +79,25 @@ pub fn max_fft_size(storage_bytes: u32, max_invocations: u32) -> usize {
     m.min(FFT_CAP)
 }
 
-/// Invocations per workgroup of `fft.wgsl` at size `m`: min(256, m/4).
+/// Invocations per workgroup of `fft.wgsl` at size `m`: min(256, m/8)
+/// (every invocation holds at least one radix-8 butterfly).
 pub fn workgroup_size(m: usize) -> usize {
-    (m / 4).min(FFT_WORKGROUP)
+    (m / 8).min(FFT_WORKGROUP)
 }
 
-/// Radix-4 stages of a size-`m` FFT: ⌊log2 m / 2⌋ (one radix-2 stage follows when log2 m is odd).
+/// Radix-8 stages of a size-`m` FFT: ⌊log2 m / 3⌋.
+pub fn radix8_stages(m: usize) -> usize {
+    m.trailing_zeros() as usize / 3
+}
+
+/// Radix-4 stages after the radix-8 ones: 1 when log2 m mod 3 = 2, else 0
+/// (one radix-2 stage follows instead when log2 m mod 3 = 1).
 pub fn radix4_stages(m: usize) -> usize {
-    m.trailing_zeros() as usize / 2
+    usize::from(m.trailing_zeros() % 3 == 2)
 }
 
 /// The source of `shaders/fft.wgsl` for FFT size `m` (a power of two,
-/// [`FFT_MIN`] … [`FFT_CAP`]): the three TEMPLATE constants replaced.
+/// [`FFT_MIN`] … [`FFT_CAP`]): the four TEMPLATE constants replaced.
 pub fn shader_source(m: usize) -> Result<String> {
     if !m.is_power_of_two() || !(FFT_MIN..=FFT_CAP).contains(&m) {
         return Err(Error::invalid(
@@ -107,6 +114,8 @@ pub fn shader_source(m: usize) -> Result<String> {
             format!("const M: u32 = {m}u;")
         } else if line.starts_with("const WG: u32 =") {
             format!("const WG: u32 = {}u;", workgroup_size(m))
+        } else if line.starts_with("const R8_STAGES: u32 =") {
+            format!("const R8_STAGES: u32 = {}u;", radix8_stages(m))
         } else if line.starts_with("const R4_STAGES: u32 =") {
             format!("const R4_STAGES: u32 = {}u;", radix4_stages(m))
         } else {
@@ -118,9 +127,9 @@ pub fn shader_source(m: usize) -> Result<String> {
         out.push_str(&new);
         out.push('\n');
     }
-    if replaced != 3 {
+    if replaced != 4 {
         return Err(Error::Backend(format!(
-            "shaders/fft.wgsl: found {replaced} of its 3 TEMPLATE constants"
+            "shaders/fft.wgsl: found {replaced} of its 4 TEMPLATE constants"
         )));
     }
     Ok(out)
@@ -137,16 +146,55 @@ pub fn twiddles(m: usize) -> Vec<Complex<f64>> {
 }
 
 /// CPU mirror of `fft()` in `shaders/fft.wgsl`: the unnormalised FFT of
-/// `buf` (a power of two ≥ 4 long) by the same Stockham stages (radix 4,
-/// then radix 2 when log2 M is odd), forward (`e^−`) or inverse (`e^+`),
+/// `buf` (a power of two ≥ 8 long) by the same Stockham stages (radix 8,
+/// then one radix-4 or radix-2 stage), forward (`e^−`) or inverse (`e^+`),
 /// with the table `tw` of [`twiddles`].
 pub fn mirror_fft(buf: &mut [Complex<f64>], inverse: bool, tw: &[Complex<f64>]) {
     let m = buf.len();
-    debug_assert!(m.is_power_of_two() && m >= 4 && tw.len() == m);
+    debug_assert!(m.is_power_of_two() && m >= 8 && tw.len() == m);
     let w = |t: usize| if inverse { tw[t].conj() } else { tw[t] };
+    // v · (∓i) and v · e^(∓2πi/8).
+    let rot = |v: Complex<f64>| {
+        if inverse {
+            Complex::new(-v.im, v.re)
+        } else {
+            Complex::new(v.im, -v.re)
+        }
+    };
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let w8 = |v: Complex<f64>| {
+        if inverse {
+            Complex::new(v.re - v.im, v.re + v.im) * s
+        } else {
+            Complex::new(v.re + v.im, v.im - v.re) * s
+        }
+    };
+    let dft4 = |b: [Complex<f64>; 4]| {
+        let (s02, d02, s13, r13) = (b[0] + b[2], b[0] - b[2], b[1] + b[3], rot(b[1] - b[3]));
+        [s02 + s13, d02 + r13, s02 - s13, d02 - r13]
+    };
     let mut u = vec![Complex::new(0.0, 0.0); m];
-    let q = m / 4;
     let mut p = 1;
+    let e8 = m / 8;
+    for _ in 0..radix8_stages(m) {
+        u.copy_from_slice(buf);
+        let ts = m / (8 * p);
+        for i in 0..e8 {
+            let k = i & (p - 1);
+            let a: [Complex<f64>; 8] =
+                std::array::from_fn(|r| u[i + r * e8] * if r == 0 { tw[0] } else { w(r * k * ts) });
+            let e = dft4([a[0], a[2], a[4], a[6]]);
+            let o = dft4([a[1], a[3], a[5], a[7]]);
+            let om = [o[0], w8(o[1]), rot(o[2]), rot(w8(o[3]))];
+            let j = ((i - k) << 3) + k;
+            for r in 0..4 {
+                buf[j + r * p] = e[r] + om[r];
+                buf[j + (r + 4) * p] = e[r] - om[r];
+            }
+        }
+        p *= 8;
+    }
+    let q = m / 4;
     for _ in 0..radix4_stages(m) {
         u.copy_from_slice(buf);
         let ts = m / (4 * p);
@@ -171,6 +219,7 @@ pub fn mirror_fft(buf: &mut [Complex<f64>], inverse: bool, tw: &[Complex<f64>]) 
         p *= 4;
     }
     if p != m {
+        debug_assert_eq!(2 * p, m);
         u.copy_from_slice(buf);
         for i in 0..m / 2 {
             let a0 = u[i];
@@ -416,7 +465,7 @@ mod tests {
 
     #[test]
     fn mirror_fft_is_the_dft_for_even_and_odd_log2() {
-        for m in [4usize, 8, 16, 32, 64, 128, 256] {
+        for m in [8usize, 16, 32, 64, 128, 256, 512, 1024] {
             let x: Vec<Complex<f64>> = (0..m)
                 .map(|t| Complex::new((t as f64 * 0.37).sin() + 0.1, (t as f64 * 1.3).cos()))
                 .collect();
@@ -442,10 +491,11 @@ mod tests {
         assert_eq!(max_fft_size(20000, 256), 2048);
         assert_eq!(max_fft_size(1 << 20, 1024), FFT_CAP);
         assert_eq!(max_fft_size(64, 256), 0);
-        assert_eq!(workgroup_size(16), 4);
+        assert_eq!(workgroup_size(16), 2);
         assert_eq!(workgroup_size(4096), 256);
-        assert_eq!(radix4_stages(2048), 5);
-        assert_eq!(radix4_stages(4096), 6);
+        assert_eq!((radix8_stages(2048), radix4_stages(2048)), (3, 1));
+        assert_eq!((radix8_stages(4096), radix4_stages(4096)), (4, 0));
+        assert_eq!((radix8_stages(1024), radix4_stages(1024)), (3, 0)); // then radix 2
         for m in [16, 32, 2048, 8192] {
             let s = shader_source(m).unwrap();
             assert!(s.contains(&format!("const M: u32 = {m}u;")));
