@@ -47,6 +47,7 @@ TESTS = [
     "contact_point",
     "compare_dsp",
     "compare",
+    "gpu_vs_cpu",
 ]
 
 # name -> (what it breaks, [(file, old, new, count)])
@@ -252,6 +253,43 @@ MUTATIONS = {
     "compare-entry-swapped": (
         "compare: entry time read from the table t(x) the wrong way round",
         [("src/compare/align.rs", "let entry_s = interp::linear(x_w, t_w, 0.0);", "let entry_s = interp::linear(t_w, x_w, 0.0);", 1)],
+    ),
+    # Issue 14, the GPU FFT path (caught by gpu_vs_cpu on lavapipe or a GPU).
+    "fft-twiddle-sign": (
+        "fft.wgsl: the inverse FFT uses the forward twiddles (twiddle sign)",
+        [("shaders/fft.wgsl", "return vec2<f32>(w.x, -w.y);", "return w;", 1)],
+    ),
+    "fft-stage-stride": (
+        "fft.wgsl: the (tail) radix-4 stage's twiddle stride M/(4p) taken as M/(2p) (wrong stage index)",
+        [("shaders/fft.wgsl", "let ts = M / (4u * p);", "let ts = M / (2u * p);", 1)],
+    ),
+    "fft-butterfly-rotation": (
+        "fft.wgsl: radix-4 outputs 1 and 3 swapped (the ∓i rotation of the wrong sign)",
+        [("shaders/fft.wgsl", "buf[j + p] = d02 + rot;", "buf[j + p] = d02 - rot;", 1),
+         ("shaders/fft.wgsl", "buf[j + 3u * p] = d02 - rot;", "buf[j + 3u * p] = d02 + rot;", 1)],
+    ),
+    "fft-radix8-stride": (
+        "fft.wgsl: the radix-8 stage's twiddle stride M/(8p) taken as M/(4p) (wrong stage index)",
+        [("shaders/fft.wgsl", "let ts8 = M / (8u * p);", "let ts8 = M / (4u * p);", 1)],
+    ),
+    "fft-radix8-root": (
+        "fft.wgsl: the radix-8 butterfly's eighth root of unity conjugated",
+        [("shaders/fft.wgsl", "let o1 = w8(o[1], inverse);", "let o1 = w8(o[1], !inverse);", 1)],
+    ),
+    "fft-pair-packing": (
+        "fft.rs: the pair spectrum packed as Ka - i·Kb (scale b's row negated)",
+        [("src/cwt/gpu/fft.rs", "spectra.extend(ka.iter().zip(&kb).map(|(x, y)| x + i * y));",
+          "spectra.extend(ka.iter().zip(&kb).map(|(x, y)| x - i * y));", 1)],
+    ),
+    "fft-kernel-lead": (
+        "fft.rs: kernel taps rotated by +A instead of -A (overlap-save blocks misaligned)",
+        [("src/cwt/gpu/fft.rs", "buf[(d - a).rem_euclid(m as isize) as usize].re = ek / m as f64;",
+          "buf[(d + a).rem_euclid(m as isize) as usize].re = ek / m as f64;", 1)],
+    ),
+    "fft-mirror-twiddle-sign": (
+        "fft.rs: the CPU mirror's inverse FFT uses the forward twiddles",
+        [("src/cwt/gpu/fft.rs", "let w = |t: usize| if inverse { tw[t].conj() } else { tw[t] };",
+          "let w = |t: usize| tw[t];", 1)],
     ),
 }
 

@@ -58,12 +58,34 @@ pub struct CwtArgs {
     /// GPU only: timed repetitions (the best is reported).
     #[arg(long, default_value_t = 3)]
     repeats: usize,
+    /// GPU only: `auto` chooses direct or FFT per scale (the device plan's
+    /// cost model); `direct` runs every scale by the direct kernel (the
+    /// baseline before the FFT path).
+    #[arg(long, value_enum, default_value_t = GpuMethod::Auto)]
+    gpu_method: GpuMethod,
+    /// GPU only, transform mode: also time the CPU backend on the same
+    /// batch in the same run and report the GPU/CPU throughput ratio.
+    #[arg(long)]
+    vs_cpu: bool,
+    /// GPU only: also measure the host–device read-back bandwidth for the
+    /// batch's coefficient bytes (`readback_bandwidth_bytes_per_second`).
+    #[arg(long)]
+    readback_probe: bool,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
     /// The wavelet and precision (the scales stay the morl grid above).
     #[command(flatten)]
     kernel: super::cwt::KernelArgs,
+}
+
+/// `--gpu-method` of `driveby bench cwt`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GpuMethod {
+    /// Direct or FFT per scale, from the device plan's cost model.
+    Auto,
+    /// Every scale by the direct kernel.
+    Direct,
 }
 
 /// Runs `driveby bench …`.
@@ -75,7 +97,8 @@ pub fn run(args: Args) -> Result<()> {
 
 /// `--backend gpu`: upload, compute and readback timed apart on the adapter.
 fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
-    use crate::cwt::gpu::{bench::run_gpu_bench, bench::GpuBenchMode, GpuBackend};
+    use crate::cwt::gpu::bench::{run_gpu_bench, GpuBenchMode, GpuBenchOptions};
+    use crate::cwt::gpu::GpuBackend;
     if a.f64 {
         return Err(Error::invalid(
             "--f64",
@@ -93,15 +116,21 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
     } else {
         GpuBenchMode::Transform
     };
-    let r = run_gpu_bench(
-        &mut backend,
-        spec,
-        a.signals,
-        a.samples,
-        a.scales,
+    if a.vs_cpu && a.maps {
+        return Err(Error::invalid(
+            "--vs-cpu",
+            "true",
+            "compares the transform only; drop --maps",
+        ));
+    }
+    let opts = GpuBenchOptions {
         mode,
-        a.repeats,
-    )?;
+        repeats: a.repeats,
+        direct_only: a.gpu_method == GpuMethod::Direct,
+        vs_cpu: a.vs_cpu,
+        readback_probe: a.readback_probe,
+    };
+    let r = run_gpu_bench(&mut backend, spec, a.signals, a.samples, a.scales, opts)?;
     if a.json {
         let text = serde_json::to_string(&r)
             .map_err(|e| Error::Backend(format!("cannot encode JSON: {e}")))?;
@@ -124,6 +153,32 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
             r.readback_s,
             r.chunks
         );
+        println!("  method {} (largest FFT {} points):", r.method, r.max_fft);
+        for g in &r.methods {
+            println!(
+                "    {:6} {:3} scale(s), filters {}..{} taps{}",
+                g.method,
+                g.scales,
+                g.filter_taps.0,
+                g.filter_taps.1,
+                if g.method == "fft" {
+                    format!(", M = {}, {} block(s) per signal", g.fft_size, g.blocks)
+                } else {
+                    String::new()
+                }
+            );
+        }
+        if let Some(bw) = r.readback_bandwidth_bytes_per_second {
+            println!(
+                "  read-back bandwidth {bw:.3e} B/s; coefficient bytes end to end {:.3e} B/s",
+                4.0 * r.coefficients_per_second
+            );
+        }
+        if let (Some(c), Some(q)) = (r.cpu_coefficients_per_second, r.gpu_over_cpu) {
+            println!(
+                "  CPU backend, same batch, same run: {c:.3e} coefficients/s; GPU/CPU = {q:.4}"
+            );
+        }
     }
     Ok(())
 }
@@ -174,16 +229,25 @@ fn bench_cwt(a: CwtArgs) -> Result<()> {
             return Err(Error::invalid(name, v, format!("must be in [1, {max}]")));
         }
     }
-    // Two f32 coefficient buffers (reused and fresh output) must fit.
+    // Two f32 coefficient buffers (reused and fresh output) must fit; the
+    // GPU bench holds one, so it allows twice as many (256 × 16384 × 128,
+    // 2 GiB, is issue 14's long case).
     let coefficients = a.signals as u128 * a.samples as u128 * a.scales as u128;
-    if coefficients > MAX_COEFFICIENTS as u128 {
+    let max_coefficients = if a.backend == BackendKind::Gpu {
+        2 * MAX_COEFFICIENTS as u128
+    } else {
+        MAX_COEFFICIENTS as u128
+    };
+    if coefficients > max_coefficients {
         return Err(Error::invalid(
             "--signals",
             a.signals,
             format!(
                 "with --samples {} and --scales {} gives {coefficients} coefficients; at most \
-                 {MAX_COEFFICIENTS} (1 GiB of f32)",
-                a.samples, a.scales
+                 {max_coefficients} ({} GiB of f32)",
+                a.samples,
+                a.scales,
+                (max_coefficients * 4) >> 30
             ),
         ));
     }
