@@ -737,8 +737,16 @@ maps = false
         let f: Vec<&str> = l.split(',').collect();
         let num = |k: &str| -> f64 { f[col(k)].parse().unwrap() };
         let centre = 0.5 * (num("element_start_m") + num("element_end_m"));
-        let span: f64 = if f[col("case")].starts_with("25") { 25.0 } else { 15.0 };
-        let (lo, loc, hi) = (num("location_lo_m"), num("location_m"), num("location_hi_m"));
+        let span: f64 = if f[col("case")].starts_with("25") {
+            25.0
+        } else {
+            15.0
+        };
+        let (lo, loc, hi) = (
+            num("location_lo_m"),
+            num("location_m"),
+            num("location_hi_m"),
+        );
         assert!(
             (loc - centre).abs() <= 0.5,
             "{} {}: location {loc} m, centre {centre} m",
@@ -746,7 +754,10 @@ maps = false
             f[col("channel")]
         );
         assert!(lo <= centre && centre <= hi, "{lo} {centre} {hi}");
-        assert!(0.0 <= lo && hi <= span, "{lo}..{hi} off the {span} m bridge");
+        assert!(
+            0.0 <= lo && hi <= span,
+            "{lo}..{hi} off the {span} m bridge"
+        );
         n += 1;
     }
     assert_eq!(n, 8);
@@ -788,7 +799,12 @@ pictures = false
     let mut o2 = opts(b.path());
     o2.jobs = Some(2);
     run(&study, &o2).unwrap();
-    for f in ["montecarlo.csv", "montecarlo.json", "scenarios/s0000/runs.csv", "summary.csv"] {
+    for f in [
+        "montecarlo.csv",
+        "montecarlo.json",
+        "scenarios/s0000/runs.csv",
+        "summary.csv",
+    ] {
         same_file(&a.path().join(f), &b.path().join(f));
     }
     // 2 K × 3 channels × 2 indicators tests, each with ordered intervals.

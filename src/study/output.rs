@@ -290,9 +290,10 @@ fn detection_png(study: &Study, r: &ScenarioResult, out: &Path) -> Result<()> {
         return Ok(());
     };
     let xs: Vec<String> = plan.passes.iter().map(|k| k.to_string()).collect();
+    let label = |t: &super::results::McResult| format!("{} {}", t.channel, t.indicator);
     let mut ys: Vec<String> = Vec::new();
     for t in &r.montecarlo {
-        let y = format!("{} {}", t.channel, t.indicator);
+        let y = label(t);
         if !ys.contains(&y) {
             ys.push(y);
         }
@@ -305,7 +306,7 @@ fn detection_png(study: &Study, r: &ScenarioResult, out: &Path) -> Result<()> {
                 .map(|&k| {
                     r.montecarlo
                         .iter()
-                        .find(|t| &format!("{} {}", t.channel, t.indicator) == y && t.passes == k)
+                        .find(|t| &label(t) == y && t.passes == k)
                         .map_or(f64::NAN, |t| t.stats.auc)
                 })
                 .collect()

@@ -261,6 +261,9 @@ pub fn heatmap_png(
     yname: &str,
     title: &str,
 ) -> Result<()> {
+    // Room for the longest y label (≈ 8 px a character at 14 px).
+    let y_labels =
+        (ys.iter().map(|y| y.chars().count()).max().unwrap_or(0) as u32 * 8 + 16).max(60);
     let finite: Vec<f64> = grid
         .iter()
         .flatten()
@@ -284,7 +287,7 @@ pub fn heatmap_png(
             .caption(title, ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(44)
-            .y_label_area_size(60)
+            .y_label_area_size(y_labels)
             .build_cartesian_2d(0.0..nx, 0.0..ny)
             .map_err(perr)?;
         let xl = |v: &f64| {
