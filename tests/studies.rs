@@ -830,3 +830,42 @@ pictures = false
     }
     assert_eq!(rows[0][col("passes")], "1", "K ascending");
 }
+
+/// The issue-9 shipped studies run from the checkout, small (`--runs 2`:
+/// 512 + 96 crossings), and write their tables and pictures; `--runs` is
+/// refused on a study without a Monte-Carlo block.
+#[test]
+fn shipped_detection_and_location_studies_run_small() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, files) in [
+        (
+            "detection-roughness",
+            &["montecarlo.csv", "detection-s0000.png", "heatmap-auc-axle1.png"][..],
+        ),
+        (
+            "location-span-speed",
+            &["montecarlo.csv", "heatmap-location_error_m-contact1.png"][..],
+        ),
+    ] {
+        let out = tmp.path().join(name);
+        let st = std::process::Command::new(env!("CARGO_BIN_EXE_driveby"))
+            .args(["run", &format!("studies/{name}.toml"), "--runs", "2", "--out"])
+            .arg(&out)
+            .current_dir(root)
+            .output()
+            .unwrap();
+        assert!(st.status.success(), "{name}: {}", String::from_utf8_lossy(&st.stderr));
+        for f in files {
+            assert!(out.join(f).exists(), "{name}: {f} missing");
+        }
+    }
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_driveby"))
+        .args(["run", "studies/fig03-span.toml", "--runs", "2", "--out"])
+        .arg(tmp.path().join("x"))
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("--runs"));
+}
