@@ -209,7 +209,7 @@ def results(p):
     return m
 assert results(single) == results(merged), "manifests differ beyond timing and host fields"
 rec = json.load(open(os.path.join(merged, "shards", "1-of-4", "shard.json")))
-share = 2 * 1200 * 3 // 4
+share = 2 * 1200 * 4 // 4  # 4 crossings per Monte-Carlo run (K = 1)
 assert rec["invocations"] == 2 and 0 < rec["crossings"] < share, \
     f"the killed shard did not resume from its saved runs: {rec['crossings']} of {share} crossings"
 print(f"slurm-check: {len(a)} files identical to the one-machine run; the killed shard resumed "
