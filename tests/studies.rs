@@ -841,7 +841,11 @@ fn shipped_detection_and_location_studies_run_small() {
     for (name, files) in [
         (
             "detection-roughness",
-            &["montecarlo.csv", "detection-s0000.png", "heatmap-auc-axle1.png"][..],
+            &[
+                "montecarlo.csv",
+                "detection-s0000.png",
+                "heatmap-auc-axle1.png",
+            ][..],
         ),
         (
             "location-span-speed",
@@ -850,12 +854,22 @@ fn shipped_detection_and_location_studies_run_small() {
     ] {
         let out = tmp.path().join(name);
         let st = std::process::Command::new(env!("CARGO_BIN_EXE_driveby"))
-            .args(["run", &format!("studies/{name}.toml"), "--runs", "2", "--out"])
+            .args([
+                "run",
+                &format!("studies/{name}.toml"),
+                "--runs",
+                "2",
+                "--out",
+            ])
             .arg(&out)
             .current_dir(root)
             .output()
             .unwrap();
-        assert!(st.status.success(), "{name}: {}", String::from_utf8_lossy(&st.stderr));
+        assert!(
+            st.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&st.stderr)
+        );
         for f in files {
             assert!(out.join(f).exists(), "{name}: {f} missing");
         }
