@@ -227,7 +227,7 @@ MUTATIONS = {
     ),
     "contact-mass-sign": (
         "D(ω) = K + ω²M + iωC (inertia with the wrong sign)",
-        [("src/physics/contact_point.rs", "k[(i, j)] - omega * omega * m[(i, j)]", "k[(i, j)] + omega * omega * m[(i, j)]", 1)],
+        [("src/physics/contact_point.rs", "self.k[(i, j)] - omega * omega * self.m[(i, j)]", "self.k[(i, j)] + omega * omega * self.m[(i, j)]", 1)],
     ),
     "contact-inverse-transposed": (
         "the inverse transfer matrix applied transposed (wrong axle coupling)",

@@ -58,33 +58,54 @@ use crate::error::{Error, Result};
 /// inverse would only amplify noise there.
 pub const CUTOFF_OVER_FMAX: f64 = 1.2;
 
-/// `H(ω)`: axle accelerations from contact-point accelerations, `na × na`.
-pub fn transfer(v: &Vehicle, omega: f64) -> Result<DMatrix<Complex<f64>>> {
-    let n = v.n_dof;
-    let na = v.axles.len();
-    if n == 0 || na == 0 {
-        return Err(Error::invalid(
-            "vehicle",
-            &v.name,
-            "the contact-point response needs a vehicle with dynamics (not a moving force)",
-        ));
+/// `H(ω)` of one vehicle: axle accelerations from contact-point
+/// accelerations, `na × na`. The vehicle's matrices are assembled once and
+/// reused for every frequency of a record.
+pub struct Transfer<'a> {
+    v: &'a Vehicle,
+    m: DMatrix<f64>,
+    k: DMatrix<f64>,
+    c: DMatrix<f64>,
+}
+
+impl<'a> Transfer<'a> {
+    /// The transfer of `v`; a vehicle without dynamics is refused.
+    pub fn new(v: &'a Vehicle) -> Result<Self> {
+        if v.n_dof == 0 || v.axles.is_empty() {
+            return Err(Error::invalid(
+                "vehicle",
+                &v.name,
+                "the contact-point response needs a vehicle with dynamics (not a moving force)",
+            ));
+        }
+        Ok(Transfer {
+            v,
+            m: v.mass_matrix(),
+            k: v.stiffness_on_ground(),
+            c: v.damping_on_ground(),
+        })
     }
-    let m = v.mass_matrix();
-    let k = v.stiffness_on_ground();
-    let c = v.damping_on_ground();
-    let d = DMatrix::from_fn(n, n, |i, j| {
-        Complex::new(k[(i, j)] - omega * omega * m[(i, j)], omega * c[(i, j)])
-    });
-    let rhs = DMatrix::from_fn(n, na, |p, i| {
-        let a = &v.axles[i];
-        Complex::new(a.e[p] * a.k, a.e[p] * a.c * omega)
-    });
-    let x = d.lu().solve(&rhs).ok_or_else(|| singular(v, omega))?;
-    Ok(DMatrix::from_fn(na, na, |i, j| {
-        (0..n)
-            .map(|p| x[(p, j)] * v.axles[i].e[p])
-            .sum::<Complex<f64>>()
-    }))
+
+    /// `H(ω)` at circular frequency `omega` (rad/s).
+    pub fn at(&self, omega: f64) -> Result<DMatrix<Complex<f64>>> {
+        let (v, n, na) = (self.v, self.v.n_dof, self.v.axles.len());
+        let d = DMatrix::from_fn(n, n, |i, j| {
+            Complex::new(
+                self.k[(i, j)] - omega * omega * self.m[(i, j)],
+                omega * self.c[(i, j)],
+            )
+        });
+        let rhs = DMatrix::from_fn(n, na, |p, i| {
+            let a = &v.axles[i];
+            Complex::new(a.e[p] * a.k, a.e[p] * a.c * omega)
+        });
+        let x = d.lu().solve(&rhs).ok_or_else(|| singular(v, omega))?;
+        Ok(DMatrix::from_fn(na, na, |i, j| {
+            (0..n)
+                .map(|p| x[(p, j)] * v.axles[i].e[p])
+                .sum::<Complex<f64>>()
+        }))
+    }
 }
 
 fn singular(v: &Vehicle, omega: f64) -> Error {
@@ -150,6 +171,7 @@ fn contact_spectra(
     cutoff_hz: f64,
 ) -> Result<(usize, Vec<Vec<Complex<f64>>>)> {
     let n = check(v, axle_acc, fs, cutoff_hz)?;
+    let transfer = Transfer::new(v)?;
     let big = 2 * n;
     let mut planner = RealFftPlanner::<f64>::new();
     let fwd = planner.plan_fft_forward(big);
@@ -173,7 +195,7 @@ fn contact_spectra(
             }
             continue;
         }
-        let h = transfer(v, std::f64::consts::TAU * f)?;
+        let h = transfer.at(std::f64::consts::TAU * f)?;
         let hinv = h
             .try_inverse()
             .ok_or_else(|| singular(v, std::f64::consts::TAU * f))?;

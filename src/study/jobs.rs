@@ -68,13 +68,21 @@ pub fn crossings_per_job(study: &Study) -> usize {
 /// Groups of a Monte-Carlo run, in crossing order.
 pub const GROUPS: usize = 4;
 
-/// A standard normal draw from `seed` (Box–Muller on ChaCha8).
-pub fn normal(seed: u64) -> f64 {
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+/// Two independent standard normals from two uniforms of `rng` (Box–Muller):
+/// the one normal generator of the project (noise, speed jitter).
+pub fn normal_pair(rng: &mut rand_chacha::ChaCha8Rng) -> (f64, f64) {
+    use rand::Rng;
     let u1: f64 = 1.0 - rng.random::<f64>();
     let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    let r = (-2.0 * u1.ln()).sqrt();
+    let th = std::f64::consts::TAU * u2;
+    (r * th.cos(), r * th.sin())
+}
+
+/// A standard normal draw from `seed` (the first of [`normal_pair`]).
+pub fn normal(seed: u64) -> f64 {
+    use rand::SeedableRng;
+    normal_pair(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed)).0
 }
 
 /// Every run of every pending scenario, scenario by scenario.

@@ -6,12 +6,12 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::jobs::channel_noise_seed;
 use super::jobs::CrossingJob;
+use super::jobs::{channel_noise_seed, normal_pair};
 use super::results::LiftInfo;
 use super::spec::Channel;
 use crate::error::{Error, Result};
@@ -212,14 +212,10 @@ pub fn add_noise(x: &mut [f64], noise: Noise, seed: u64) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut i = 0;
     while i < x.len() {
-        // Box–Muller: two independent standard normals per pair of uniforms.
-        let u1: f64 = 1.0 - rng.random::<f64>();
-        let u2: f64 = rng.random::<f64>();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let th = std::f64::consts::TAU * u2;
-        x[i] += sigma * r * th.cos();
+        let (a, b) = normal_pair(&mut rng);
+        x[i] += sigma * a;
         if i + 1 < x.len() {
-            x[i + 1] += sigma * r * th.sin();
+            x[i + 1] += sigma * b;
         }
         i += 2;
     }

@@ -281,10 +281,10 @@ pub struct MonteCarlo {
     /// Indicator(s) whose distributions are tested: `band_peak_abs_diff`
     /// (default) and/or `peak_abs_diff`; one name or a list.
     #[serde(default = "default_indicators")]
-    pub indicator: OneOrMany,
+    pub indicator: OneOrMany<String>,
     /// Repeat passes K per hypothesis on one road: an integer or a list
     /// (nested: the first K passes of the largest K); default 1.
-    pub passes: Option<OneOrManyInt>,
+    pub passes: Option<OneOrMany<i64>>,
     /// Standard deviation (m/s) of each pass's speed about the nominal one.
     #[serde(default)]
     pub speed_jitter: f64,
@@ -292,27 +292,27 @@ pub struct MonteCarlo {
     pub bootstrap: Option<i64>,
 }
 
-/// A string or a list of strings.
+/// One value or a list of them, as a study file may write either.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
-pub enum OneOrMany {
+pub enum OneOrMany<T> {
     /// One.
-    One(String),
+    One(T),
     /// Several.
-    Many(Vec<String>),
+    Many(Vec<T>),
 }
 
-/// An integer or a list of integers.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum OneOrManyInt {
-    /// One.
-    One(i64),
-    /// Several.
-    Many(Vec<i64>),
+impl<T: Clone> OneOrMany<T> {
+    /// The values, in order.
+    pub fn to_vec(&self) -> Vec<T> {
+        match self {
+            OneOrMany::One(x) => vec![x.clone()],
+            OneOrMany::Many(v) => v.clone(),
+        }
+    }
 }
 
-fn default_indicators() -> OneOrMany {
+fn default_indicators() -> OneOrMany<String> {
     OneOrMany::One("band_peak_abs_diff".into())
 }
 
@@ -994,16 +994,7 @@ fn print_value(v: &toml::Value) -> String {
 impl Study {
     /// Reads and validates a study file.
     pub fn load(path: &Path) -> Result<Study> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let stem = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "study".into());
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        Study::parse_in(&text, &stem, dir)
+        Study::load_with_runs(path, None)
     }
 
     /// As [`Study::load`], with `montecarlo.runs` replaced by `runs` when
@@ -1011,25 +1002,24 @@ impl Study {
     /// file's text is rewritten, so the study hash, the scenario hashes and
     /// the manifest record the override.
     pub fn load_with_runs(path: &Path, runs: Option<i64>) -> Result<Study> {
-        let Some(runs) = runs else {
-            return Study::load(path);
-        };
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let mut table: toml::Table =
-            toml::from_str(&text).map_err(|e| input_err("study file", e))?;
-        match table.get_mut("montecarlo") {
-            Some(toml::Value::Table(mc)) => {
-                mc.insert("runs".into(), toml::Value::Integer(runs));
+        let mut text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        if let Some(runs) = runs {
+            let mut table: toml::Table =
+                toml::from_str(&text).map_err(|e| input_err("study file", e))?;
+            match table.get_mut("montecarlo") {
+                Some(toml::Value::Table(mc)) => {
+                    mc.insert("runs".into(), toml::Value::Integer(runs));
+                }
+                _ => {
+                    return Err(Error::invalid(
+                        "--runs",
+                        runs,
+                        "needs a study with a [montecarlo] block",
+                    ))
+                }
             }
-            _ => {
-                return Err(Error::invalid(
-                    "--runs",
-                    runs,
-                    "needs a study with a [montecarlo] block",
-                ))
-            }
+            text = toml::to_string(&table).map_err(|e| Error::Input(format!("internal: {e}")))?;
         }
-        let text = toml::to_string(&table).map_err(|e| Error::Input(format!("internal: {e}")))?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -1539,11 +1529,7 @@ fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
             "a paired study needs noise (snr-db or noise-rms) or speed-jitter: without either the healthy-vs-healthy reference distribution is identically zero",
         ));
     }
-    let passes: Vec<i64> = match &mc.passes {
-        None => vec![1],
-        Some(OneOrManyInt::One(k)) => vec![*k],
-        Some(OneOrManyInt::Many(v)) => v.clone(),
-    };
+    let passes: Vec<i64> = mc.passes.as_ref().map_or(vec![1], OneOrMany::to_vec);
     if passes.is_empty()
         || passes
             .iter()
@@ -1573,10 +1559,7 @@ fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
             "must be in (0, 1)",
         ));
     }
-    let names: Vec<String> = match &mc.indicator {
-        OneOrMany::One(s) => vec![s.clone()],
-        OneOrMany::Many(v) => v.clone(),
-    };
+    let names: Vec<String> = mc.indicator.to_vec();
     let mut indicators = Vec::new();
     for n in &names {
         let i = Indicator::parse(n, "montecarlo.indicator")?;
