@@ -230,6 +230,62 @@ fn each_refusal_names_the_file_and_row_or_channel_and_writes_nothing() {
             vec![],
             vec!["rev.csv", "row 201", "decreases"],
         ),
+        // The vehicle's model needs one channel per axle, at its offsets.
+        (
+            "one-axle.csv",
+            100.0,
+            ("m/s2", "m/s2"),
+            Box::new(|_| {}),
+            vec!["--vehicle", "halfcar"],
+            vec!["--channel", "1 channels", "one channel per axle (2)"],
+        ),
+        (
+            "offset.csv",
+            100.0,
+            ("m/s2", "m/s2"),
+            Box::new(|_| {}),
+            vec!["--vehicle", "halfcar", "--channel", "b:1.5"],
+            vec!["--channel", "b:1.5", "4.75 m behind the front axle"],
+        ),
+        (
+            "force.csv",
+            100.0,
+            ("m/s2", "m/s2"),
+            Box::new(|_| {}),
+            vec!["--vehicle", "moving-force"],
+            vec!["--vehicle", "not a moving force"],
+        ),
+        (
+            "bridge-hz.csv",
+            100.0,
+            ("m/s2", "m/s2"),
+            Box::new(|_| {}),
+            vec!["--bridge-hz", "5.6"],
+            vec!["--bridge-hz", "give --vehicle"],
+        ),
+        (
+            "mass.csv",
+            100.0,
+            ("m/s2", "m/s2"),
+            Box::new(|_| {}),
+            vec!["--mass", "1000"],
+            vec!["--vehicle", "need --vehicle KIND"],
+        ),
+        (
+            "bad-mass.csv",
+            100.0,
+            ("m/s2", "m/s2"),
+            Box::new(|_| {}),
+            vec![
+                "--vehicle",
+                "halfcar",
+                "--channel",
+                "b:4.75",
+                "--mass",
+                "-3",
+            ],
+            vec!["--mass", "-3"],
+        ),
     ];
     for (name, fs, units, edit, extra, expect) in cases {
         let bad = d.join(name);
@@ -311,6 +367,9 @@ fn spec_for(
         offset: Offset::Mean,
         spread_floor: 1e-3,
         backend: BackendChoice::Cpu,
+        vehicle: None,
+        contact_band_hz: None,
+        bridge_hz: None,
     }
 }
 
@@ -375,7 +434,7 @@ fn a_crossing_compared_with_itself_gives_zero_and_npy_reads_as_csv() {
 /// `amp`: (measured, clean) results of current mean vs baseline mean, axle 1.
 fn example(amp: f64) -> (driveby::compare::Comparison, driveby::compare::Comparison) {
     let dir = tempfile::tempdir().unwrap();
-    let wb = synth::worked_example(dir.path(), amp).unwrap();
+    let wb = synth::worked_example(dir.path(), amp, synth::EXAMPLE_SEED).unwrap();
     let files = |k: &str, role: &str, n: usize| -> Vec<PathBuf> {
         (1..=n)
             .map(|i| dir.path().join(k).join(format!("{role}_{i:02}.csv")))
@@ -501,4 +560,111 @@ fn speed_channel_and_entry_exit_times_give_the_position_channel_s_maps() {
     no_entry.layout.motion = Motion::Speed("v".into());
     let e = compare(&no_entry).unwrap_err().to_string();
     assert!(e.contains("m.csv") && e.contains("@ENTRY"), "{e}");
+}
+
+/// The worked example with the vehicle's model: both axle channels and the
+/// two contact-point channels; every current-mean comparison (measured, clean).
+fn example_contact(
+    amp: f64,
+    seed: u64,
+) -> (
+    Vec<driveby::compare::Comparison>,
+    Vec<driveby::compare::Comparison>,
+    Vec<String>,
+) {
+    let dir = tempfile::tempdir().unwrap();
+    let wb = synth::worked_example(dir.path(), amp, seed).unwrap();
+    let files = |k: &str, role: &str, n: usize| -> Vec<PathBuf> {
+        (1..=n)
+            .map(|i| dir.path().join(k).join(format!("{role}_{i:02}.csv")))
+            .collect()
+    };
+    let vehicle = driveby::physics::vehicle::VehicleSpec::default()
+        .build("")
+        .unwrap();
+    let chans = [("axle1_acc", 0.0), ("axle2_acc", wb)];
+    let mut m = spec_for(
+        files("measured", "baseline", 10),
+        files("measured", "current", 5),
+        &chans,
+        15.0,
+        wb,
+    );
+    m.layout.units = Units::G;
+    m.margin_before_m = 1.0;
+    m.vehicle = Some(vehicle.clone());
+    let mut c = spec_for(
+        files("clean", "baseline", 10),
+        files("clean", "current", 5),
+        &chans,
+        15.0,
+        wb,
+    );
+    c.vehicle = Some(vehicle);
+    let pick = |s: &CompareSpec| {
+        let r = compare(s).unwrap();
+        let names = r.channels.iter().map(|c| c.name.clone()).collect();
+        (
+            r.comparisons
+                .into_iter()
+                .filter(|c| c.name == "current_mean")
+                .collect::<Vec<_>>(),
+            names,
+        )
+    };
+    let (mm, names) = pick(&m);
+    let (cc, _) = pick(&c);
+    (mm, cc, names)
+}
+
+#[test]
+fn contact_channels_locate_the_damage_at_5_percent_speed_variation() {
+    // The worked example with the vehicle's model (`--vehicle halfcar`):
+    // the two-wheel contact-point location of the current mean against the
+    // baseline mean must lie within 0.5 m of the damaged element [7.5, 8.0]
+    // m (the issue's target), at ±5 % speed within each crossing for the
+    // shipped seed and four more draws of the example (speed profiles,
+    // rates, offsets, noise), and at constant speed. The raw axle channels
+    // fail it at ±5 % (their vehicle ringing is locked to time: see
+    // docs/compare.md).
+    let near = |x: f64| (7.5 - 0.5..=8.0 + 0.5).contains(&x);
+    for (amp, seed) in [
+        (0.05, synth::EXAMPLE_SEED),
+        (0.0, synth::EXAMPLE_SEED),
+        (0.05, 1),
+        (0.05, 2),
+        (0.05, 3),
+        (0.05, 4),
+    ] {
+        let (m, c, names) = example_contact(amp, seed);
+        for (a, b) in m.iter().zip(&c) {
+            eprintln!(
+                "amp {amp} seed {seed}: {:<10} band peak measured {:.4} clean {:.4} ({:+.2} %); \
+                 location {:.3} [{:.3}, {:.3}] m (clean {:.3}); z location {:.3}",
+                names[a.channel],
+                a.indicators.band_peak_abs_diff,
+                b.indicators.band_peak_abs_diff,
+                100.0 * (a.indicators.band_peak_abs_diff / b.indicators.band_peak_abs_diff - 1.0),
+                a.indicators.location_m,
+                a.indicators.location_lo_m,
+                a.indicators.location_hi_m,
+                b.indicators.location_m,
+                a.z_indicators.unwrap().location_m
+            );
+        }
+        for (all, what) in [(&m, "measured"), (&c, "clean")] {
+            for k in all
+                .iter()
+                .filter(|k| names[k.channel].starts_with("contact"))
+            {
+                let loc = k.indicators.location_m;
+                assert!(
+                    near(loc),
+                    "amp {amp} seed {seed} {what} {}: {loc} m",
+                    names[k.channel]
+                );
+                assert!(k.indicators.location_lo_m <= loc && loc <= k.indicators.location_hi_m);
+            }
+        }
+    }
 }

@@ -56,10 +56,23 @@ fn paper_half_car() -> Vehicle {
     VehicleSpec::default().build("--").unwrap()
 }
 
+/// The front axle's motion: (x (m), ẋ (m/s), ẍ (m/s²)) at time t (s).
+type Motion<'a> = &'a dyn Fn(f64) -> (f64, f64, f64);
+
+/// A constant speed `c` (m/s): x = c t.
+fn constant(c: f64) -> impl Fn(f64) -> (f64, f64, f64) {
+    move |t| (c * t, c, 0.0)
+}
+
 /// Axle accelerations `e_i·v̈` at `fs` over `t ∈ [0, t_end]`, the front axle
 /// at `x = c t`, integrated from rest at `t = −2 s` (the start transient is
 /// part of the motion: the reconstruction holds for any motion).
 fn measure(v: &Vehicle, road: &Road, c: f64, fs: f64, t_end: f64) -> Vec<Vec<f64>> {
+    measure_moving(v, road, &constant(c), fs, t_end)
+}
+
+/// [`measure`] for any front-axle motion.
+fn measure_moving(v: &Vehicle, road: &Road, motion: Motion, fs: f64, t_end: f64) -> Vec<Vec<f64>> {
     let n = v.n_dof;
     let m = v.mass_matrix();
     let minv = m.clone().try_inverse().unwrap();
@@ -67,8 +80,9 @@ fn measure(v: &Vehicle, road: &Road, c: f64, fs: f64, t_end: f64) -> Vec<Vec<f64
         v.axles
             .iter()
             .map(|a| {
-                let (r, dr, _) = road.eval(c * t - a.offset);
-                (r, c * dr)
+                let (x, xd, _) = motion(t);
+                let (r, dr, _) = road.eval(x - a.offset);
+                (r, xd * dr)
             })
             .collect()
     };
@@ -139,8 +153,18 @@ fn measure(v: &Vehicle, road: &Road, c: f64, fs: f64, t_end: f64) -> Vec<Vec<f64
 
 /// The road's acceleration under wheel `i`: c²·r''(c t − offset).
 fn road_acc(road: &Road, c: f64, offset: f64, fs: f64, n: usize) -> Vec<f64> {
+    road_acc_moving(road, &constant(c), offset, fs, n)
+}
+
+/// The road's acceleration under a wheel `offset` behind the front axle of
+/// `motion`: d²r(x(t) − offset)/dt² = ẋ²·r'' + ẍ·r'.
+fn road_acc_moving(road: &Road, motion: Motion, offset: f64, fs: f64, n: usize) -> Vec<f64> {
     (0..n)
-        .map(|k| c * c * road.eval(c * k as f64 / fs - offset).2)
+        .map(|k| {
+            let (x, xd, xdd) = motion(k as f64 / fs);
+            let (_, d1, d2) = road.eval(x - offset);
+            xd * xd * d2 + xdd * d1
+        })
         .collect()
 }
 
@@ -230,6 +254,52 @@ fn contact_points_recover_the_road_under_each_wheel() {
             let tol = if settle > 0.0 { 5e-3 } else { 2e-4 };
             assert!(rel < tol, "{} axle {}: {rel}", v.name, i + 1);
             assert!(raw_rel > 0.3, "{} axle {}: {raw_rel}", v.name, i + 1);
+        }
+    }
+}
+
+/// The reconstruction works in time, so a speed that changes within the
+/// record (what `driveby compare` feeds it: real crossings are never at
+/// one speed) changes nothing: the paper half-car accelerating uniformly
+/// from 2.0 to 2.2 m/s over 8 s (+10 %; the oracle's road acceleration
+/// includes the ẍ·r' term), and decelerating 2.5 → 2.25 m/s. Tolerance as
+/// for the constant speed (2e-4).
+#[test]
+fn contact_points_hold_at_a_speed_that_varies_within_the_record() {
+    let (fs, cutoff, t_end) = (200.0, 30.0, 8.0);
+    let road = Road::class_b(11);
+    let v = paper_half_car();
+    for (v0, v1) in [(2.0, 2.2), (2.5, 2.25)] {
+        let a = (v1 - v0) / t_end;
+        let motion = move |t: f64| (v0 * t + 0.5 * a * t * t, v0 + a * t, a);
+        let acc = measure_moving(&v, &road, &motion, fs, t_end);
+        let slices: Vec<&[f64]> = acc.iter().map(|a| a.as_slice()).collect();
+        let got = contact_point_response(&v, &slices, fs, cutoff).unwrap();
+        for (i, ax) in v.axles.iter().enumerate() {
+            let truth = low_pass(
+                &road_acc_moving(&road, &motion, ax.offset, fs, acc[i].len()),
+                fs,
+                cutoff,
+            );
+            let r = interior(truth.len(), fs, cutoff);
+            let err: Vec<f64> = r.clone().map(|k| got[i][k] - truth[k]).collect();
+            let rel = rms(&err) / rms(&truth[r.clone()]);
+            // Constant speed at the mean speed is a worse oracle: the test
+            // can tell the motions apart.
+            let mean = 0.5 * (v0 + v1);
+            let wrong = low_pass(
+                &road_acc(&road, mean, ax.offset, fs, acc[i].len()),
+                fs,
+                cutoff,
+            );
+            let off: Vec<f64> = r.clone().map(|k| wrong[k] - truth[k]).collect();
+            let off_rel = rms(&off) / rms(&truth[r]);
+            eprintln!(
+                "{v0} → {v1} m/s, axle {}: rel rms error {rel:.2e} (constant-speed oracle off by {off_rel:.2})",
+                i + 1
+            );
+            assert!(rel < 2e-4, "axle {}: {rel}", i + 1);
+            assert!(off_rel > 0.1, "axle {}: {off_rel}", i + 1);
         }
     }
 }

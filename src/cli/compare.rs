@@ -5,10 +5,12 @@
 use std::path::PathBuf;
 
 use super::cwt::KernelArgs;
+use super::vehicle_args::VehicleArgs;
 use crate::compare::align::Offset;
 use crate::compare::record::{ChannelSpec, Layout, Motion, RecordFile, TimeBase, Units};
 use crate::compare::{compare, output, CompareSpec};
 use crate::error::{Error, Result};
+use crate::physics::vehicle::VehicleKind;
 use crate::study::transform::BackendChoice;
 
 /// Options of `driveby compare`.
@@ -77,6 +79,22 @@ pub struct Args {
     /// Transform backend.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
+    /// The vehicle's model (sprung-mass, halfcar, lab-v1, lab-v2, lab-v3,
+    /// quarter-car; parameters by the options below, as `driveby
+    /// simulate`): adds the contact-point channels contact1, contact2 …
+    /// reconstructed from the channels (one per axle, front first) and, for
+    /// two axles, the two-wheel location.
+    #[arg(long, value_name = "KIND")]
+    vehicle: Option<String>,
+    #[command(flatten)]
+    vehicle_params: VehicleArgs,
+    /// Band LO:HI (Hz) of the contact-point channels; default [f_hi/2, f_hi],
+    /// f_hi = min(1.25 × the highest vehicle frequency, --bridge-hz / 2).
+    #[arg(long = "contact-band-hz", value_name = "LO:HI")]
+    contact_band_hz: Option<String>,
+    /// The bridge's first natural frequency (Hz), where known: caps the contact band.
+    #[arg(long = "bridge-hz", value_name = "HZ")]
+    bridge_hz: Option<f64>,
 }
 
 fn pair(key: &str, s: &str, what: &str) -> Result<(f64, f64)> {
@@ -176,6 +194,26 @@ pub fn spec(args: &Args) -> Result<CompareSpec> {
         .as_deref()
         .map(|s| pair("--band-hz", s, "LO:HI in Hz with LO < HI").map(|(a, b)| [a, b]))
         .transpose()?;
+    let contact_band_hz = args
+        .contact_band_hz
+        .as_deref()
+        .map(|s| pair("--contact-band-hz", s, "LO:HI in Hz with LO < HI").map(|(a, b)| [a, b]))
+        .transpose()?;
+    let vehicle = match &args.vehicle {
+        Some(k) => Some(
+            args.vehicle_params
+                .spec(VehicleKind::parse(k, "--vehicle")?)
+                .build("--")?,
+        ),
+        None if args.vehicle_params.any() => {
+            return Err(Error::invalid(
+                "--vehicle",
+                "none",
+                "the vehicle parameter options need --vehicle KIND",
+            ))
+        }
+        None => None,
+    };
     let files = |key: &str, v: &[String]| -> Result<Vec<RecordFile>> {
         v.iter().map(|s| RecordFile::parse(s, key)).collect()
     };
@@ -199,6 +237,9 @@ pub fn spec(args: &Args) -> Result<CompareSpec> {
         offset: Offset::parse(&args.offset, "--offset")?,
         spread_floor: args.spread_floor,
         backend: args.backend,
+        vehicle,
+        contact_band_hz,
+        bridge_hz: args.bridge_hz,
     };
     spec.check()?;
     Ok(spec)
@@ -218,7 +259,7 @@ pub fn run(args: Args) -> Result<()> {
         eprintln!(
             "driveby: {} {}: peak |ΔW| {:.4e}, location {:.3} m, max |z| {:.2}, z location {:.3} m",
             c.name,
-            spec.layout.channels[c.channel].name,
+            r.channels[c.channel].name,
             c.indicators.peak_abs_diff,
             c.indicators.location_m,
             c.max_abs_z,

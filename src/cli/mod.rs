@@ -16,6 +16,7 @@ pub mod run;
 pub mod simulate;
 pub mod slurm;
 pub mod traffic;
+pub mod vehicle_args;
 
 /// driveby: drive-by bridge monitoring — vehicle–bridge interaction, Morlet CWT
 /// damage maps and Monte-Carlo studies.

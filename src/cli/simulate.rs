@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use super::bridge_args::BridgeArgs;
 use super::traffic::{on_road, report_flights};
+use super::vehicle_args::VehicleArgs;
 use crate::error::{Error, Result};
 use crate::physics::beam::BeamSpec;
 use crate::physics::bridge::BridgeModel;
@@ -22,33 +23,8 @@ pub struct Args {
     /// Vehicle: moving-force, sprung-mass, halfcar, lab-v1, lab-v2, lab-v3, quarter-car.
     #[arg(long, default_value = "halfcar")]
     vehicle: String,
-    /// Moving force P (N), moving-force only.
-    #[arg(long)]
-    force: Option<f64>,
-    /// Mass (kg): sprung mass, or a lab vehicle's total mass.
-    #[arg(long)]
-    mass: Option<f64>,
-    /// Pitch inertia (kg m²).
-    #[arg(long)]
-    inertia: Option<f64>,
-    /// Suspension stiffness of every axle (N/m); 1.42e8 gives the paper's 20 Hz half-car.
-    #[arg(long)]
-    stiffness: Option<f64>,
-    /// Suspension damping of every axle (N s/m).
-    #[arg(long = "suspension-damping")]
-    suspension_damping: Option<f64>,
-    /// Half-car axle distance to the centre of gravity, both axles (m).
-    #[arg(long = "axle-distance")]
-    axle_distance: Option<f64>,
-    /// Unsprung (wheel) mass (kg): quarter-car; per axle for halfcar/lab (with a tyre).
-    #[arg(long = "unsprung-mass")]
-    unsprung_mass: Option<f64>,
-    /// Tyre stiffness (N/m): quarter-car, or halfcar/lab with an unsprung mass.
-    #[arg(long = "tyre-stiffness")]
-    tyre_stiffness: Option<f64>,
-    /// Tyre damping (N s/m): quarter-car, or halfcar/lab with an unsprung mass.
-    #[arg(long = "tyre-damping")]
-    tyre_damping: Option<f64>,
+    #[command(flatten)]
+    vehicle_params: VehicleArgs,
     /// Vehicle speed (m/s).
     #[arg(long, default_value_t = 2.0)]
     speed: f64,
@@ -167,18 +143,9 @@ pub fn simulate(args: &Args) -> Result<(Crossing, f64)> {
 /// The bridge, vehicle and crossing `args` describe, validated.
 fn inputs(args: &Args) -> Result<(BeamSpec, VehicleSpec, CrossingSpec)> {
     let spec = args.bridge.to_spec()?;
-    let vspec = VehicleSpec {
-        kind: Some(VehicleKind::parse(&args.vehicle, "--vehicle")?),
-        force: args.force,
-        mass: args.mass,
-        inertia: args.inertia,
-        stiffness: args.stiffness,
-        damping: args.suspension_damping,
-        axle_distance: args.axle_distance,
-        unsprung_mass: args.unsprung_mass,
-        tyre_stiffness: args.tyre_stiffness,
-        tyre_damping: args.tyre_damping,
-    };
+    let vspec = args
+        .vehicle_params
+        .spec(VehicleKind::parse(&args.vehicle, "--vehicle")?);
     let cs = CrossingSpec {
         speed: args.speed,
         dt: args.dt,

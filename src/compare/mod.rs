@@ -8,16 +8,23 @@
 //! 2. [`align`]: remove the offset (mean or 1 g), anti-alias filter and
 //!    resample **in time** to the common rate, cut to the bridge window with
 //!    its margins.
-//! 3. Transform in time, normalised as the studies do (each signal divided
-//!    by its standard deviation over the bridge, [`window_std`]), through
+//! 3. With a vehicle model (`--vehicle`): the contact-point accelerations
+//!    of its wheels reconstructed from the aligned axle channels
+//!    ([`crate::physics::contact_point`]; in time, so a speed that varies
+//!    within the crossing does not matter), channels `contact1`, `contact2`…
+//! 4. Transform in time, normalised as the studies do (each measured signal
+//!    divided by its standard deviation over the bridge, [`window_std`]; a
+//!    contact channel by the baseline's mean of it), through
 //!    [`crate::study::transform`].
-//! 4. Carry each map onto the common front-axle position grid
+//! 5. Carry each map onto the common front-axle position grid
 //!    ([`align::map_to_grid`]) covering the bridge, `[0, span + vehicle
 //!    length]`, one grid point per common sample at the mean speed.
-//! 5. [`maps`]: the baseline's mean map and crossing-to-crossing spread;
+//! 6. [`maps`]: the baseline's mean map and crossing-to-crossing spread;
 //!    ΔW of each current crossing and of the current mean against the
 //!    baseline mean; z-scores against the spread; indicators by
-//!    [`crate::study::indicators::compute`].
+//!    [`crate::study::indicators::compute`]; with two contact channels the
+//!    location is the two-wheel one, [`indicators::joint_location`], on the
+//!    position grid.
 //!
 //! Nothing here writes files except [`output::write`], which stages every
 //! output and commits them together.
@@ -30,10 +37,13 @@ pub mod synth;
 
 use std::ops::Range;
 
-use crate::cwt::maps::scale_band;
+use crate::cwt::maps::{peak_abs, scale_band};
 use crate::cwt::KernelSpec;
 use crate::error::{Error, Result};
+use crate::physics::contact_point;
+use crate::physics::vehicle::Vehicle;
 use crate::study::indicators::{self, Indicators, MapGeometry};
+use crate::study::reduce::contact_band_rule;
 use crate::study::transform::{BackendChoice, Transformer};
 use align::{Aligned, Offset, Window};
 use record::{Layout, RecordFile, MAX_RECORDS};
@@ -74,7 +84,19 @@ pub struct CompareSpec {
     pub spread_floor: f64,
     /// Transform backend.
     pub backend: BackendChoice,
+    /// The vehicle's model, for the contact-point channels (its axles are
+    /// the layout's channels, in order); `None`: measured channels only.
+    pub vehicle: Option<Vehicle>,
+    /// Band (Hz) of the contact-point channels; `None`: [`contact_band_rule`].
+    pub contact_band_hz: Option<[f64; 2]>,
+    /// The bridge's first natural frequency (Hz), where known: caps the
+    /// contact band at half of it.
+    pub bridge_hz: Option<f64>,
 }
+
+/// Largest distance (m) between a channel's axle offset and the vehicle
+/// model's axle it stands for.
+pub const AXLE_OFFSET_TOLERANCE_M: f64 = 0.01;
 
 impl CompareSpec {
     /// Checks counts and ranges (names the option in errors).
@@ -106,7 +128,59 @@ impl CompareSpec {
         }
         let f_max = self.f_max();
         crate::cwt::check_nyquist("--rate", &self.rate_hz.to_string(), f_max, self.rate_hz)?;
+        if let Some(f) = self.bridge_hz {
+            crate::error::in_range("--bridge-hz", f, 1e-3, 1e4, "Hz")?;
+        }
+        if let Some(v) = &self.vehicle {
+            if v.n_dof == 0 {
+                return Err(Error::invalid(
+                    "--vehicle",
+                    &v.name,
+                    "the contact-point channels need a vehicle with dynamics (not a moving force)",
+                ));
+            }
+            let ch = &self.layout.channels;
+            if ch.len() != v.axles.len() {
+                return Err(Error::invalid(
+                    "--channel",
+                    format!("{} channels", ch.len()),
+                    format!(
+                        "with --vehicle {} give one channel per axle ({}), front first",
+                        v.name,
+                        v.axles.len()
+                    ),
+                ));
+            }
+            for (c, a) in ch.iter().zip(&v.axles) {
+                if (c.axle_offset_m - a.offset).abs() > AXLE_OFFSET_TOLERANCE_M {
+                    return Err(Error::invalid(
+                        "--channel",
+                        format!("{}:{}", c.name, c.axle_offset_m),
+                        format!(
+                            "its axle offset must be the vehicle's ({} m behind the front axle, \
+                             within {AXLE_OFFSET_TOLERANCE_M} m)",
+                            a.offset
+                        ),
+                    ));
+                }
+            }
+        } else if self.contact_band_hz.is_some() || self.bridge_hz.is_some() {
+            return Err(Error::invalid(
+                if self.bridge_hz.is_some() {
+                    "--bridge-hz"
+                } else {
+                    "--contact-band-hz"
+                },
+                "given",
+                "applies to the contact-point channels only: give --vehicle",
+            ));
+        }
         Ok(())
+    }
+
+    /// Low-pass corner (Hz) of the contact-point reconstruction.
+    pub fn contact_cutoff_hz(&self) -> f64 {
+        contact_point::cutoff_hz(self.f_max(), self.rate_hz)
     }
 
     /// Highest frequency asked for (Hz).
@@ -124,6 +198,22 @@ impl CompareSpec {
     }
 }
 
+/// A channel of the maps: a measured one, or a contact point reconstructed
+/// from all of them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapChannel {
+    /// `axle1_acc` … as in the records, or `contact1` ….
+    pub name: String,
+    /// Distance of its axle behind the front axle (m).
+    pub axle_offset_m: f64,
+    /// Rows of its band.
+    pub band: Range<usize>,
+    /// Its band (Hz).
+    pub band_hz: [f64; 2],
+    /// Reconstructed with the vehicle's model (not a record's column).
+    pub derived: bool,
+}
+
 /// A record after reading and alignment, with its map on the grid.
 #[derive(Debug, Clone)]
 pub struct Crossing {
@@ -133,7 +223,8 @@ pub struct Crossing {
     pub fs_in: f64,
     /// The aligned record.
     pub aligned: Aligned,
-    /// Per channel: the map on the position grid, `[rows × grid]`.
+    /// Per map channel ([`CompareResult::channels`]): the map on the
+    /// position grid, `[rows × grid]`.
     pub maps: Vec<Vec<f32>>,
 }
 
@@ -150,8 +241,6 @@ pub struct Axes {
     pub scales: Vec<f64>,
     /// The rows' pseudo-frequencies (Hz).
     pub frequencies_hz: Vec<f64>,
-    /// Rows of the band.
-    pub band: Range<usize>,
     /// Common rate (Hz).
     pub fs: f64,
     /// Bridge span (m): locations are clamped to [0, span].
@@ -166,20 +255,20 @@ impl Axes {
             .collect()
     }
 
-    /// Geometry for [`indicators::compute`] on a grid map of the channel
-    /// whose axle is `axle_offset_m` behind the front axle: grid sample `j`
+    /// Geometry for [`indicators::compute`] on a grid map of channel `ch`
+    /// (its axle `ch.axle_offset_m` behind the front axle): grid sample `j`
     /// stands for time `j / fs` at the nominal speed `dx·fs`, so positions
     /// come out as `j·dx` (front axle) and `j·dx − offset` (the channel's
     /// axle), and the rows' frequencies stay those of the temporal scales.
-    pub fn geometry(&self, kernel: KernelSpec, axle_offset_m: f64) -> MapGeometry<'_> {
+    pub fn geometry(&self, kernel: KernelSpec, ch: &MapChannel) -> MapGeometry<'_> {
         MapGeometry {
             kernel,
             scales: &self.scales,
             n: self.n,
             fs: self.fs,
             speed: self.dx_m * self.fs,
-            axle_offset: axle_offset_m - self.x0_m,
-            band: self.band.clone(),
+            axle_offset: ch.axle_offset_m - self.x0_m,
+            band: ch.band.clone(),
             span: self.span_m,
         }
     }
@@ -192,7 +281,7 @@ pub struct Comparison {
     pub name: String,
     /// The records it is made of.
     pub records: Vec<String>,
-    /// Channel index in the layout.
+    /// Channel index in [`CompareResult::channels`].
     pub channel: usize,
     /// ΔW `[rows × grid]`.
     pub delta: Vec<f32>,
@@ -211,6 +300,8 @@ pub struct Comparison {
 pub struct CompareResult {
     /// The axes.
     pub axes: Axes,
+    /// The map channels: the layout's, then the contact points.
+    pub channels: Vec<MapChannel>,
     /// Baseline crossings.
     pub baseline: Vec<Crossing>,
     /// Current crossings.
@@ -285,33 +376,115 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
         .iter()
         .map(|&f| spec.kernel.frequency_to_scale(f, spec.rate_hz))
         .collect();
-    let band = match spec.band_hz {
-        Some([lo, hi]) => scale_band(&spec.kernel, &scales, spec.rate_hz, lo, hi, "--band-hz")?,
-        None => 0..rows,
+    let band_rows = |hz: Option<[f64; 2]>, key: &str| -> Result<(Range<usize>, [f64; 2])> {
+        Ok(match hz {
+            Some([lo, hi]) => (
+                scale_band(&spec.kernel, &scales, spec.rate_hz, lo, hi, key)?,
+                [lo, hi],
+            ),
+            None => (0..rows, [0.0, f64::INFINITY]),
+        })
     };
+    let (band, band_hz) = band_rows(spec.band_hz, "--band-hz")?;
+    let mut channels: Vec<MapChannel> = spec
+        .layout
+        .channels
+        .iter()
+        .map(|c| MapChannel {
+            name: c.name.clone(),
+            axle_offset_m: c.axle_offset_m,
+            band: band.clone(),
+            band_hz,
+            derived: false,
+        })
+        .collect();
+    if let Some(v) = &spec.vehicle {
+        let hz = spec
+            .contact_band_hz
+            .or_else(|| contact_band_rule(&v.frequencies_hz(), spec.bridge_hz));
+        let (band, band_hz) = band_rows(hz, "--contact-band-hz")?;
+        for (i, a) in v.axles.iter().enumerate() {
+            channels.push(MapChannel {
+                name: format!("contact{}", i + 1),
+                axle_offset_m: a.offset,
+                band: band.clone(),
+                band_hz,
+                derived: true,
+            });
+        }
+    }
+    let nch = channels.len();
+    let values = (all + 2 * cur.len() + 4) * nch * rows * n;
+    if values > MAX_MAP_VALUES {
+        return Err(Error::Unsupported(format!(
+            "{all} records × {nch} channels × {rows} rows × {n} grid points is more than \
+             the {MAX_MAP_VALUES} map values driveby compare holds: use fewer records or frequencies"
+        )));
+    }
     let axes = Axes {
         x0_m: 0.0,
         dx_m: dx,
         n,
         frequencies_hz: spec.frequencies_hz.clone(),
         scales,
-        band,
         fs: spec.rate_hz,
         span_m: spec.span_m,
     };
     let grid = axes.grid();
+    // Every map channel's signal (m/s²) of every record: the measured ones,
+    // then the contact points reconstructed from them.
+    let cutoff = spec.contact_cutoff_hz();
+    let signals_of = |name: &str, a: &Aligned| -> Result<Vec<Vec<f64>>> {
+        let mut s = a.signals.clone();
+        if let Some(v) = &spec.vehicle {
+            let slices: Vec<&[f64]> = a.signals.iter().map(|x| x.as_slice()).collect();
+            let contact = contact_point::contact_point_response(v, &slices, a.fs, cutoff)
+                .map_err(|e| Error::Input(format!("{name}: contact points: {e}")))?;
+            s.extend(contact);
+        }
+        Ok(s)
+    };
+    let base_signals: Vec<Vec<Vec<f64>>> = base
+        .iter()
+        .map(|(name, _, a)| signals_of(name, a))
+        .collect::<Result<_>>()?;
+    let cur_signals: Vec<Vec<Vec<f64>>> = cur
+        .iter()
+        .map(|(name, _, a)| signals_of(name, a))
+        .collect::<Result<_>>()?;
+    // Normalisation: a measured channel by its own standard deviation over
+    // the bridge (the studies' rule); a contact channel by the baseline's
+    // mean of it, one scale for every record (each by its own would carry
+    // the change of its level into ΔW; the studies scale by the reference's).
+    let stds = |sig: &[Vec<f64>], a: &Aligned| -> Vec<f64> {
+        sig.iter()
+            .map(|s| window_std(s, &a.x_front, window.length_m))
+            .collect()
+    };
+    let base_std: Vec<Vec<f64>> = base_signals
+        .iter()
+        .zip(&base)
+        .map(|(sig, (_, _, a))| stds(sig, a))
+        .collect();
+    let common: Vec<f64> = (0..nch)
+        .map(|c| base_std.iter().map(|s| s[c]).sum::<f64>() / base_std.len() as f64)
+        .collect();
     let mut transformer = Transformer::new(spec.backend)?;
-    let mut to_maps = |v: Vec<(String, f64, Aligned)>| -> Result<Vec<Crossing>> {
+    let mut to_maps = |v: Vec<(String, f64, Aligned)>,
+                       sigs: Vec<Vec<Vec<f64>>>|
+     -> Result<Vec<Crossing>> {
         v.into_iter()
-            .map(|(name, fs_in, aligned)| {
+            .zip(sigs)
+            .map(|((name, fs_in, aligned), sig)| {
                 let len = aligned.x_front.len();
+                let own = stds(&sig, &aligned);
                 let mut maps = Vec::with_capacity(nch);
-                for (c, s) in aligned.signals.iter().enumerate() {
-                    let sd = window_std(s, &aligned.x_front, window.length_m);
+                for (c, s) in sig.iter().enumerate() {
+                    let sd = if channels[c].derived { common[c] } else { own[c] };
                     if sd.is_nan() || sd <= 0.0 {
                         return Err(Error::Input(format!(
                             "{name}: channel '{}' is constant over the bridge: it cannot be normalised",
-                            spec.layout.channels[c].name
+                            channels[c].name
                         )));
                     }
                     let x: Vec<f32> = s.iter().map(|&v| (v / sd) as f32).collect();
@@ -319,10 +492,7 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
                     transformer
                         .transform(spec.kernel, len, &axes.scales, &x, false, &mut w)
                         .map_err(|e| {
-                            Error::Input(format!(
-                                "{name}: channel '{}': {e}",
-                                spec.layout.channels[c].name
-                            ))
+                            Error::Input(format!("{name}: channel '{}': {e}", channels[c].name))
                         })?;
                     maps.push(align::map_to_grid(&w, rows, &aligned, &grid));
                 }
@@ -335,8 +505,8 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
             })
             .collect()
     };
-    let baseline = to_maps(base)?;
-    let current = to_maps(cur)?;
+    let baseline = to_maps(base, base_signals)?;
+    let current = to_maps(cur, cur_signals)?;
     let mut baseline_stats = Vec::with_capacity(nch);
     let mut comparisons = Vec::new();
     let mut per_channel = Vec::with_capacity(nch);
@@ -359,7 +529,7 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
         let max_abs_z = z.as_ref().map_or(f64::NAN, |z| {
             z.iter().fold(0.0f32, |m, v| m.max(v.abs())) as f64
         });
-        let geo = axes.geometry(spec.kernel, spec.layout.channels[c].axle_offset_m);
+        let geo = axes.geometry(spec.kernel, &channels[c]);
         let indicators = indicators::compute(&delta, &geo);
         let z_indicators = z.as_ref().map(|z| indicators::compute(z, &geo));
         Comparison {
@@ -373,29 +543,106 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
             max_abs_z,
         }
     };
+    let mut add =
+        |name: String, records: Vec<String>, maps_of: &dyn Fn(usize) -> Vec<f64>, n_avg| {
+            let first = comparisons.len();
+            for c in 0..nch {
+                comparisons.push(compare_one(
+                    name.clone(),
+                    records.clone(),
+                    c,
+                    &maps_of(c),
+                    n_avg,
+                ));
+            }
+            two_wheel_location(&mut comparisons[first..], &channels, &axes, spec);
+        };
     for (i, cr) in current.iter().enumerate() {
-        for c in 0..nch {
-            comparisons.push(compare_one(
-                format!("current_{}", i + 1),
-                vec![cr.name.clone()],
-                c,
-                &cr.maps[c].iter().map(|&v| v as f64).collect::<Vec<f64>>(),
-                1.0,
-            ));
-        }
+        add(
+            format!("current_{}", i + 1),
+            vec![cr.name.clone()],
+            &|c| cr.maps[c].iter().map(|&v| v as f64).collect(),
+            1.0,
+        );
     }
-    for (c, (_, cm)) in per_channel.iter().enumerate() {
-        let names = current.iter().map(|x| x.name.clone()).collect();
-        comparisons.push(compare_one("current_mean".into(), names, c, cm, nc));
-    }
+    let names: Vec<String> = current.iter().map(|x| x.name.clone()).collect();
+    add(
+        "current_mean".into(),
+        names,
+        &|c| per_channel[c].1.clone(),
+        nc,
+    );
     for (stats, _) in per_channel {
         baseline_stats.push(stats);
     }
     Ok(CompareResult {
         axes,
+        channels,
         baseline,
         current,
         baseline_stats,
         comparisons,
     })
+}
+
+/// With the contact points of a two-axle vehicle, sets both contact
+/// channels' location (of ΔW and of z) to the two-wheel estimate
+/// [`indicators::joint_location`] on the grid: the front wheel's band row at
+/// grid point `j`, the rear wheel's at `j + wheelbase/dx` (the rear wheel at
+/// the same place), each the row of its own band peak, as in the studies.
+fn two_wheel_location(
+    group: &mut [Comparison],
+    channels: &[MapChannel],
+    axes: &Axes,
+    spec: &CompareSpec,
+) {
+    let Some(v) = spec.vehicle.as_ref().filter(|v| v.axles.len() == 2) else {
+        return;
+    };
+    let contact: Vec<usize> = (0..channels.len())
+        .filter(|&c| channels[c].derived)
+        .collect();
+    let [c1, c2] = contact[..] else {
+        return;
+    };
+    let tau = v.wheelbase() / axes.dx_m;
+    let rows = axes.scales.len();
+    let n = axes.n;
+    let row_of = |m: &'_ [f32], band: &Range<usize>| -> (Vec<f32>, usize) {
+        let r = peak_abs(m, rows, n, band.clone()).map_or(band.start, |p| p.scale_index);
+        (m[r * n..(r + 1) * n].to_vec(), r)
+    };
+    let geo = axes.geometry(spec.kernel, &channels[c1]);
+    let joint = |a: &[f32], b: &[f32]| {
+        let (ra, ia) = row_of(a, &channels[c1].band);
+        let (rb, ib) = row_of(b, &channels[c2].band);
+        indicators::joint_location((&ra, ia), (&rb, ib), tau, &geo)
+    };
+    let (i1, i2) = (
+        group.iter().position(|g| g.channel == c1),
+        group.iter().position(|g| g.channel == c2),
+    );
+    let (Some(i1), Some(i2)) = (i1, i2) else {
+        return;
+    };
+    let set = |ind: &mut Indicators, (lo, loc, hi): (f64, f64, f64)| {
+        ind.location_lo_m = lo;
+        ind.location_m = loc;
+        ind.location_hi_m = hi;
+    };
+    if let Some(j) = joint(&group[i1].delta, &group[i2].delta) {
+        set(&mut group[i1].indicators, j);
+        set(&mut group[i2].indicators, j);
+    }
+    let zj = match (&group[i1].z, &group[i2].z) {
+        (Some(a), Some(b)) => joint(a, b),
+        _ => None,
+    };
+    if let Some(j) = zj {
+        for i in [i1, i2] {
+            if let Some(zi) = group[i].z_indicators.as_mut() {
+                set(zi, j);
+            }
+        }
+    }
 }

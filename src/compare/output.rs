@@ -38,7 +38,7 @@ fn file_part(s: &str) -> String {
 }
 
 /// The `summary.csv` text.
-pub fn summary_csv(spec: &CompareSpec, r: &CompareResult) -> String {
+pub fn summary_csv(r: &CompareResult) -> String {
     let mut head = vec!["comparison", "channel", "records"];
     head.extend(Indicator::MAP.iter().map(|i| i.column()));
     head.push("max_abs_z");
@@ -47,7 +47,7 @@ pub fn summary_csv(spec: &CompareSpec, r: &CompareResult) -> String {
     for c in &r.comparisons {
         let mut row = vec![
             c.name.clone(),
-            spec.layout.channels[c.channel].name.clone(),
+            r.channels[c.channel].name.clone(),
             c.records.len().to_string(),
         ];
         for i in Indicator::MAP {
@@ -63,7 +63,7 @@ pub fn summary_csv(spec: &CompareSpec, r: &CompareResult) -> String {
         });
         row.push(
             c.z_indicators
-                .map_or(String::new(), |z| z.onset_location_m.to_string()),
+                .map_or(String::new(), |z| z.location_m.to_string()),
         );
         s += &(row.join(",") + "\n");
     }
@@ -95,7 +95,7 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
     let pics = dir.join("pictures");
     let mut outputs = vec![dir.join("summary.csv"), dir.join("compare.json")];
     for c in &r.comparisons {
-        let ch = file_part(&spec.layout.channels[c.channel].name);
+        let ch = file_part(&r.channels[c.channel].name);
         outputs.push(maps_dir.join(format!("{}_{ch}.npy", c.name)));
     }
     let out_refs: Vec<&Path> = outputs.iter().map(|p| p.as_path()).collect();
@@ -106,12 +106,12 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
     let mut set = OutputSet::default();
     let a = &r.axes;
     let shape = [a.scales.len(), a.n];
-    let summary = summary_csv(spec, r);
+    let summary = summary_csv(r);
     set.stage(&dir.join("summary.csv"), |w| {
         w.write_all(summary.as_bytes())
     })?;
     for (c, st) in r.baseline_stats.iter().enumerate() {
-        let ch = file_part(&spec.layout.channels[c].name);
+        let ch = file_part(&r.channels[c].name);
         let mean: Vec<f32> = st.mean.iter().map(|&v| v as f32).collect();
         let spread: Vec<f32> = st.spread.iter().map(|&v| v as f32).collect();
         stage_npy(
@@ -129,7 +129,7 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
     }
     let tmp = tempfile::tempdir_in(dir).map_err(|e| Error::io(dir, e))?;
     for c in &r.comparisons {
-        let chs = &spec.layout.channels[c.channel];
+        let chs = &r.channels[c.channel];
         let ch = file_part(&chs.name);
         let stem = format!("{}_{ch}", c.name);
         stage_npy(
@@ -144,7 +144,7 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
         if c.name != "current_mean" {
             continue;
         }
-        let geo = a.geometry(spec.kernel, chs.axle_offset_m);
+        let geo = a.geometry(spec.kernel, chs);
         let subtitle = format!(
             "mean of {} current vs mean of {} baseline crossings, {} ({} m span)",
             r.current.len(),
@@ -181,7 +181,7 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
                 title,
                 subtitle: &subtitle,
                 element: None,
-                marker: Some((ind.onset_location_m, ind.band_peak_position_m)),
+                marker: Some((ind.location_m, ind.band_peak_position_m)),
             };
             let png = tmp.path().join(format!("{file}.png"));
             map_png_labelled(&png, &p, label)?;
@@ -202,7 +202,7 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
             "note": "time columns of summary.csv are grid positions divided by the mean speed dx·fs (s from entry)",
         },
         "rows": { "scales_samples": a.scales, "frequencies_hz": a.frequencies_hz,
-                  "band_rows": [a.band.start, a.band.end] },
+                  "band_rows_note": "per channel, under channels" },
         "fs_hz": a.fs,
         "wavelet": spec.kernel.wavelet.name(),
         "precision": spec.kernel.precision.get(),
@@ -216,7 +216,21 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
         "spread_floor_relative": spec.spread_floor,
         "spread_floor": r.baseline_stats.iter().map(|s| s.floor).collect::<Vec<_>>(),
         "z": "z = ΔW / (spread · √(1/n + 1/n_baseline)), n = 1 per crossing, n_current for the mean; needs >= 2 baseline records",
-        "channels": spec.layout.channels.iter().map(|c| serde_json::json!({"name": c.name, "axle_offset_m": c.axle_offset_m})).collect::<Vec<_>>(),
+        "channels": r.channels.iter().map(|c| serde_json::json!({
+            "name": c.name, "axle_offset_m": c.axle_offset_m,
+            "band_rows": [c.band.start, c.band.end], "band_hz": [c.band_hz[0], if c.band_hz[1].is_finite() { c.band_hz[1] } else { f64::MAX }],
+            "derived": c.derived,
+        })).collect::<Vec<_>>(),
+        "vehicle": spec.vehicle.as_ref().map(|v| serde_json::json!({
+            "name": v.name,
+            "axle_offsets_m": v.axles.iter().map(|a| a.offset).collect::<Vec<_>>(),
+            "frequencies_hz": v.frequencies_hz(),
+            "contact_cutoff_hz": spec.contact_cutoff_hz(),
+            "contact_point": "A_c = W(f) H(w)^-1 A per FFT bin of the mirror-extended aligned record (docs/detection.md); W = 1 to the cutoff, raised cosine to 0 at 1.5 x",
+            "normalize": "each contact channel divided by the baseline records' mean standard deviation of it over the bridge",
+            "location": "two-wheel joint envelope sqrt(e1(x) e2(x)) of the contact channels' band-peak rows",
+        })),
+        "bridge_hz": spec.bridge_hz,
         "interpolators": {
             "resampling_and_rows_to_position": "Kaiser-windowed sinc (beta 8, 16 zero crossings, cutoff 0.9 x the lower Nyquist frequency): error < 2e-4 of the amplitude below 0.75 x cutoff, gain < 2e-4 above 1.25 x cutoff",
             "position_time": "piecewise linear, error <= h^2/8 max|x''|",

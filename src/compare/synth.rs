@@ -32,7 +32,7 @@ pub const EXAMPLE_SPEED: f64 = 2.0;
 pub const EXAMPLE_FS_SIM: f64 = 1000.0;
 /// Noise of the worked example's measured records (dB).
 pub const EXAMPLE_SNR_DB: f64 = 40.0;
-/// Seed of every random draw of the worked example.
+/// Seed of every random draw of the shipped worked example.
 pub const EXAMPLE_SEED: u64 = 15;
 
 /// The worked example's records (docs/compare.md): the paper's half-car
@@ -44,16 +44,18 @@ pub const EXAMPLE_SEED: u64 = 15;
 /// (200 or 256 Hz, 2–4 s of lead-in, a clock offset of 100–1000 s,
 /// [`EXAMPLE_SNR_DB`] noise, g with the 1 g offset; columns
 /// `t_s,x_front_m,axle1_acc [g],axle2_acc [g]`) and to `dir/clean/` as the
-/// same crossings clean (100 Hz from the entry, m/s², no noise). Returns the
-/// vehicle's wheelbase (m).
-pub fn worked_example(dir: &Path, amplitude: f64) -> Result<f64> {
+/// same crossings clean (100 Hz from the entry, m/s², no noise). Every
+/// draw (exit speeds, rates, lead-ins, clock offsets, noise) comes from
+/// `seed` ([`EXAMPLE_SEED`] for the shipped example). Returns the vehicle's
+/// wheelbase (m).
+pub fn worked_example(dir: &Path, amplitude: f64, seed: u64) -> Result<f64> {
     const SPEED: f64 = EXAMPLE_SPEED;
     const FS_SIM: f64 = EXAMPLE_FS_SIM;
     const SNR_DB: f64 = EXAMPLE_SNR_DB;
     for d in ["measured", "clean"] {
         std::fs::create_dir_all(dir.join(d)).map_err(|e| Error::io(dir.join(d), e))?;
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(EXAMPLE_SEED);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let vehicle = VehicleSpec::default().build("")?;
     let healthy = BeamSpec::preset(Preset::Span15)?;
     let mut damaged = healthy.clone();

@@ -141,6 +141,17 @@ impl Wavelet {
         false
     }
 
+    /// Half-width of the cone of influence, in units of the scale: the
+    /// time from a spike (or a record's end) at which the wavelet power it
+    /// leaves has fallen by e⁻² (Torrence & Compo 1998): √2 for the
+    /// envelope exp(−t²/2) of `morl` and `mexh`, 1 for the exp(−t²) of `gausN`.
+    pub fn coi_scales(self) -> f64 {
+        match self {
+            Wavelet::Morl | Wavelet::Mexh => std::f64::consts::SQRT_2,
+            Wavelet::Gaus(_) => 1.0,
+        }
+    }
+
     /// PyWavelets' centre frequency (cycles per unit time) at `precision`:
     /// `pywt.central_frequency(wavelet, precision)`, which `pywt.cwt` uses
     /// for its frequencies (`f = cf / (a · sampling_period)`). PyWavelets

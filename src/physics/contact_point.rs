@@ -23,8 +23,7 @@
 //! `min(1.5·cutoff_hz, fs/2)`.
 //!
 //! # Assumptions
-//! The vehicle's parameters are known exactly; it moves at constant speed;
-//! the wheels keep contact (linear model); the record is the vehicle's
+//! The vehicle's parameters are known exactly; the wheels keep contact (linear model); the record is the vehicle's
 //! response over the whole window. The record is mirror-extended to twice
 //! its length before the FFT, so the ends meet continuously; the result is
 //! exact for a response band-limited below `cutoff_hz` up to edge effects
@@ -34,7 +33,10 @@
 //! the axle channel is the wheel), the body modes become poles of the
 //! inverse, and the start effect decays with their time constant (1.8 s
 //! for the paper half-car on wheels): give such records a few seconds of
-//! approach.
+//! approach. The speed does not enter: the inversion is in time, so a
+//! speed that varies within the record (real crossings) is reconstructed
+//! as well (tested at ±10 % within 8 s: relative rms error ≤ 2e-5); only
+//! the axle residual's delay assumes a constant speed.
 //!
 //! # Axle residual
 //! The rear wheel passes at time `t` where the front wheel was at
@@ -57,6 +59,13 @@ use crate::error::{Error, Result};
 /// transform frequency asked for: the map sees nothing above it, and the
 /// inverse would only amplify noise there.
 pub const CUTOFF_OVER_FMAX: f64 = 1.2;
+
+/// The reconstruction's low-pass corner (Hz) for a map whose highest
+/// frequency is `f_max_hz`, sampled at `fs` Hz: [`CUTOFF_OVER_FMAX`] ×
+/// `f_max_hz`, at most 0.45 × `fs` (below Nyquist, room for the fall).
+pub fn cutoff_hz(f_max_hz: f64, fs: f64) -> f64 {
+    (CUTOFF_OVER_FMAX * f_max_hz).min(0.45 * fs)
+}
 
 /// `H(ω)` of one vehicle: axle accelerations from contact-point
 /// accelerations, `na × na`. The vehicle's matrices are assembled once and

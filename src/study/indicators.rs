@@ -350,18 +350,29 @@ pub fn from_reductions(r: &MapReductions, band_row: &[f32], g: &MapGeometry) -> 
 /// position-locked mark under each wheel, the front at `t`, the rear at
 /// `t + τ` (`tau` samples: wheelbase/speed·fs), while the bridge's own
 /// vibration is locked to time, not position. The joint envelope
-/// `E(t) = √(e₁(t)·e₂(t + τ))` (e₂ linearly interpolated) keeps what both
-/// wheels saw at one place; `location_m` is the front axle's position at
-/// its maximum and the interval its half-maximum extent, as
-/// [`half_max_interval`], clamped to [0, L]. Returns (lo, location, hi) in
-/// m, or `None` when the record is shorter than the delay.
+/// `E(t) = √(e₁(t)·e₂(t + τ))` (e₂ linearly interpolated) of the rows
+/// `front` and `rear` (each `(ΔW values, row index)`) keeps what both wheels
+/// saw at one place.
+///
+/// The search leaves out the supports' cones of influence: each wheel's
+/// contact acceleration has a kink where it passes a support (the bridge's
+/// slope there, changed by damage anywhere and, in time, by the speed and
+/// the bridge's vibration), and the rear wheel's record ends at the exit.
+/// `location_m` is the front axle's position at the largest local maximum
+/// of `E` at least [`Wavelet::coi_scales`] × the rows' larger scale from
+/// either support (the whole span where no such maximum exists), refined by
+/// a parabola; the interval is its half-maximum extent
+/// ([`half_max_interval`]); all clamped to [0, L]. Returns (lo, location,
+/// hi) in m, or `None` when the record is shorter than the delay.
+///
+/// [`Wavelet::coi_scales`]: crate::cwt::Wavelet::coi_scales
 pub fn joint_location(
-    front_row: &[f32],
-    rear_row: &[f32],
+    front: (&[f32], usize),
+    rear: (&[f32], usize),
     tau: f64,
     g: &MapGeometry,
 ) -> Option<(f64, f64, f64)> {
-    let (e1, e2) = (upper_envelope(front_row), upper_envelope(rear_row));
+    let (e1, e2) = (upper_envelope(front.0), upper_envelope(rear.0));
     let n = e1.len().min(e2.len());
     if tau.is_nan() || tau < 0.0 || tau + 1.0 >= n as f64 {
         return None;
@@ -380,11 +391,21 @@ pub fn joint_location(
             (e1[t] as f64 * r).max(0.0).sqrt() as f32
         })
         .collect();
-    let k = joint
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.total_cmp(b.1))
-        .map_or(0, |(k, _)| k);
+    // The supports' cones of influence, in samples (a sample is speed/fs m).
+    let scale = |row: usize| g.scales.get(row).copied().unwrap_or(0.0);
+    let guard = g.kernel.wavelet.coi_scales() * scale(front.1).max(scale(rear.1));
+    let last = g.span * g.fs / g.speed;
+    let local_max = (1..m.saturating_sub(1))
+        .filter(|&k| (k as f64) >= guard && (k as f64) <= last - guard)
+        .filter(|&k| joint[k] >= joint[k - 1] && joint[k] >= joint[k + 1])
+        .max_by(|&a, &b| joint[a].total_cmp(&joint[b]));
+    let k = local_max.unwrap_or_else(|| {
+        joint
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map_or(0, |(k, _)| k)
+    });
     let (lo, pk, hi) = half_max_interval(&joint, k);
     let at = |k: f64| (g.speed * k / g.fs).clamp(0.0, g.span.max(0.0));
     Some((at(lo), at(pk), at(hi)))

@@ -35,24 +35,28 @@ pub fn band_for(study: &Study, vehicle_hz: &[f64]) -> [f64; 2] {
 }
 
 /// Band (Hz) of the contact-point channels: the study's, or
-/// `[f_hi/2, f_hi]` with `f_hi = min(1.25·f_max of the vehicle, f_b/2)` and
-/// `f_b = (π/2L²)√(EJ/µ)` the first bending frequency of a simply supported
-/// beam of the bridge's span, EJ and µ (a guide where supports differ): with
-/// the vehicle's dynamics inverted, the band is kept below the bridge's own
-/// vibration, which a damaged bridge changes everywhere in time, not at the
-/// damage (measured by `studies/location-span-speed.toml`).
+/// [`contact_band_rule`] with the first bending frequency of a simply
+/// supported beam of the bridge's span, EJ and µ, `f_b = (π/2L²)√(EJ/µ)`
+/// (a guide where supports differ).
 pub fn contact_band(study: &Study, vehicle_hz: &[f64], beam: &BeamSpec) -> [f64; 2] {
     if let Some(b) = study.band_hz {
         return b;
     }
-    let fv = vehicle_hz.iter().cloned().fold(0.0, f64::max);
     let fb = std::f64::consts::PI / (2.0 * beam.span * beam.span) * (beam.ej / beam.mu).sqrt();
-    let hi = (1.25 * fv).min(0.5 * fb);
-    if hi > 0.0 {
-        [0.5 * hi, hi]
-    } else {
-        band_for(study, vehicle_hz)
-    }
+    contact_band_rule(vehicle_hz, Some(fb)).unwrap_or_else(|| band_for(study, vehicle_hz))
+}
+
+/// The contact-point channels' band (Hz) from the vehicle's frequencies
+/// and, where known, the bridge's first frequency `bridge_hz`:
+/// `[f_hi/2, f_hi]` with `f_hi = min(1.25·f_max of the vehicle, f_b/2)`.
+/// With the vehicle's dynamics inverted, the band is kept below the
+/// bridge's own vibration, which a damaged bridge changes everywhere in
+/// time, not at the damage (measured by `studies/location-span-speed.toml`).
+/// `None` for a vehicle without frequencies (a moving force).
+pub fn contact_band_rule(vehicle_hz: &[f64], bridge_hz: Option<f64>) -> Option<[f64; 2]> {
+    let fv = vehicle_hz.iter().cloned().fold(0.0, f64::max);
+    let hi = (1.25 * fv).min(0.5 * bridge_hz.unwrap_or(f64::INFINITY));
+    (hi > 0.0).then_some([0.5 * hi, hi])
 }
 
 /// The band (Hz) of channel `ch`: [`contact_band`] for the reconstructed
@@ -378,12 +382,11 @@ pub fn reduce_chunk(
             let tau = wheelbase / s.test.crossing.speed * s.test.crossing.fs;
             for ki in 0..passes.len() {
                 let (a, b) = (ki * nch + c1, ki * nch + c2);
-                if let Some((lo, loc, hi)) = indicators::joint_location(
-                    &maps.channels[a].test.band_row,
-                    &maps.channels[b].test.band_row,
-                    tau,
-                    &geo,
-                ) {
+                let row = |i: usize| {
+                    let t = &maps.channels[i].test;
+                    (t.band_row.as_slice(), t.reductions.band_peak.scale_index)
+                };
+                if let Some((lo, loc, hi)) = indicators::joint_location(row(a), row(b), tau, &geo) {
                     for i in [a, b] {
                         let ind = &mut maps.channels[i].indicators;
                         ind.location_lo_m = lo;

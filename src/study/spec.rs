@@ -1406,7 +1406,7 @@ impl Study {
     /// [`crate::physics::contact_point::CUTOFF_OVER_FMAX`] × the highest
     /// transform frequency, at most 0.45·fs.
     pub fn contact_cutoff_hz(&self, fs: f64) -> f64 {
-        (crate::physics::contact_point::CUTOFF_OVER_FMAX * self.max_frequency(fs)).min(0.45 * fs)
+        crate::physics::contact_point::cutoff_hz(self.max_frequency(fs), fs)
     }
 
     /// The Monte-Carlo tests, passes-major, then channel, then indicator:
