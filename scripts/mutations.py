@@ -254,6 +254,19 @@ MUTATIONS = {
         "compare: entry time read from the table t(x) the wrong way round",
         [("src/compare/align.rs", "let entry_s = interp::linear(x_w, t_w, 0.0);", "let entry_s = interp::linear(t_w, x_w, 0.0);", 1)],
     ),
+    # Issue 15: contact-point channels in `driveby compare`.
+    "joint-location-no-guard": (
+        "joint location searched up to the supports (no cone-of-influence guard)",
+        [("src/study/indicators.rs", "let guard = g.kernel.wavelet.coi_scales() * scale(front.1).max(scale(rear.1));", "let guard = 0.0 * scale(front.1).max(scale(rear.1));", 1)],
+    ),
+    "compare-joint-delay-halved": (
+        "compare: the rear wheel's row read half a wheelbase behind instead of a whole one",
+        [("src/compare/mod.rs", "let tau = v.wheelbase() / axes.dx_m;", "let tau = 0.5 * v.wheelbase() / axes.dx_m;", 1)],
+    ),
+    "contact-oracle-no-accel-term": (
+        "the moving-wheel road acceleration without its x''·r' term (test oracle)",
+        [("tests/contact_point.rs", "xd * xd * d2 + xdd * d1", "xd * xd * d2", 1)],
+    ),
     # Issue 14, the GPU FFT path (caught by gpu_vs_cpu on lavapipe or a GPU).
     "fft-twiddle-sign": (
         "fft.wgsl: the inverse FFT uses the forward twiddles (twiddle sign)",

@@ -400,6 +400,35 @@ fn a_crossing_compared_with_itself_gives_zero_and_npy_reads_as_csv() {
         );
         assert_eq!(c.indicators.peak_abs_diff, 0.0);
     }
+    // With the vehicle's model: the contact channels are exactly zero too.
+    let mut spec_v = spec_for(
+        vec![csv.clone(), csv.clone()],
+        vec![csv.clone()],
+        &[("a", 0.0), ("b", 4.75)],
+        10.0,
+        4.75,
+    );
+    spec_v.vehicle = Some(
+        driveby::physics::vehicle::VehicleSpec::default()
+            .build("")
+            .unwrap(),
+    );
+    let rv = compare(&spec_v).unwrap();
+    assert_eq!(rv.channels.len(), 4);
+    assert_eq!(rv.comparisons.len(), 2 * 4);
+    for c in &rv.comparisons {
+        let ch = &rv.channels[c.channel].name;
+        assert!(
+            c.delta.iter().all(|&v| v == 0.0),
+            "{} {ch}: ΔW not zero",
+            c.name
+        );
+        assert!(
+            c.z.as_ref().unwrap().iter().all(|&v| v == 0.0),
+            "{} {ch}: z",
+            c.name
+        );
+    }
     // The same record as .npy (columns t_s, x_front_m, a): the same maps.
     let rows: Vec<Vec<f64>> = std::fs::read_to_string(&csv)
         .unwrap()

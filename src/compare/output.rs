@@ -4,8 +4,9 @@
 //! * `summary.csv`: one row per comparison (`current_1` …, `current_mean`)
 //!   and channel: `comparison,channel,records`, then every map indicator of
 //!   the study table ([`Indicator::MAP`], same names and units as a study's
-//!   `summary.csv`), then `max_abs_z` and `z_location_m` (the same
-//!   half-maximum onset rule on the z-score map);
+//!   `summary.csv`), then `max_abs_z` and `z_location_m` (the
+//!   `location_m` rule — envelope peak, or two-wheel on the contact
+//!   channels — on the z-score map);
 //! * `maps/<comparison>_<channel>.npy`: ΔW `[rows × grid]` (f32), and
 //!   `….z.npy` its z-scores (≥ 2 baseline records);
 //!   `maps/baseline_mean_<channel>.npy`, `maps/baseline_spread_<channel>.npy`;
@@ -218,7 +219,7 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
         "z": "z = ΔW / (spread · √(1/n + 1/n_baseline)), n = 1 per crossing, n_current for the mean; needs >= 2 baseline records",
         "channels": r.channels.iter().map(|c| serde_json::json!({
             "name": c.name, "axle_offset_m": c.axle_offset_m,
-            "band_rows": [c.band.start, c.band.end], "band_hz": [c.band_hz[0], if c.band_hz[1].is_finite() { c.band_hz[1] } else { f64::MAX }],
+            "band_rows": [c.band.start, c.band.end], "band_hz": [Some(c.band_hz[0]), c.band_hz[1].is_finite().then_some(c.band_hz[1])],
             "derived": c.derived,
         })).collect::<Vec<_>>(),
         "vehicle": spec.vehicle.as_ref().map(|v| serde_json::json!({
