@@ -261,15 +261,17 @@ fn contact_points_recover_the_road_under_each_wheel() {
 /// The reconstruction works in time, so a speed that changes within the
 /// record (what `driveby compare` feeds it: real crossings are never at
 /// one speed) changes nothing: the paper half-car accelerating uniformly
-/// from 2.0 to 2.2 m/s over 8 s (+10 %; the oracle's road acceleration
-/// includes the ẍ·r' term), and decelerating 2.5 → 2.25 m/s. Tolerance as
-/// for the constant speed (2e-4).
+/// from 2.0 to 3.0 m/s over 8 s, and decelerating 3.0 → 2.0 m/s (the
+/// oracle's road acceleration includes the ẍ·r' term, ≈ 1e-3 of it at
+/// ẍ = 0.125 m/s², so leaving it out fails the test, measured 5.1e-4
+/// against the 2e-4 tolerance; at the ±5 % of real crossings it is 10×
+/// smaller). Tolerance as for the constant speed (2e-4; measured 1.9–4.5e-5).
 #[test]
 fn contact_points_hold_at_a_speed_that_varies_within_the_record() {
     let (fs, cutoff, t_end) = (200.0, 30.0, 8.0);
     let road = Road::class_b(11);
     let v = paper_half_car();
-    for (v0, v1) in [(2.0, 2.2), (2.5, 2.25)] {
+    for (v0, v1) in [(2.0, 3.0), (3.0, 2.0)] {
         let a = (v1 - v0) / t_end;
         let motion = move |t: f64| (v0 * t + 0.5 * a * t * t, v0 + a * t, a);
         let acc = measure_moving(&v, &road, &motion, fs, t_end);

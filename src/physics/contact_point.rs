@@ -35,7 +35,7 @@
 //! for the paper half-car on wheels): give such records a few seconds of
 //! approach. The speed does not enter: the inversion is in time, so a
 //! speed that varies within the record (real crossings) is reconstructed
-//! as well (tested at ±10 % within 8 s: relative rms error ≤ 2e-5); only
+//! as well (tested from 2 to 3 m/s and back within 8 s: relative rms error ≤ 5e-5); only
 //! the axle residual's delay assumes a constant speed.
 //!
 //! # Axle residual
