@@ -843,6 +843,7 @@ fn bench_reports_the_method_per_scale_group() {
             direct_only,
             vs_cpu: true,
             readback_probe: true,
+            timestamps: true,
         };
         let spec = driveby::cwt::KernelSpec::default();
         let r = run_gpu_bench(&mut gpu, spec, 2, 512, 8, opts).unwrap();
@@ -856,7 +857,135 @@ fn bench_reports_the_method_per_scale_group() {
         );
         assert!(r.gpu_over_cpu.unwrap() > 0.0);
         assert!(r.readback_bandwidth_bytes_per_second.unwrap() > 0.0);
+        // The device figure is there exactly when the adapter offers timestamps.
+        assert_eq!(r.device_compute_s.is_some(), r.timestamps_supported);
     }
     gpu.set_max_fft(None);
     assert_no_fallback(&gpu, "bench_reports_the_method_per_scale_group");
+}
+
+/// Issue 14: the dispatch parameters and bind groups are made once and
+/// reused. A second call of the same shape creates no bind group; a batch
+/// whose buffers must grow creates new ones (the old ones, bound to the
+/// replaced buffers, are dropped) and still matches the reference, so a
+/// stale group is never bound. Tolerance: the golden bounds of
+/// [`compare_maps`] (rel L2 and max-abs 1e-4, f32 on the device).
+#[test]
+fn bind_groups_are_reused_and_invalidated_when_buffers_grow() {
+    let test = "bind_groups_are_reused_and_invalidated_when_buffers_grow";
+    let Some(mut gpu) = gpu_or_skip(test) else {
+        return;
+    };
+    // Short and long filters: direct scales and FFT groups in one plan.
+    let scales = [1.0, 4.0, 30.0, 250.0];
+    let kernels = gpu.kernels_for_scales(&scales).unwrap();
+    let n = 300;
+    let s = scales.len();
+    gpu.set_chunk_limit(Some((2 * s * n * 4) as u64)); // 2 signals per chunk
+    let run = |gpu: &mut GpuBackend, batch: usize, seed: u64| {
+        let signals = random_signals(seed, batch, n);
+        let want = reference_transform(&signals, n, &scales, true);
+        let mut out = vec![f32::NAN; batch * s * n];
+        gpu.transform_kernels_f32(&kernels, n, &signals, true, &mut out)
+            .unwrap();
+        compare_maps(&out, &want, s * n).assert_within(&format!("{test}: batch {batch}"));
+    };
+    run(&mut gpu, 5, 1);
+    let (made, held) = gpu.bind_groups();
+    assert!(made > 0, "no bind group was made");
+    run(&mut gpu, 5, 2);
+    assert_eq!(
+        gpu.bind_groups(),
+        (made, held),
+        "the same shape made new bind groups"
+    );
+    // Larger chunks: the signal and coefficient buffers grow.
+    gpu.set_chunk_limit(Some((4 * s * n * 4) as u64));
+    run(&mut gpu, 8, 3);
+    let (made2, held2) = gpu.bind_groups();
+    assert!(made2 > made, "grown buffers reused stale bind groups");
+    assert!(
+        held2 <= held,
+        "bind groups of replaced buffers are still held ({held2} > {held})"
+    );
+    // Maps on the device share the cache too.
+    let signals = random_signals(4, 3, n);
+    gpu.diff_reduce_signals(&kernels, n, &signals[..n], &signals, true, 0..s, None)
+        .unwrap();
+    let (made3, _) = gpu.bind_groups();
+    gpu.diff_reduce_signals(&kernels, n, &signals[..n], &signals, true, 0..s, None)
+        .unwrap();
+    assert_eq!(gpu.bind_groups().0, made3, "maps made new bind groups");
+    assert_no_fallback(&gpu, test);
+}
+
+/// Timestamp ticks to seconds: ticks × period (ns) × 1e-9, and a chunk's
+/// passes summed end − begin (a reset pair counts 0). Exact values.
+#[test]
+fn timestamp_ticks_convert_with_the_period() {
+    use driveby::cwt::gpu::timestamps::{passes_seconds, ticks_to_seconds};
+    assert_eq!(ticks_to_seconds(1_000_000_000, 1.0), 1.0);
+    assert!((ticks_to_seconds(4_000, 2.5) - 1e-5).abs() < 1e-18);
+    assert_eq!(ticks_to_seconds(0, 83.3), 0.0);
+    // Two passes of 100 and 50 ticks, one reset pair (end < begin), 2 ns per tick.
+    let stamps = [1_000, 1_100, 2_000, 2_050, 9_000, 10];
+    assert!((passes_seconds(&stamps, 2.0) - 300e-9).abs() < 1e-20);
+}
+
+/// Issue 14: device time from timestamp queries. Where the adapter offers
+/// them, a transform's device compute time is > 0 and at most the host's
+/// compute time of the same chunks (the passes are part of it); on a
+/// software adapter (lavapipe: the passes are the host's own work) it is
+/// also at least a tenth of it, which catches a unit slip of 10³. Switched
+/// off, or on an adapter without them, it is `None`.
+#[test]
+fn device_time_from_timestamps_is_within_host_compute_time() {
+    let test = "device_time_from_timestamps_is_within_host_compute_time";
+    let Some(mut gpu) = gpu_or_skip(test) else {
+        return;
+    };
+    let scales = driveby::cwt::gpu::bench::log_frequency_scales(0.5, 20.0, 16, 100.0);
+    let kernels = gpu.kernels_for_scales(&scales).unwrap();
+    let (n, batch) = (1024, 16);
+    let signals = random_signals(9, batch, n);
+    let mut out = vec![0.0f32; batch * scales.len() * n];
+    gpu.transform_kernels_f32(&kernels, n, &signals, true, &mut out)
+        .unwrap(); // warm-up: pipelines
+    gpu.reset_timings();
+    gpu.transform_kernels_f32(&kernels, n, &signals, true, &mut out)
+        .unwrap();
+    let t = gpu.timings();
+    if gpu.timestamps_supported() {
+        let d = t
+            .device_compute_s
+            .expect("timestamps supported but no device time");
+        eprintln!("{test}: device {d:.6} s, host compute {:.6} s", t.compute_s);
+        assert!(d > 0.0, "device time {d} s is not positive");
+        assert!(
+            d <= t.compute_s,
+            "device time {d} s exceeds the host's compute time {} s",
+            t.compute_s
+        );
+        if gpu.adapter().software {
+            assert!(
+                d >= 0.1 * t.compute_s,
+                "device time {d} s is under a tenth of the host's {} s on a software adapter",
+                t.compute_s
+            );
+        }
+    } else {
+        let _ = writeln!(
+            std::io::stderr(),
+            "\n{bar}\n{test}: TIMESTAMPS UNSUPPORTED by adapter {}: only the None path is checked\n{bar}",
+            gpu.adapter(),
+            bar = "*".repeat(60)
+        );
+        assert_eq!(t.device_compute_s, None);
+    }
+    gpu.set_timestamps(false);
+    gpu.reset_timings();
+    gpu.transform_kernels_f32(&kernels, n, &signals, true, &mut out)
+        .unwrap();
+    assert_eq!(gpu.timings().device_compute_s, None, "timestamps off");
+    assert_no_fallback(&gpu, test);
 }

@@ -71,6 +71,10 @@ pub struct CwtArgs {
     /// batch's coefficient bytes (`readback_bandwidth_bytes_per_second`).
     #[arg(long)]
     readback_probe: bool,
+    /// GPU only: do not time the compute passes with timestamp queries
+    /// (the device-side figure is then not reported; for A/B of their cost).
+    #[arg(long)]
+    no_timestamps: bool,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -129,6 +133,7 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
         direct_only: a.gpu_method == GpuMethod::Direct,
         vs_cpu: a.vs_cpu,
         readback_probe: a.readback_probe,
+        timestamps: !a.no_timestamps,
     };
     let r = run_gpu_bench(&mut backend, spec, a.signals, a.samples, a.scales, opts)?;
     if a.json {
@@ -139,7 +144,7 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
         eprintln!("driveby: GPU adapter: {}", r.adapter);
         println!(
             "cwt gpu {:?}: {} x {} x {} = {} coefficients in {:.4} s: {:.3e} coefficients/s \
-             (upload {:.4} s, compute {:.4} s = {:.3e}/s, readback {:.4} s, {} chunk(s))",
+             (host clock: upload {:.4} s, compute {:.4} s = {:.3e}/s, readback {:.4} s, {} chunk(s))",
             r.mode,
             r.signals,
             r.samples,
@@ -153,6 +158,14 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
             r.readback_s,
             r.chunks
         );
+        match (r.device_compute_s, r.timestamps_supported) {
+            (Some(d), _) => println!(
+                "  device clock (timestamp queries, compute passes only): {d:.4} s = {:.3e} coefficients/s",
+                r.coefficients as f64 / d
+            ),
+            (None, true) => println!("  device clock: timestamps switched off (--no-timestamps)"),
+            (None, false) => println!("  device clock: timestamps unsupported by adapter"),
+        }
         println!("  method {} (largest FFT {} points):", r.method, r.max_fft);
         for g in &r.methods {
             println!(

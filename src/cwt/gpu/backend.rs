@@ -6,9 +6,11 @@ use std::ops::Range;
 use std::sync::{mpsc, Arc};
 use std::time::Instant;
 
-use crate::cwt::gpu::context::{AdapterSummary, GpuContext};
+use crate::cwt::gpu::bindings::{BindCache, Layout, ParamSlots};
+use crate::cwt::gpu::context::{storage_entry, uniform_entry, AdapterSummary, GpuContext};
 use crate::cwt::gpu::fft::{self, DevicePlan};
 use crate::cwt::gpu::kernels::{key_of, DiffKernels, KernelKey};
+use crate::cwt::gpu::timestamps::{self, PassTimer};
 use crate::cwt::gpu::types::{
     CwtParams, FftParams, GpuPeak, MapsParams, CWT_TILE, MAPS_WORKGROUP, MAX_WORKGROUPS_PER_DIM,
 };
@@ -29,6 +31,13 @@ pub struct GpuTimings {
     pub compute_s: f64,
     /// Mapping the staging buffers and copying out, s.
     pub readback_s: f64,
+    /// The device's own time in the compute passes (s), from timestamp
+    /// queries ([`crate::cwt::gpu::timestamps`]): at most `compute_s`,
+    /// which adds the transfers, the copies to staging and the host's
+    /// submission and wait. `None` when the adapter has no timestamp
+    /// queries (or they are switched off by
+    /// [`GpuBackend::set_timestamps`]).
+    pub device_compute_s: Option<f64>,
     /// Chunks processed on the device.
     pub chunks: usize,
 }
@@ -85,6 +94,12 @@ pub struct GpuBackend {
     /// A lower largest FFT size than the adapter's (tests; 0 = direct only).
     max_fft_override: Option<usize>,
     buffers: HashMap<&'static str, wgpu::Buffer>,
+    /// The chunk's dispatch parameters, one uniform buffer at dynamic offsets.
+    params: ParamSlots,
+    /// Bind groups by the buffers they bind.
+    binds: BindCache,
+    /// Timestamp queries around the passes (`None`: unsupported or off).
+    timer: Option<PassTimer>,
     chunk_limit: Option<u64>,
     timings: GpuTimings,
     fallback: Option<String>,
@@ -133,6 +148,9 @@ impl GpuBackend {
     /// A backend on a context the caller made (e.g. shared between backends).
     pub fn with_context(ctx: Arc<GpuContext>) -> Self {
         GpuBackend {
+            params: ParamSlots::new(&ctx),
+            binds: BindCache::default(),
+            timer: PassTimer::new(&ctx),
             ctx,
             kernels: None,
             plan: None,
@@ -194,6 +212,30 @@ impl GpuBackend {
     pub fn chunk_bytes(&self) -> u64 {
         let adapter = self.ctx.max_binding_bytes();
         self.chunk_limit.map_or(adapter, |l| l.min(adapter)).max(4)
+    }
+
+    /// Times the compute passes with timestamp queries (`true`, the default
+    /// where the adapter offers them) or not. `true` on an adapter without
+    /// them changes nothing: [`GpuTimings::device_compute_s`] stays `None`.
+    pub fn set_timestamps(&mut self, on: bool) {
+        self.timer = if on { PassTimer::new(&self.ctx) } else { None };
+    }
+
+    /// Whether the adapter offers timestamp queries (the device was opened with them).
+    pub fn timestamps_supported(&self) -> bool {
+        self.ctx.timestamps
+    }
+
+    /// Whether the passes are timed on the device (see [`set_timestamps`](Self::set_timestamps)).
+    pub fn timestamps(&self) -> bool {
+        self.timer.is_some()
+    }
+
+    /// Bind groups created over the backend's life and held now (the
+    /// reuse of [`crate::cwt::gpu::bindings`]; tests check it).
+    #[doc(hidden)]
+    pub fn bind_groups(&self) -> (u64, usize) {
+        (self.binds.created(), self.binds.len())
     }
 
     /// Time spent per phase since the last [`reset_timings`](Self::reset_timings).
@@ -304,7 +346,9 @@ impl GpuBackend {
         );
         self.ctx.wait()?;
         self.timings.upload_s += t.elapsed().as_secs_f64();
-        self.kernels = Some(UploadedKernels { key, kernels, taps });
+        if let Some(old) = self.kernels.replace(UploadedKernels { key, kernels, taps }) {
+            self.binds.forget(&old.taps);
+        }
         Ok(())
     }
 
@@ -322,7 +366,9 @@ impl GpuBackend {
             usage,
             mapped_at_creation: false,
         });
-        self.buffers.insert(name, b.clone());
+        if let Some(old) = self.buffers.insert(name, b.clone()) {
+            self.binds.forget(&old);
+        }
         b
     }
 
@@ -478,38 +524,19 @@ impl GpuBackend {
         if let Some(l) = &self.fft_layout {
             return l.clone();
         }
-        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
         let layout = self
             .ctx
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("driveby fft"),
                 entries: &[
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 0,
-                        visibility: wgpu::ShaderStages::COMPUTE,
-                        ty: wgpu::BindingType::Buffer {
-                            ty: wgpu::BufferBindingType::Uniform,
-                            has_dynamic_offset: false,
-                            min_binding_size: None,
-                        },
-                        count: None,
-                    },
-                    storage(1, true),
-                    storage(2, true),
-                    storage(3, false),
-                    storage(4, true),
-                    storage(5, true),
-                    storage(6, false),
+                    uniform_entry(0),
+                    storage_entry(1, true),
+                    storage_entry(2, true),
+                    storage_entry(3, false),
+                    storage_entry(4, true),
+                    storage_entry(5, true),
+                    storage_entry(6, false),
                 ],
             });
         self.fft_layout = Some(layout.clone());
@@ -606,12 +633,20 @@ impl GpuBackend {
             .collect();
         self.ctx.check()?;
         self.timings.upload_s += t.elapsed().as_secs_f64();
-        self.plan = Some(ResidentPlan {
+        let old = self.plan.replace(ResidentPlan {
             key,
             plan,
             direct_infos,
             groups,
         });
+        if let Some(old) = old {
+            self.binds.forget(&old.direct_infos);
+            for g in &old.groups {
+                for b in [&g.twiddles, &g.pairs, &g.spectra] {
+                    self.binds.forget(b);
+                }
+            }
+        }
         Ok(())
     }
 
@@ -659,6 +694,7 @@ impl GpuBackend {
             ));
         }
         let device = &self.ctx.device;
+        let ubuf = self.params.buffer()?;
         let out_rows = scales.len() as u32;
         let lo = rp.plan.direct.partition_point(|&i| i < scales.start);
         let hi = rp.plan.direct.partition_point(|&i| i < scales.end);
@@ -673,29 +709,20 @@ impl GpuBackend {
                 _pad0: 0,
                 _pad1: 0,
             };
-            let ubuf = init_buffer(
-                &self.ctx,
-                "driveby cwt params",
-                bytemuck::bytes_of(&params),
-                wgpu::BufferUsages::UNIFORM,
+            let offset = self.params.push(&params)?;
+            let bind = self.binds.get(
+                device,
+                Layout::Cwt,
+                &self.ctx.cwt_layout,
+                &ubuf,
+                &[&rp.direct_infos, &k.taps, signals, coefs],
             );
-            let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("driveby cwt"),
-                layout: &self.ctx.cwt_layout,
-                entries: &[
-                    entry(0, &ubuf),
-                    entry(1, &rp.direct_infos),
-                    entry(2, &k.taps),
-                    entry(3, signals),
-                    entry(4, coefs),
-                ],
-            });
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("driveby cwt"),
-                timestamp_writes: None,
+                timestamp_writes: self.timer.as_mut().and_then(PassTimer::next_pass),
             });
             pass.set_pipeline(&self.ctx.cwt_pipeline);
-            pass.set_bind_group(0, &bind, &[]);
+            pass.set_bind_group(0, &bind, &[offset]);
             pass.dispatch_workgroups(
                 n.div_ceil(CWT_TILE as usize) as u32,
                 (hi - lo) as u32,
@@ -720,30 +747,26 @@ impl GpuBackend {
                 out_rows,
                 row_begin: scales.start as u32,
             };
-            let ubuf = init_buffer(
-                &self.ctx,
-                "driveby fft params",
-                bytemuck::bytes_of(&params),
-                wgpu::BufferUsages::UNIFORM,
-            );
-            let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("driveby fft"),
-                layout: &layout,
-                entries: &[
-                    entry(0, &ubuf),
-                    entry(1, &res.twiddles),
-                    entry(2, signals),
-                    entry(3, &spectra),
-                    entry(4, &res.pairs),
-                    entry(5, &res.spectra),
-                    entry(6, coefs),
+            let offset = self.params.push(&params)?;
+            let bind = self.binds.get(
+                device,
+                Layout::Fft,
+                &layout,
+                &ubuf,
+                &[
+                    &res.twiddles,
+                    signals,
+                    &spectra,
+                    &res.pairs,
+                    &res.spectra,
+                    coefs,
                 ],
-            });
+            );
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("driveby fft"),
-                timestamp_writes: None,
+                timestamp_writes: self.timer.as_mut().and_then(PassTimer::next_pass),
             });
-            pass.set_bind_group(0, &bind, &[]);
+            pass.set_bind_group(0, &bind, &[offset]);
             pass.set_pipeline(&pipes.forward);
             pass.dispatch_workgroups(g.group.blocks as u32, n_signals as u32, 1);
             pass.set_pipeline(&pipes.scales);
@@ -754,6 +777,23 @@ impl GpuBackend {
             );
         }
         Ok(())
+    }
+
+    /// Passes (and dispatch parameter slots) a transform of the resident
+    /// plan records at most: one direct pass and one per FFT group.
+    fn transform_passes(&self) -> usize {
+        1 + self.plan.as_ref().map_or(0, |p| p.groups.len())
+    }
+
+    /// Starts recording a chunk of at most `passes` passes: parameter slots
+    /// and timestamp queries reserved, the parameter buffer grown if needed.
+    fn begin_chunk(&mut self, passes: usize) {
+        if let Some(old) = self.params.begin(&self.ctx, passes) {
+            self.binds.forget(&old);
+        }
+        if let Some(t) = self.timer.as_mut() {
+            t.begin(&self.ctx, passes);
+        }
     }
 
     /// Records a copy of `bytes` of `src` into the staging buffer
@@ -784,10 +824,28 @@ impl GpuBackend {
         staged: &[(wgpu::Buffer, u64)],
         mut f: impl FnMut(usize, &[T]),
     ) -> Result<()> {
+        let mut encoder = encoder;
+        // The chunk's pass timestamps travel with its results.
+        let stamps = match &self.timer {
+            Some(timer) if timer.bytes() > 0 => {
+                let bytes = timer.bytes();
+                let staging = self.buffer(
+                    "driveby timestamps staging",
+                    bytes,
+                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                );
+                if let Some(timer) = &self.timer {
+                    timer.resolve(&mut encoder, &staging);
+                }
+                Some((staging, bytes))
+            }
+            _ => None,
+        };
         let t = Instant::now();
+        self.params.flush(&self.ctx);
         self.ctx.queue.submit([encoder.finish()]);
-        let mut pending = Vec::with_capacity(staged.len());
-        for (staging, bytes) in staged {
+        let mut pending = Vec::with_capacity(staged.len() + 1);
+        for (staging, bytes) in staged.iter().chain(&stamps) {
             let (tx, rx) = mpsc::channel();
             staging.map_async(wgpu::MapMode::Read, 0..*bytes, move |r| {
                 let _ = tx.send(r);
@@ -797,7 +855,8 @@ impl GpuBackend {
         self.ctx.wait()?;
         self.timings.compute_s += t.elapsed().as_secs_f64();
         let t = Instant::now();
-        for (i, ((staging, bytes), rx)) in staged.iter().zip(pending).enumerate() {
+        let mut pending = pending.into_iter();
+        for (i, ((staging, bytes), rx)) in staged.iter().zip(pending.by_ref()).enumerate() {
             let mapped = rx
                 .recv()
                 .map_err(|_| Error::Backend("GPU readback never completed".into()))?;
@@ -810,6 +869,21 @@ impl GpuBackend {
             }
             staging.unmap();
             self.bytes_read += bytes;
+        }
+        if let (Some((staging, bytes)), Some(rx)) = (&stamps, pending.next()) {
+            let mapped = rx
+                .recv()
+                .map_err(|_| Error::Backend("GPU timestamp readback never completed".into()))?;
+            mapped.map_err(|e| Error::Backend(format!("GPU timestamp readback failed: {e}")))?;
+            let seconds = {
+                let view = staging
+                    .get_mapped_range(0..*bytes)
+                    .map_err(|e| Error::Backend(format!("GPU timestamp readback failed: {e}")))?;
+                let period = self.timer.as_ref().map_or(0.0, PassTimer::period_ns);
+                timestamps::passes_seconds(bytemuck::cast_slice(&view), period)
+            };
+            staging.unmap();
+            *self.timings.device_compute_s.get_or_insert(0.0) += seconds;
         }
         self.ctx.check()?;
         self.timings.readback_s += t.elapsed().as_secs_f64();
@@ -879,6 +953,7 @@ impl GpuBackend {
                 | wgpu::BufferUsages::COPY_DST,
         );
         self.upload_signals(&sig_buf, &x[c.signals.clone()])?;
+        self.begin_chunk(self.transform_passes());
         let mut encoder = self
             .ctx
             .device
@@ -1158,6 +1233,8 @@ impl GpuBackend {
         );
         let peak_bytes = (n_maps * 2 * std::mem::size_of::<GpuPeak>()) as u64;
         let peaks_buf = self.buffer("driveby peaks", peak_bytes, storage);
+        // Two transforms (others, references) and the maps pass at most.
+        self.begin_chunk(2 * self.transform_passes() + 1);
 
         let mut encoder = self
             .ctx
@@ -1226,30 +1303,21 @@ impl GpuBackend {
             _pad: 0,
         };
         {
-            let device = &self.ctx.device;
-            let ubuf = init_buffer(
-                &self.ctx,
-                "driveby maps params",
-                bytemuck::bytes_of(&params),
-                wgpu::BufferUsages::UNIFORM,
+            let ubuf = self.params.buffer()?;
+            let offset = self.params.push(&params)?;
+            let bind = self.binds.get(
+                &self.ctx.device,
+                Layout::Maps,
+                &self.ctx.maps_layout,
+                &ubuf,
+                &[&ref_coefs, &oth_coefs, &maps_buf, &peaks_buf],
             );
-            let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("driveby maps"),
-                layout: &self.ctx.maps_layout,
-                entries: &[
-                    entry(0, &ubuf),
-                    entry(1, &ref_coefs),
-                    entry(2, &oth_coefs),
-                    entry(3, &maps_buf),
-                    entry(4, &peaks_buf),
-                ],
-            });
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("driveby maps"),
-                timestamp_writes: None,
+                timestamp_writes: self.timer.as_mut().and_then(PassTimer::next_pass),
             });
             pass.set_pipeline(&self.ctx.maps_pipeline);
-            pass.set_bind_group(0, &bind, &[]);
+            pass.set_bind_group(0, &bind, &[offset]);
             pass.dispatch_workgroups(n_maps as u32, 1, 1);
         }
         debug_assert_eq!(MAPS_WORKGROUP, 256);
@@ -1339,13 +1407,6 @@ fn init_buffer(
     });
     ctx.queue.write_buffer(&b, 0, contents);
     b
-}
-
-fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-    wgpu::BindGroupEntry {
-        binding,
-        resource: buffer.as_entire_binding(),
-    }
 }
 
 /// The CPU mirror of one chunk, into the batch-shaped `out`

@@ -49,8 +49,15 @@ pub struct GpuBenchReport {
     pub coefficients_per_second: f64,
     /// Seconds of that repetition spent uploading signals.
     pub upload_s: f64,
-    /// Seconds spent in the transform (and map) dispatches.
+    /// Host-measured seconds from the submissions to the end of their waits
+    /// (the dispatches, the transfers queued with them, the copies to staging).
     pub compute_s: f64,
+    /// Device-measured seconds in the compute passes alone (timestamp
+    /// queries); `None` when the adapter has no timestamp queries or
+    /// `--no-timestamps` switched them off.
+    pub device_compute_s: Option<f64>,
+    /// Whether the adapter offers timestamp queries.
+    pub timestamps_supported: bool,
     /// Seconds spent reading results back.
     pub readback_s: f64,
     /// `coefficients / compute_s`: the device's own rate.
@@ -88,6 +95,8 @@ pub struct GpuBenchOptions {
     pub vs_cpu: bool,
     /// Also measure the read-back bandwidth for the batch's coefficient bytes.
     pub readback_probe: bool,
+    /// Time the passes with timestamp queries where the adapter offers them.
+    pub timestamps: bool,
 }
 
 /// Scales (samples) of `count` log-spaced pseudo-frequencies from `f_hi`
@@ -117,6 +126,7 @@ pub fn run_gpu_bench(
         direct_only,
         vs_cpu,
         readback_probe,
+        timestamps,
     } = opts;
     if signals == 0 || samples == 0 || scales == 0 || repeats == 0 {
         return Err(Error::invalid(
@@ -127,6 +137,8 @@ pub fn run_gpu_bench(
     }
     let grid = log_frequency_scales(0.5, 20.0, scales, 100.0);
     backend.set_max_fft(direct_only.then_some(0));
+    let timestamps_supported = backend.timestamps_supported();
+    backend.set_timestamps(timestamps);
     let kernels: Arc<DiffKernels> = backend.kernels_for(spec, &grid)?;
     let methods = backend.device_plan(&kernels, samples)?.methods(&kernels);
     let mut rng = ChaCha8Rng::seed_from_u64(42);
@@ -196,6 +208,8 @@ pub fn run_gpu_bench(
         coefficients_per_second: rate,
         upload_s: t.upload_s,
         compute_s: t.compute_s,
+        device_compute_s: t.device_compute_s,
+        timestamps_supported,
         readback_s: t.readback_s,
         compute_coefficients_per_second: coefficients as f64 / t.compute_s,
         chunks: t.chunks,

@@ -110,6 +110,10 @@ pub struct GpuContext {
     pub(crate) cwt_pipeline: wgpu::ComputePipeline,
     pub(crate) maps_layout: wgpu::BindGroupLayout,
     pub(crate) maps_pipeline: wgpu::ComputePipeline,
+    /// Whether the device was opened with `wgpu::Features::TIMESTAMP_QUERY`
+    /// (the adapter offers it): the backend then times its passes on the
+    /// device ([`crate::cwt::gpu::timestamps`]).
+    pub timestamps: bool,
     errors: Arc<Mutex<Vec<String>>>,
     lost: Arc<AtomicBool>,
 }
@@ -122,7 +126,8 @@ impl fmt::Debug for GpuContext {
     }
 }
 
-fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+/// A storage buffer binding of a compute layout.
+pub(crate) fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
@@ -135,14 +140,16 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+/// The parameter uniform of a compute layout: one slot of the chunk's
+/// parameter buffer at a dynamic offset ([`crate::cwt::gpu::bindings`]).
+pub(crate) fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
         ty: wgpu::BindingType::Buffer {
             ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
+            has_dynamic_offset: true,
+            min_binding_size: wgpu::BufferSize::new(crate::cwt::gpu::bindings::SLOT_BYTES),
         },
         count: None,
     }
@@ -190,9 +197,11 @@ impl GpuContext {
                 Err(_) => return Ok(None),
             };
         let summary = AdapterSummary::from_info(&adapter.get_info());
+        // Timestamp queries where offered (device-side pass timing); nothing else optional.
+        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("driveby"),
-            required_features: wgpu::Features::empty(),
+            required_features: features,
             // The adapter's own limits: the largest buffers it allows, so chunks are as big as possible.
             required_limits: adapter.limits(),
             ..Default::default()
@@ -252,6 +261,7 @@ impl GpuContext {
             cwt_pipeline,
             maps_layout,
             maps_pipeline,
+            timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
             errors,
             lost,
         };

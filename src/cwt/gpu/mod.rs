@@ -21,9 +21,11 @@
 
 mod backend;
 pub mod bench;
+pub mod bindings;
 pub mod context;
 pub mod fft;
 pub mod kernels;
+pub mod timestamps;
 pub mod types;
 
 pub use backend::{GpuBackend, GpuTimings};
