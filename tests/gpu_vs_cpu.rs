@@ -486,6 +486,28 @@ fn gpu_matches_pywavelets_fixtures() {
 /// peak times within one sample, onsets within one sample; Monte-Carlo
 /// statistics follow; and with `maps = false` the device reads back no more
 /// than 5 % of the coefficient bytes it computed.
+/// Options of a plain study run into `dir` on `backend`: one thread, no
+/// progress bar, no shard, no calibration.
+fn study_options(
+    dir: &std::path::Path,
+    backend: driveby::study::transform::BackendChoice,
+) -> driveby::study::runner::RunOptions {
+    driveby::study::runner::RunOptions {
+        out_dir: dir.to_path_buf(),
+        backend,
+        jobs: Some(1),
+        progress: false,
+        stop_after: None,
+        stop_after_runs: None,
+        vbi_only: false,
+        shard: None,
+        study_path: None,
+        force: false,
+        memory_budget: None,
+        gpu_calibration: None,
+    }
+}
+
 #[test]
 fn study_through_the_gpu_backend_matches_the_cpu() {
     use driveby::study::runner::{run, RunOptions};
@@ -517,17 +539,8 @@ pictures = false
     let study = Study::parse(text, "gpu-study").unwrap();
     let dirs = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let opts = |dir: &std::path::Path, backend| RunOptions {
-        out_dir: dir.to_path_buf(),
-        backend,
         jobs: Some(2),
-        progress: false,
-        stop_after: None,
-        stop_after_runs: None,
-        vbi_only: false,
-        shard: None,
-        study_path: None,
-        force: false,
-        memory_budget: None,
+        ..study_options(dir, backend)
     };
     let cpu = run(&study, &opts(dirs.0.path(), BackendChoice::Cpu)).unwrap();
     let gpu = run(&study, &opts(dirs.1.path(), BackendChoice::Gpu)).unwrap();
@@ -987,5 +1000,286 @@ fn device_time_from_timestamps_is_within_host_compute_time() {
     gpu.transform_kernels_f32(&kernels, n, &signals, true, &mut out)
         .unwrap();
     assert_eq!(gpu.timings().device_compute_s, None, "timestamps off");
+    assert_no_fallback(&gpu, test);
+}
+
+// ---------------------------------------------------------------------------
+// Opt-in calibration of the GPU cost model (issue 14).
+
+use driveby::cwt::gpu::calibration::{
+    CalibratedAdapter, Calibration, CalibrationFile, Measured, FORMAT,
+};
+use driveby::cwt::gpu::fft::{DevicePlan, GpuCost, STATED_COST};
+
+/// A calibration file for `gpu`'s adapter with `constants`, written to `path`.
+fn write_calibration(gpu: &GpuBackend, constants: GpuCost, path: &std::path::Path) {
+    let a = gpu.adapter();
+    let file = CalibrationFile {
+        format: FORMAT.into(),
+        adapter: CalibratedAdapter {
+            name: a.name.clone(),
+            driver: a.driver.clone(),
+            backend: a.backend.clone(),
+        },
+        wgpu_version: "test".into(),
+        constants,
+        measured: Measured {
+            direct_ns_per_unit: 1.0,
+            fft_ns_per_unit: 1.0,
+            clock: "test".into(),
+            shape: (1, 1, 1),
+        },
+        date_utc: "2026-01-01".into(),
+        unix_s: 0,
+        command: "test".into(),
+    };
+    std::fs::write(path, serde_json::to_string_pretty(&file).unwrap()).unwrap();
+}
+
+/// FFT made as dear as allowed (every scale direct), or as cheap.
+const FFT_DEAR: GpuCost = GpuCost {
+    direct_per_mac: 1e-3,
+    direct_per_output: 1e-3,
+    fft_per_nlogn: 1e6,
+    fft_per_sample: 1e6,
+    fft_per_call: 1e6,
+};
+const FFT_CHEAP: GpuCost = GpuCost {
+    direct_per_mac: 1e3,
+    direct_per_output: 1e3,
+    fft_per_nlogn: 1e-3,
+    fft_per_sample: 1e-3,
+    fft_per_call: 1e-3,
+};
+
+/// Without a calibration the choice is today's (the stated constants,
+/// [`DevicePlan::new`]) and recorded as "stated constants"; a calibration
+/// that makes the FFT very dear gives every scale to the direct kernel, one
+/// that makes it very cheap every scale to FFT groups, and the transform
+/// stays within the golden bounds of [`compare_maps`] either way (the
+/// choice changes the method, not the result beyond f32 rounding).
+#[test]
+fn calibration_constants_drive_the_per_scale_choice() {
+    let test = "calibration_constants_drive_the_per_scale_choice";
+    let Some(mut gpu) = gpu_or_skip(test) else {
+        return;
+    };
+    // Short filters (direct under the stated constants) and long ones (FFT).
+    let grid = [1.0, 2.0, 4.0, 8.0, 30.0, 120.0, 250.0];
+    let kernels = gpu.kernels_for_scales(&grid).unwrap();
+    let (n, batch, s) = (1024, 2, grid.len());
+    let stated = gpu.device_plan(&kernels, n).unwrap();
+    assert!(
+        !stated.direct.is_empty() && !stated.groups.is_empty(),
+        "the stated choice should mix methods here: {:?}",
+        stated.methods(&kernels)
+    );
+    let today = DevicePlan::new(&kernels, n, gpu.max_fft()).unwrap();
+    assert_eq!(stated.methods(&kernels), today.methods(&kernels));
+    assert_eq!(stated.direct, today.direct);
+    assert_eq!(gpu.cost(), STATED_COST);
+    assert_eq!(gpu.cost_record()["source"], "stated constants");
+    let dir = tempfile::tempdir().unwrap();
+    let signals = random_signals(21, batch, n);
+    let want = reference_transform(&signals, n, &grid, true);
+    for (name, constants, all_direct) in [("dear", FFT_DEAR, true), ("cheap", FFT_CHEAP, false)] {
+        let path = dir.path().join(format!("{name}.json"));
+        write_calibration(&gpu, constants, &path);
+        gpu.set_calibration(Some(Calibration::load(&path).unwrap()))
+            .unwrap();
+        let plan = gpu.device_plan(&kernels, n).unwrap();
+        if all_direct {
+            assert!(
+                plan.groups.is_empty(),
+                "{name}: {:?}",
+                plan.methods(&kernels)
+            );
+            assert_eq!(plan.direct.len(), s);
+        } else {
+            assert!(
+                plan.direct.is_empty(),
+                "{name}: {:?}",
+                plan.methods(&kernels)
+            );
+        }
+        assert_ne!(plan.methods(&kernels), stated.methods(&kernels), "{name}");
+        let record = gpu.cost_record();
+        assert_eq!(record["source"], "calibration");
+        assert_eq!(record["file"], path.display().to_string());
+        assert_eq!(
+            record["constants_ns"]["fft_per_call"],
+            constants.fft_per_call
+        );
+        let mut out = vec![f32::NAN; batch * s * n];
+        gpu.transform_kernels_f32(&kernels, n, &signals, true, &mut out)
+            .unwrap();
+        compare_maps(&out, &want, s * n).assert_within(&format!("{test}: {name}"));
+    }
+    gpu.set_calibration(None).unwrap();
+    assert_eq!(gpu.device_plan(&kernels, n).unwrap().direct, stated.direct);
+    assert_no_fallback(&gpu, test);
+}
+
+/// A calibration from another adapter is refused with both adapters named;
+/// a constant that is zero, negative or above the bound is refused with
+/// its field, value and range; a wrong format likewise. No panic, and the
+/// backend keeps its constants.
+#[test]
+fn calibration_of_another_adapter_or_with_bad_constants_is_refused() {
+    let test = "calibration_of_another_adapter_or_with_bad_constants_is_refused";
+    let Some(mut gpu) = gpu_or_skip(test) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cal.json");
+    write_calibration(&gpu, FFT_DEAR, &path);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let other = text.replace(
+        &format!("\"name\": {:?}", gpu.adapter().name),
+        "\"name\": \"Imaginary GPU 9000\"",
+    );
+    assert_ne!(other, text);
+    std::fs::write(&path, &other).unwrap();
+    let err = gpu
+        .set_calibration(Some(Calibration::load(&path).unwrap()))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("Imaginary GPU 9000") && err.contains(&gpu.adapter().name),
+        "{err}"
+    );
+    assert_eq!(gpu.cost(), STATED_COST, "a refused calibration was applied");
+    for field in [
+        "direct_per_mac",
+        "direct_per_output",
+        "fft_per_nlogn",
+        "fft_per_sample",
+        "fft_per_call",
+    ] {
+        for bad in ["0.0", "-1.0", "2000000.0"] {
+            let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            v["constants"][field] = serde_json::from_str(bad).unwrap();
+            std::fs::write(&path, v.to_string()).unwrap();
+            let err = Calibration::load(&path).unwrap_err().to_string();
+            assert!(
+                err.contains(&format!("constants.{field}"))
+                    && err.contains(&bad.parse::<f64>().unwrap().to_string())
+                    && err.contains("(0, 1e6]"),
+                "{field} = {bad}: {err}"
+            );
+        }
+    }
+    std::fs::write(&path, text.replace(FORMAT, "something-else/1")).unwrap();
+    let err = Calibration::load(&path).unwrap_err().to_string();
+    assert!(err.contains("calibration format"), "{err}");
+    assert_no_fallback(&gpu, test);
+}
+
+/// `driveby run --gpu-calibration FILE` (RunOptions::gpu_calibration): the
+/// manifest records "stated constants" without it, and the file's path,
+/// SHA-256 and constants with it; the CPU backend refuses it.
+#[test]
+fn study_manifest_records_the_gpu_cost_model() {
+    use driveby::study::runner::{run, RunOptions};
+    use driveby::study::spec::Study;
+    use driveby::study::transform::BackendChoice;
+    use sha2::Digest;
+    let test = "study_manifest_records_the_gpu_cost_model";
+    let Some(gpu) = gpu_or_skip(test) else {
+        return;
+    };
+    let text = r#"
+name = "gpu-cal"
+[base]
+bridge = "15"
+speed = 10.0
+severity = 0.4
+[transform]
+frequencies = { min = 1.0, max = 10.0, count = 8 }
+[output]
+channels = ["axle1"]
+maps = false
+pictures = false
+"#;
+    let study = Study::parse(text, "gpu-cal").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let cal = dir.path().join("cal.json");
+    write_calibration(&gpu, FFT_CHEAP, &cal);
+    drop(gpu);
+    let opts = |out: &str, backend, cal: Option<&std::path::Path>| RunOptions {
+        gpu_calibration: cal.map(|p| p.to_path_buf()),
+        ..study_options(&dir.path().join(out), backend)
+    };
+    let manifest = |out: &str| -> serde_json::Value {
+        let t = std::fs::read_to_string(dir.path().join(out).join("manifest.json")).unwrap();
+        serde_json::from_str(&t).unwrap()
+    };
+    run(&study, &opts("stated", BackendChoice::Gpu, None)).unwrap();
+    assert_eq!(
+        manifest("stated")["gpu_cost_model"]["source"],
+        "stated constants"
+    );
+    run(&study, &opts("calibrated", BackendChoice::Gpu, Some(&cal))).unwrap();
+    let m = manifest("calibrated")["gpu_cost_model"].clone();
+    assert_eq!(m["source"], "calibration", "{m}");
+    assert_eq!(m["file"], cal.display().to_string());
+    let sha = format!("{:x}", sha2::Sha256::digest(std::fs::read(&cal).unwrap()));
+    assert_eq!(m["sha256"], sha);
+    assert_eq!(
+        m["constants_ns"]["direct_per_mac"],
+        FFT_CHEAP.direct_per_mac
+    );
+    let err = run(&study, &opts("cpu", BackendChoice::Cpu, Some(&cal)))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("--gpu-calibration") && err.contains("GPU backend only"),
+        "{err}"
+    );
+    // Another adapter's file: refused by the run, naming it.
+    let other = dir.path().join("other.json");
+    let text = std::fs::read_to_string(&cal).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["adapter"]["name"] = "Imaginary GPU 9000".into();
+    std::fs::write(&other, v.to_string()).unwrap();
+    let err = run(&study, &opts("other", BackendChoice::Gpu, Some(&other)))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("Imaginary GPU 9000"), "{err}");
+}
+
+/// `driveby bench cwt --backend gpu --calibrate`: the measurement gives
+/// constants that pass the checks, a file for this adapter that loads and
+/// is accepted, and leaves the backend on the stated constants.
+#[test]
+fn calibrate_measures_usable_constants_on_this_adapter() {
+    let test = "calibrate_measures_usable_constants_on_this_adapter";
+    let Some(mut gpu) = gpu_or_skip(test) else {
+        return;
+    };
+    let file = driveby::cwt::gpu::calibration::calibrate(
+        &mut gpu,
+        driveby::cwt::KernelSpec::default(),
+        "test",
+    )
+    .unwrap();
+    eprintln!("{test}: {:?} ({})", file.constants, file.measured.clock);
+    assert_eq!(
+        gpu.cost(),
+        STATED_COST,
+        "calibration left its constants behind"
+    );
+    assert_eq!(file.adapter.name, gpu.adapter().name);
+    assert!(
+        file.wgpu_version.starts_with("30."),
+        "{}",
+        file.wgpu_version
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cal.json");
+    std::fs::write(&path, serde_json::to_string(&file).unwrap()).unwrap();
+    gpu.set_calibration(Some(Calibration::load(&path).unwrap()))
+        .unwrap();
+    assert_eq!(gpu.cost(), file.constants);
     assert_no_fallback(&gpu, test);
 }

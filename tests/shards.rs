@@ -77,6 +77,7 @@ fn opts(dir: &Path, shard: Option<Shard>) -> RunOptions {
         study_path: None,
         force: false,
         memory_budget: None,
+        gpu_calibration: None,
     }
 }
 

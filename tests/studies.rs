@@ -20,6 +20,7 @@ fn opts(dir: &Path) -> RunOptions {
         study_path: None,
         force: false,
         memory_budget: None,
+        gpu_calibration: None,
     }
 }
 

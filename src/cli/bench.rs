@@ -75,6 +75,15 @@ pub struct CwtArgs {
     /// (the device-side figure is then not reported; for A/B of their cost).
     #[arg(long)]
     no_timestamps: bool,
+    /// GPU only: instead of the benchmark, measure the cost model's
+    /// constants on this adapter (two small fixed batches) and write them to
+    /// FILE (JSON), for `driveby run --gpu-calibration FILE`.
+    #[arg(long, value_name = "FILE")]
+    calibrate: Option<std::path::PathBuf>,
+    /// GPU only: choose direct or FFT per scale with the constants of this
+    /// calibration file (made by `--calibrate` on this adapter).
+    #[arg(long, value_name = "FILE", conflicts_with = "calibrate")]
+    gpu_calibration: Option<std::path::PathBuf>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -115,6 +124,14 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
     }
     let spec = a.kernel.spec()?;
     let mut backend = GpuBackend::new()?;
+    if let Some(path) = &a.calibrate {
+        return calibrate_gpu(&mut backend, spec, path, a);
+    }
+    if let Some(path) = &a.gpu_calibration {
+        let cal = crate::cwt::gpu::calibration::Calibration::load(path)?;
+        backend.set_calibration(Some(cal))?;
+        eprintln!("driveby: GPU cost model from {}", path.display());
+    }
     let mode = if a.maps {
         GpuBenchMode::Maps
     } else {
@@ -192,6 +209,55 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
                 "  CPU backend, same batch, same run: {c:.3e} coefficients/s; GPU/CPU = {q:.4}"
             );
         }
+    }
+    Ok(())
+}
+
+/// `--calibrate FILE`: measures and writes the calibration, then prints
+/// the per-scale choice it gives for the bench shape beside the stated one.
+fn calibrate_gpu(
+    backend: &mut crate::cwt::gpu::GpuBackend,
+    spec: crate::cwt::KernelSpec,
+    path: &std::path::Path,
+    a: &CwtArgs,
+) -> Result<()> {
+    use crate::cwt::gpu::bench::log_frequency_scales;
+    use crate::cwt::gpu::calibration::{calibrate, Calibration};
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let file = calibrate(backend, spec, &command)?;
+    let text = serde_json::to_string_pretty(&file)
+        .map_err(|e| Error::Backend(format!("cannot encode JSON: {e}")))?;
+    std::fs::write(path, text + "\n").map_err(|e| Error::io(path, e))?;
+    let c = &file.constants;
+    println!(
+        "GPU calibration on {} ({} clock), written to {}:",
+        file.adapter,
+        file.measured.clock,
+        path.display()
+    );
+    println!(
+        "  direct: {:.4e} ns per tap and output ({:.4e} ns per stated unit); FFT: {:.4e} ns per M·log2 M ({:.4e} ns per stated unit)",
+        c.direct_per_mac, file.measured.direct_ns_per_unit, c.fft_per_nlogn, file.measured.fft_ns_per_unit
+    );
+    let grid = log_frequency_scales(0.5, 20.0, a.scales, 100.0);
+    let kernels = backend.kernels_for(spec, &grid)?;
+    for (label, cal) in [
+        ("stated", None),
+        ("calibrated", Some(Calibration::load(path)?)),
+    ] {
+        backend.set_calibration(cal)?;
+        let plan = backend.device_plan(&kernels, a.samples)?;
+        let lines: Vec<String> = plan
+            .methods(&kernels)
+            .iter()
+            .map(|g| format!("{} {} (M = {})", g.method, g.scales, g.fft_size))
+            .collect();
+        println!(
+            "  {label:10} choice for {} samples x {} scales: {}",
+            a.samples,
+            a.scales,
+            lines.join(", ")
+        );
     }
     Ok(())
 }

@@ -69,6 +69,12 @@ pub struct Args {
     /// Monte-Carlo study small); recorded in the study hash.
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub runs: Option<i64>,
+    /// GPU only: choose direct or FFT per scale with the constants of this
+    /// calibration file (`driveby bench cwt --backend gpu --calibrate FILE`
+    /// on this adapter); recorded in manifest.json. Refused on the CPU
+    /// backend and on another adapter than the file's.
+    #[arg(long, value_name = "FILE")]
+    pub gpu_calibration: Option<PathBuf>,
 }
 
 /// The shard a `--shard` value names (`K/N`, or `auto` from the environment).
@@ -116,6 +122,7 @@ pub fn run(args: Args) -> Result<()> {
         study_path: Some(args.study.clone()),
         force: args.force,
         memory_budget,
+        gpu_calibration: args.gpu_calibration.clone(),
     };
     if args.check {
         let c = runner::check(&study, &opts)?;

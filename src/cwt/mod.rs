@@ -162,6 +162,26 @@ pub trait CwtBackend: Send {
     fn fell_back(&self) -> Option<String> {
         None
     }
+
+    /// Makes the GPU's per-scale choice use `cal`'s constants
+    /// ([`gpu::calibration`]). Refused by backends without a device plan
+    /// (the CPU), and by the GPU when `cal` was measured on another adapter.
+    fn set_gpu_calibration(&mut self, cal: gpu::calibration::Calibration) -> Result<()> {
+        Err(Error::invalid(
+            "--gpu-calibration",
+            cal.path.display(),
+            format!(
+                "applies to the GPU backend only; this run uses {} (calibrated on {})",
+                self.name(),
+                cal.file.adapter
+            ),
+        ))
+    }
+
+    /// What the manifest records of the GPU cost model (`None` on the CPU).
+    fn gpu_cost_model(&self) -> Option<serde_json::Value> {
+        None
+    }
 }
 
 /// The order of a transform's output rows (each row is one signal at one

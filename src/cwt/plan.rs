@@ -534,6 +534,14 @@ pub mod cost {
         pub fn direct(&self, n: usize, l: usize) -> f64 {
             n as f64 * (self.direct_per_output + self.direct_per_mac * (l + 1) as f64)
         }
+
+        /// Time of one FFT group of `count` scales on `blocks` blocks of
+        /// size `m`: per block one forward and `⌈count / scales_per_inverse⌉`
+        /// inverse transforms, each with its per-sample work.
+        pub fn group(&self, m: usize, blocks: usize, count: usize) -> f64 {
+            let inverses = count.div_ceil(self.scales_per_inverse) as f64;
+            blocks as f64 * (self.fft(m) + self.fft_per_sample * m as f64) * (1.0 + inverses)
+        }
     }
 
     /// Relative speed penalty of an FFT size by its prime factors (rustfft is
@@ -601,14 +609,12 @@ pub mod cost {
         block_sizes: &[usize],
     ) -> (f64, usize, usize, usize, bool) {
         let count = lens.len();
-        let inverses = count.div_ceil(model.scales_per_inverse) as f64;
         let lmax = *lens.last().expect("non-empty group");
         let bound = single_bound(n, lmax);
         let pos = sizes.partition_point(|&m| m < bound);
-        let per_block = |m: usize| model.fft(m) + model.fft_per_sample * m as f64;
-        // Single block: one forward and `inverses` inverse transforms.
+        // Single block: one forward and the inverse transforms.
         let mut best = match sizes.get(pos) {
-            Some(&m1) => (per_block(m1) * (1.0 + inverses), m1, 0, n, true),
+            Some(&m1) => (model.group(m1, 1, count), m1, 0, n, true),
             None => (f64::INFINITY, 0, 0, n, true),
         };
         // Overlap-save: A = ⌈L/2⌉, P = M − A − ⌊L/2⌋ = M − L (longest filter);
@@ -622,7 +628,7 @@ pub mod cost {
             if blocks < 2 {
                 continue;
             }
-            let c = blocks as f64 * per_block(m) * (1.0 + inverses);
+            let c = model.group(m, blocks, count);
             if c < best.0 {
                 best = (c, m, lmax.div_ceil(2), p, false);
             }

@@ -416,6 +416,7 @@ pub fn write_manifest(
         "program": format!("driveby {}", env!("CARGO_PKG_VERSION")),
         "backend": report.backend,
         "adapter": report.adapter,
+        "gpu_cost_model": report.gpu_cost_model,
         "threads": report.threads,
         "scenarios_total": study.scenarios.len(),
         "computed": report.computed.len(),

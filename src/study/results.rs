@@ -44,6 +44,10 @@ pub struct RunReport {
     pub threads: usize,
     /// True when the run stopped early (`stop_after`).
     pub interrupted: bool,
+    /// The GPU cost model of the per-scale choice: "stated constants", or
+    /// the calibration file (path, SHA-256, adapter, constants). `None` on
+    /// the CPU backend (and in merged manifests).
+    pub gpu_cost_model: Option<serde_json::Value>,
 }
 
 impl RunReport {
@@ -72,6 +76,7 @@ impl RunReport {
             adapter,
             threads,
             interrupted: true,
+            gpu_cost_model: None,
         }
     }
 }

@@ -69,6 +69,9 @@ pub struct RunOptions {
     /// Refuse a run whose estimated peak memory exceeds this (bytes; None:
     /// half the available memory); see [`super::budget`].
     pub memory_budget: Option<u64>,
+    /// A GPU calibration file (`driveby bench cwt --backend gpu --calibrate`)
+    /// whose constants drive the per-scale choice; recorded in the manifest.
+    pub gpu_calibration: Option<PathBuf>,
 }
 
 /// What `driveby run --check` reports: the study's size, its estimated
@@ -324,11 +327,11 @@ fn run_inner(
     };
     // Made on the pool, so that the CPU backend sizes itself to it.
     let mut transformer = pool.install(|| {
-        Transformer::new(if opts.vbi_only {
-            BackendChoice::Cpu
+        if opts.vbi_only {
+            Transformer::new(BackendChoice::Cpu)
         } else {
-            opts.backend
-        })
+            Transformer::with_gpu_calibration(opts.backend, opts.gpu_calibration.as_deref())
+        }
     })?;
 
     // What the folder holds: another study's or another backend's results?
@@ -400,12 +403,13 @@ fn run_inner(
     let total_crossings = all_jobs.len() * per_job;
     // The provenance first, so that a run killed at any point leaves it.
     if !opts.vbi_only {
-        let start = RunReport::started(
+        let mut start = RunReport::started(
             transformer.name(),
             transformer.adapter(),
             threads,
             reused.clone(),
         );
+        start.gpu_cost_model = transformer.gpu_cost_model();
         match opts.shard {
             Some(shard) => ShardRecord::new(
                 study,
@@ -576,6 +580,7 @@ fn run_inner(
             adapter: String::new(),
             threads,
             interrupted: false,
+            gpu_cost_model: None,
         });
     }
 
@@ -596,6 +601,7 @@ fn run_inner(
         adapter: transformer.adapter(),
         threads,
         interrupted,
+        gpu_cost_model: transformer.gpu_cost_model(),
     };
     if let Some(shard) = opts.shard {
         let record = ShardRecord::new(

@@ -29,6 +29,26 @@ impl Transformer {
         })
     }
 
+    /// [`new`](Self::new), with the GPU's per-scale choice from a
+    /// calibration file when `calibration` names one (refused on the CPU
+    /// backend and on another adapter than the file's).
+    pub fn with_gpu_calibration(
+        choice: BackendChoice,
+        calibration: Option<&std::path::Path>,
+    ) -> Result<Self> {
+        let mut t = Self::new(choice)?;
+        if let Some(path) = calibration {
+            let cal = crate::cwt::gpu::calibration::Calibration::load(path)?;
+            t.backend.set_gpu_calibration(cal)?;
+        }
+        Ok(t)
+    }
+
+    /// What the manifest records of the GPU cost model (`None` on the CPU).
+    pub fn gpu_cost_model(&self) -> Option<serde_json::Value> {
+        self.backend.gpu_cost_model()
+    }
+
     /// Backend name, e.g. `cpu (2 threads)` or `gpu: <adapter>`.
     pub fn name(&self) -> String {
         self.backend.name()

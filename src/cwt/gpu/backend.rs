@@ -7,8 +7,9 @@ use std::sync::{mpsc, Arc};
 use std::time::Instant;
 
 use crate::cwt::gpu::bindings::{BindCache, Layout, ParamSlots};
+use crate::cwt::gpu::calibration::{self, Calibration};
 use crate::cwt::gpu::context::{storage_entry, uniform_entry, AdapterSummary, GpuContext};
-use crate::cwt::gpu::fft::{self, DevicePlan};
+use crate::cwt::gpu::fft::{self, DevicePlan, GpuCost, STATED_COST};
 use crate::cwt::gpu::kernels::{key_of, DiffKernels, KernelKey};
 use crate::cwt::gpu::timestamps::{self, PassTimer};
 use crate::cwt::gpu::types::{
@@ -73,8 +74,8 @@ struct ResidentGroup {
 /// A [`DevicePlan`] resident on the device: the direct scales' table and
 /// every group's twiddles, pair table and packed kernel spectra.
 struct ResidentPlan {
-    /// Kernels, signal length, largest FFT size.
-    key: (KernelKey, usize, usize),
+    /// Kernels, signal length, largest FFT size, the cost constants' bits.
+    key: (KernelKey, usize, usize, [u64; 5]),
     plan: Arc<DevicePlan>,
     direct_infos: wgpu::Buffer,
     groups: Vec<ResidentGroup>,
@@ -93,6 +94,10 @@ pub struct GpuBackend {
     fft_pipelines: HashMap<usize, FftPipelines>,
     /// A lower largest FFT size than the adapter's (tests; 0 = direct only).
     max_fft_override: Option<usize>,
+    /// The cost model's constants for the per-scale choice.
+    cost: GpuCost,
+    /// The calibration they come from (`None`: the stated constants).
+    calibration: Option<Calibration>,
     buffers: HashMap<&'static str, wgpu::Buffer>,
     /// The chunk's dispatch parameters, one uniform buffer at dynamic offsets.
     params: ParamSlots,
@@ -157,6 +162,8 @@ impl GpuBackend {
             fft_layout: None,
             fft_pipelines: HashMap::new(),
             max_fft_override: None,
+            cost: STATED_COST,
+            calibration: None,
             buffers: HashMap::new(),
             chunk_limit: None,
             timings: GpuTimings::default(),
@@ -205,7 +212,51 @@ impl GpuBackend {
     /// The device plan (direct scales and FFT groups) of `kernels` on
     /// signals of `n` samples, as this backend would run it.
     pub fn device_plan(&self, kernels: &DiffKernels, n: usize) -> Result<DevicePlan> {
-        DevicePlan::new(kernels, n, self.max_fft())
+        DevicePlan::with_cost(kernels, n, self.max_fft(), &self.cost)
+    }
+
+    /// The cost constants of the per-scale choice (the stated ones unless
+    /// a calibration or [`set_cost`](Self::set_cost) replaced them).
+    pub fn cost(&self) -> GpuCost {
+        self.cost
+    }
+
+    /// Chooses with `cost` from now on (checked by
+    /// [`calibration::check_constants`]); forgets any calibration.
+    pub fn set_cost(&mut self, cost: GpuCost) -> Result<()> {
+        calibration::check_constants(&cost)?;
+        self.cost = cost;
+        self.calibration = None;
+        Ok(())
+    }
+
+    /// Chooses with `cal`'s constants from now on (`None`: the stated
+    /// ones). Refused, with both adapters named, when `cal` was measured
+    /// on another adapter.
+    pub fn set_calibration(&mut self, cal: Option<Calibration>) -> Result<()> {
+        match cal {
+            Some(c) => {
+                c.check_adapter(&self.ctx.adapter)?;
+                self.set_cost(c.file.constants)?;
+                self.calibration = Some(c);
+            }
+            None => {
+                self.cost = STATED_COST;
+                self.calibration = None;
+            }
+        }
+        Ok(())
+    }
+
+    /// What the manifest records of the cost model: the calibration's
+    /// file, hash, adapter and constants, or "stated constants". Constants
+    /// set by [`set_cost`](Self::set_cost) alone are recorded as such.
+    pub fn cost_record(&self) -> serde_json::Value {
+        match &self.calibration {
+            Some(c) => c.record(),
+            None if self.cost == STATED_COST => calibration::stated_record(),
+            None => serde_json::json!({ "source": "set by the caller", "constants": self.cost }),
+        }
     }
 
     /// The buffer size chunks are cut to (bytes).
@@ -582,12 +633,21 @@ impl GpuBackend {
     /// resident plan: its tables uploaded, its pipelines built.
     fn ensure_plan(&mut self, kernels: &Arc<DiffKernels>, n: usize) -> Result<()> {
         let max_fft = self.max_fft();
-        let key = (kernels.key(), n, max_fft);
+        let c = &self.cost;
+        let bits = [
+            c.direct_per_mac,
+            c.direct_per_output,
+            c.fft_per_nlogn,
+            c.fft_per_sample,
+            c.fft_per_call,
+        ]
+        .map(f64::to_bits);
+        let key = (kernels.key(), n, max_fft, bits);
         if self.plan.as_ref().is_some_and(|p| p.key == key) {
             return Ok(());
         }
         let t = Instant::now();
-        let plan = Arc::new(DevicePlan::new(kernels, n, max_fft)?);
+        let plan = Arc::new(DevicePlan::with_cost(kernels, n, max_fft, &self.cost)?);
         let limit = self.ctx.max_binding_bytes();
         for g in &plan.groups {
             let bytes = (g.spectra.len() * 8) as u64;
@@ -1605,6 +1665,14 @@ impl crate::cwt::CwtBackend for GpuBackend {
 
     fn fell_back(&self) -> Option<String> {
         self.fallback.clone()
+    }
+
+    fn set_gpu_calibration(&mut self, cal: Calibration) -> Result<()> {
+        self.set_calibration(Some(cal))
+    }
+
+    fn gpu_cost_model(&self) -> Option<serde_json::Value> {
+        Some(self.cost_record())
     }
 
     /// WGSL has no portable f64: double precision runs on the CPU backend.

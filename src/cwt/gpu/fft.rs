@@ -41,8 +41,28 @@ pub const FFT_CAP: usize = 8192;
 /// Invocations per workgroup of `fft.wgsl` at most.
 pub const FFT_WORKGROUP: usize = 256;
 
-/// The GPU cost model, in units of one f32 multiply–add of the direct
-/// kernel (stated estimates from operation counts, not timings):
+/// The five constants of the GPU cost model ([`gpu_model_with`]), each a
+/// time in one unit common to all five: multiply–adds of the direct
+/// kernel for the stated [`STATED_COST`], nanoseconds on the adapter for a
+/// calibration ([`crate::cwt::gpu::calibration`]). Only their ratios
+/// matter to the choice.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GpuCost {
+    /// Direct kernel: per filter tap and output.
+    pub direct_per_mac: f64,
+    /// Direct kernel: per output (staging the signal segment, the store).
+    pub direct_per_output: f64,
+    /// FFT: per `M·log2 M` of one forward or inverse FFT.
+    pub fft_per_nlogn: f64,
+    /// FFT: per block sample (spectrum reads, complex product, store).
+    pub fft_per_sample: f64,
+    /// FFT: per workgroup (launch, barriers).
+    pub fft_per_call: f64,
+}
+
+/// The stated GPU constants, in units of one f32 multiply–add of the direct
+/// kernel (estimates from operation counts, not timings):
 /// * direct: 1 per tap and output, plus 8 per output (staging the signal
 ///   segment and the store, `cwt.wgsl`);
 /// * FFT: 3 per `M·log2 M` (a radix-4 butterfly is 34 flops for 4 points
@@ -50,18 +70,33 @@ pub const FFT_WORKGROUP: usize = 256;
 ///   workgroup-memory read and write per point and stage), 6 per block
 ///   sample (reading the signal spectrum and the pair spectrum, the complex
 ///   product, the store), 500 per workgroup (launch and two barriers per
-///   stage); two scales per inverse FFT.
-pub const fn gpu_model(max_fft: usize) -> Model {
+///   stage).
+pub const STATED_COST: GpuCost = GpuCost {
+    direct_per_mac: 1.0,
+    direct_per_output: 8.0,
+    fft_per_nlogn: 3.0,
+    fft_per_sample: 6.0,
+    fft_per_call: 500.0,
+};
+
+/// The GPU cost model of `cost`: two scales per inverse FFT (packed into
+/// one complex inverse), powers of two up to `max_fft`, no factor penalty.
+pub const fn gpu_model_with(cost: &GpuCost, max_fft: usize) -> Model {
     Model {
-        direct_per_mac: 1.0,
-        direct_per_output: 8.0,
-        fft_per_nlogn: 3.0,
-        fft_per_sample: 6.0,
-        fft_per_call: 500.0,
+        direct_per_mac: cost.direct_per_mac,
+        direct_per_output: cost.direct_per_output,
+        fft_per_nlogn: cost.fft_per_nlogn,
+        fft_per_sample: cost.fft_per_sample,
+        fft_per_call: cost.fft_per_call,
         scales_per_inverse: 2,
         factor_penalty: false,
         sizes: Sizes::PowersOfTwoUpTo(max_fft),
     }
+}
+
+/// The GPU cost model with the stated constants ([`STATED_COST`]).
+pub const fn gpu_model(max_fft: usize) -> Model {
+    gpu_model_with(&STATED_COST, max_fft)
 }
 
 /// [`gpu_model`] with the default largest size (a 16 KiB workgroup: 2048 points).
@@ -297,8 +332,19 @@ pub struct MethodGroup {
 
 impl DevicePlan {
     /// The device plan of `kernels` on signals of `n` samples with FFT
-    /// sizes up to `max_fft` (0 or below [`FFT_MIN`]: everything direct).
+    /// sizes up to `max_fft` (0 or below [`FFT_MIN`]: everything direct),
+    /// chosen with the stated constants.
     pub fn new(kernels: &DiffKernels, n: usize, max_fft: usize) -> Result<Self> {
+        Self::with_cost(kernels, n, max_fft, &STATED_COST)
+    }
+
+    /// [`new`](Self::new), chosen with the constants `cost` (a calibration's).
+    pub fn with_cost(
+        kernels: &DiffKernels,
+        n: usize,
+        max_fft: usize,
+        constants: &GpuCost,
+    ) -> Result<Self> {
         if n == 0 {
             return Err(Error::Input("empty signal".into()));
         }
@@ -312,7 +358,7 @@ impl DevicePlan {
                 groups: Vec::new(),
             });
         }
-        let (groups, direct) = cost::choose_with(&gpu_model(max_fft), n, &lens);
+        let (groups, direct) = cost::choose_with(&gpu_model_with(constants, max_fft), n, &lens);
         let mut planner = rustfft::FftPlanner::<f64>::new();
         let groups = groups
             .into_iter()
@@ -364,6 +410,23 @@ impl DevicePlan {
             direct,
             groups,
         })
+    }
+
+    /// The model's time for one signal through this plan under `constants`:
+    /// (its direct scales, its FFT groups), in the constants' unit.
+    pub fn modelled_time(&self, kernels: &DiffKernels, constants: &GpuCost) -> (f64, f64) {
+        let model = gpu_model_with(constants, self.max_fft);
+        let direct = self
+            .direct
+            .iter()
+            .map(|&i| model.direct(self.n, kernels.rows[i].0.len() - 1))
+            .sum();
+        let fft = self
+            .groups
+            .iter()
+            .map(|g| model.group(g.group.size, g.group.blocks, g.group.members.len()))
+            .sum();
+        (direct, fft)
     }
 
     /// The method report, one line per group (direct scales first).

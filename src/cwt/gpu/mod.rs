@@ -22,6 +22,7 @@
 mod backend;
 pub mod bench;
 pub mod bindings;
+pub mod calibration;
 pub mod context;
 pub mod fft;
 pub mod kernels;
