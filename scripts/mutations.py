@@ -291,6 +291,33 @@ MUTATIONS = {
         [("src/cwt/gpu/fft.rs", "let w = |t: usize| if inverse { tw[t].conj() } else { tw[t] };",
           "let w = |t: usize| tw[t];", 1)],
     ),
+    # Issue 14 follow-up: reuse, timestamps, calibration (gpu_vs_cpu).
+    "params-one-slot": (
+        "bindings.rs: every dispatch of a chunk reads the parameter slot at offset 0",
+        [("src/cwt/gpu/bindings.rs", "Ok(offset as u32)", "Ok(0)", 1)],
+    ),
+    "bind-cache-not-invalidated": (
+        "backend.rs: a reallocated work buffer's bind groups are kept (stale groups, old buffers alive)",
+        [("src/cwt/gpu/backend.rs", "if let Some(old) = self.buffers.insert(name, b.clone()) {\n            self.binds.forget(&old);",
+          "if let Some(old) = self.buffers.insert(name, b.clone()) {\n            let _ = old;", 1)],
+    ),
+    "timestamp-unit": (
+        "timestamps.rs: ticks x period taken as microseconds instead of nanoseconds",
+        [("src/cwt/gpu/timestamps.rs", "ticks as f64 * period_ns as f64 * 1e-9", "ticks as f64 * period_ns as f64 * 1e-6", 1)],
+    ),
+    "timestamp-period-ignored": (
+        "timestamps.rs: the queue's timestamp period ignored (1 ns per tick assumed)",
+        [("src/cwt/gpu/timestamps.rs", "ticks_to_seconds(ticks, period_ns)", "ticks_to_seconds(ticks, 1.0)", 1)],
+    ),
+    "calibration-ignored": (
+        "fft.rs: the device plan chooses with the stated constants whatever the calibration says",
+        [("src/cwt/gpu/fft.rs", "cost::choose_with(&gpu_model_with(constants, max_fft), n, &lens);",
+          "cost::choose_with(&gpu_model(max_fft), n, &lens);", 1)],
+    ),
+    "calibration-bound-unchecked": (
+        "calibration.rs: constants above 1e6 ns accepted",
+        [("src/cwt/gpu/calibration.rs", "v.is_finite() && v > 0.0 && v <= MAX_CONSTANT_NS", "v.is_finite() && v > 0.0", 1)],
+    ),
 }
 
 
