@@ -1246,6 +1246,43 @@ pictures = false
         .unwrap_err()
         .to_string();
     assert!(err.contains("Imaginary GPU 9000"), "{err}");
+    // Results of the stated constants are not resumed under a calibration
+    // (the per-scale choice differs, so the results differ at rounding
+    // level): refused as another backend's, naming the calibration.
+    let err = run(&study, &opts("stated", BackendChoice::Gpu, Some(&cal)))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("cost model: calibration") && err.contains(&sha[..12]),
+        "{err}"
+    );
+    let m = manifest("calibrated");
+    assert!(
+        m["backend"].as_str().unwrap().contains(&sha[..12]),
+        "{}",
+        m["backend"]
+    );
+    // Sharded under the calibration and merged: the merged manifest
+    // records the shards' cost model.
+    for k in 0..2 {
+        let o = RunOptions {
+            shard: Some(driveby::study::shard::Shard { index: k, count: 2 }),
+            ..opts("sharded", BackendChoice::Gpu, Some(&cal))
+        };
+        run(&study, &o).unwrap();
+    }
+    driveby::study::merge::merge(
+        &study,
+        &driveby::study::merge::MergeOptions {
+            out_dir: dir.path().join("sharded"),
+            count: None,
+            allow_mixed: false,
+        },
+    )
+    .unwrap();
+    let m = manifest("sharded")["gpu_cost_model"].clone();
+    assert_eq!(m["source"], "calibration", "{m}");
+    assert_eq!(m["sha256"], sha);
 }
 
 /// `driveby bench cwt --backend gpu --calibrate`: the measurement gives

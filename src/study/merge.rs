@@ -239,7 +239,7 @@ pub fn merge(study: &Study, opts: &MergeOptions) -> Result<MergeReport> {
         adapter: first.adapter.clone(),
         threads: shards.iter().map(|s| s.2.threads).max().unwrap_or(1),
         interrupted: false,
-        gpu_cost_model: None,
+        gpu_cost_model: first.gpu_cost_model.clone(),
     };
     output::write_manifest(study, &report, &hashes, out)?;
     let record = serde_json::json!({

@@ -210,6 +210,10 @@ pub struct ShardRecord {
     pub bytes_read_back: u64,
     /// Why the backend fell back to the CPU, if it did.
     pub backend_fallback: Option<String>,
+    /// The GPU's cost model (stated constants or a calibration), as the
+    /// manifest records it; `None` on the CPU (and in older records).
+    #[serde(default)]
+    pub gpu_cost_model: Option<serde_json::Value>,
     /// Wall time of the last invocation (s).
     pub wall_s: f64,
     /// Scenarios whose part the last invocation finished.
@@ -268,6 +272,7 @@ impl ShardRecord {
             coefficient_bytes: cb + report.coefficient_bytes,
             bytes_read_back: rb + report.bytes_read_back,
             backend_fallback: report.backend_fallback.clone(),
+            gpu_cost_model: report.gpu_cost_model.clone(),
             wall_s: report.wall_s,
             computed: report.computed.clone(),
             reused: report.reused.clone(),

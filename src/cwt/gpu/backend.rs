@@ -1524,9 +1524,23 @@ impl GpuBackend {
 }
 
 impl crate::cwt::CwtBackend for GpuBackend {
-    /// "gpu: <adapter> (<api>, <type>[, software adapter])": names the adapter.
+    /// "gpu: <adapter> (<api>, <type>[, software adapter])": names the
+    /// adapter, and the cost model when it is not the stated one (it picks
+    /// direct or FFT per scale, so results differ at rounding level: a
+    /// resumed study then refuses the earlier results as another backend's).
     fn name(&self) -> String {
-        format!("gpu: {}", self.ctx.adapter)
+        match &self.calibration {
+            Some(c) => format!(
+                "gpu: {} [cost model: calibration {}, sha256 {}]",
+                self.ctx.adapter,
+                c.path.display(),
+                c.sha256.chars().take(12).collect::<String>()
+            ),
+            None if self.cost != STATED_COST => {
+                format!("gpu: {} [cost model: set by the caller]", self.ctx.adapter)
+            }
+            None => format!("gpu: {}", self.ctx.adapter),
+        }
     }
 
     fn transform_f32(
