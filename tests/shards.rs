@@ -473,3 +473,74 @@ fn shard_options_at_the_command_line() {
     assert!(text.contains("#SBATCH --array=0\n"), "{text}");
     assert!(err.contains("shard 0/2: missing"), "{err}");
 }
+
+/// `--runs` reaches every command that loads the study: shards run with
+/// `--runs 3` merge with `driveby merge --runs 3` (without it the study hash
+/// differs and the merge is refused), `driveby slurm --runs 3` writes it into
+/// the task and merge commands, and a run count out of range is refused
+/// naming `--runs`, not the study field.
+#[test]
+fn runs_override_reaches_merge_and_slurm() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = tmp.path().join("mc.toml");
+    std::fs::write(&study, MC).unwrap();
+    let st = study.to_str().unwrap();
+    let out = tmp.path().join("out");
+    let o = out.to_str().unwrap();
+    for k in ["0/2", "1/2"] {
+        let (code, _, err) = driveby(
+            &[
+                "run",
+                st,
+                "--out",
+                o,
+                "--shard",
+                k,
+                "--runs",
+                "3",
+                "--backend",
+                "cpu",
+            ],
+            &[],
+        );
+        assert_eq!(code, 0, "{err}");
+    }
+    let (code, _, err) = driveby(&["merge", o, "--study", st], &[]);
+    assert_ne!(code, 0, "merged without --runs: {err}");
+    assert!(!out.join("summary.csv").exists());
+    let (code, _, err) = driveby(&["merge", o, "--study", st, "--runs", "3"], &[]);
+    assert_eq!(code, 0, "{err}");
+    let mc = std::fs::read_to_string(out.join("montecarlo.csv")).unwrap();
+    let head: Vec<&str> = mc.lines().next().unwrap().split(',').collect();
+    let runs = head.iter().position(|&h| h == "runs").unwrap();
+    let row: Vec<&str> = mc.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(row[runs], "3", "{mc}");
+    let slurm_out = tmp.path().join("slurm-out");
+    let (code, text, err) = driveby(
+        &[
+            "slurm",
+            st,
+            "--shards",
+            "2",
+            "--runs",
+            "3",
+            "--out",
+            slurm_out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(text.matches(" --runs 3\n").count(), 2, "{text}");
+    for args in [
+        vec!["run", st, "--runs", "1", "--check"],
+        vec!["slurm", st, "--shards", "2", "--runs", "1"],
+        vec!["merge", o, "--study", st, "--runs", "0"],
+    ] {
+        let (code, _, err) = driveby(&args, &[]);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains("--runs") && !err.contains("montecarlo.runs"),
+            "{args:?}: {err}"
+        );
+    }
+}

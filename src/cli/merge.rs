@@ -25,6 +25,10 @@ pub struct Args {
     /// (results then agree to rounding, not bit for bit).
     #[arg(long)]
     pub allow_mixed: bool,
+    /// The `--runs` the shards were run with (replaces the study's
+    /// `montecarlo.runs`; the study hash must match the shards').
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub runs: Option<i64>,
 }
 
 /// Runs `driveby merge`.
@@ -33,7 +37,7 @@ pub fn run(args: Args) -> Result<()> {
         Some(p) => p,
         None => recorded_study(&args.dir, args.shards)?,
     };
-    let study = Study::load(&study_path)?;
+    let study = Study::load_with_runs(&study_path, args.runs)?;
     super::run::merge_into(&study, &args.dir, args.shards, args.allow_mixed)
 }
 

@@ -47,6 +47,10 @@ pub struct Args {
     /// Transform backend of the tasks.
     #[arg(long, value_enum, default_value_t = BackendChoice::Cpu)]
     pub backend: BackendChoice,
+    /// Replace the study's `montecarlo.runs` in every task and the merge
+    /// (as `driveby run --runs`).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub runs: Option<i64>,
     /// Submit with sbatch (default: write and print the scripts only).
     #[arg(long)]
     pub submit: bool,
@@ -116,6 +120,7 @@ fn scripts(
         }
         s
     };
+    let runs = args.runs.map_or(String::new(), |r| format!(" --runs {r}"));
     let name = format!("driveby-{}", study.name);
     let mut arr = head(&name);
     arr += &format!("#SBATCH --array={array}\n");
@@ -124,7 +129,7 @@ fn scripts(
     arr += &format!("#SBATCH --error={}\n", logs.join("shard-%a.err").display());
     arr += "set -eu\n";
     arr += &format!(
-        "exec {} run {} --out {} --shard \"${{SLURM_ARRAY_TASK_ID}}/{}\" --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --backend {}\n",
+        "exec {} run {} --out {} --shard \"${{SLURM_ARRAY_TASK_ID}}/{}\" --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --backend {}{runs}\n",
         sh_quote(&exe.display().to_string()),
         sh_quote(&study_path.display().to_string()),
         sh_quote(&out.display().to_string()),
@@ -137,7 +142,7 @@ fn scripts(
     mer += &format!("#SBATCH --error={}\n", logs.join("merge.err").display());
     mer += "set -eu\n";
     mer += &format!(
-        "exec {} run {} --out {} --merge --shards {}\n",
+        "exec {} run {} --out {} --merge --shards {}{runs}\n",
         sh_quote(&exe.display().to_string()),
         sh_quote(&study_path.display().to_string()),
         sh_quote(&out.display().to_string()),
@@ -236,7 +241,7 @@ pub fn run(args: Args) -> Result<()> {
         }
         slurm_word("--sbatch-arg", a)?;
     }
-    let study = Study::load(&args.study)?;
+    let study = Study::load_with_runs(&args.study, args.runs)?;
     let study_path = absolute(&args.study)?;
     let out = absolute(
         &args

@@ -1004,6 +1004,7 @@ impl Study {
     pub fn load_with_runs(path: &Path, runs: Option<i64>) -> Result<Study> {
         let mut text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         if let Some(runs) = runs {
+            check_runs("--runs", runs)?;
             let mut table: toml::Table =
                 toml::from_str(&text).map_err(|e| input_err("study file", e))?;
             match table.get_mut("montecarlo") {
@@ -1460,14 +1461,28 @@ impl Study {
     }
 }
 
-fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
-    if !(2..=1_000_000).contains(&mc.runs) {
-        return Err(Error::invalid(
-            "montecarlo.runs",
-            mc.runs,
-            "must be an integer in [2, 1000000]",
-        ));
+/// Monte-Carlo runs per scenario allowed (`montecarlo.runs`, `--runs`).
+pub const RUNS_RANGE: std::ops::RangeInclusive<i64> = 2..=1_000_000;
+
+/// Checks a Monte-Carlo run count; `key` names the field or option.
+fn check_runs(key: &str, runs: i64) -> Result<()> {
+    if RUNS_RANGE.contains(&runs) {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            key,
+            runs,
+            format!(
+                "must be an integer in [{}, {}]",
+                RUNS_RANGE.start(),
+                RUNS_RANGE.end()
+            ),
+        ))
     }
+}
+
+fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
+    check_runs("montecarlo.runs", mc.runs)?;
     if mc.seed < 0 {
         return Err(Error::invalid(
             "montecarlo.seed",
