@@ -19,3 +19,16 @@ pub mod simd;
 pub mod study;
 
 pub use error::{Error, Result};
+
+/// Digest of the sources this program was built from (`src/`, `shaders/`,
+/// `Cargo.toml`, `Cargo.lock`; 16 hex digits, from `build.rs`): part of
+/// every scenario hash and of the manifests' `program`.
+pub const SOURCE_DIGEST: &str = env!("DRIVEBY_SOURCE_DIGEST");
+
+/// "driveby <version> (source <digest>)", as the manifests record it.
+pub fn program_name() -> String {
+    format!(
+        "driveby {} (source {SOURCE_DIGEST})",
+        env!("CARGO_PKG_VERSION")
+    )
+}

@@ -108,6 +108,15 @@ fn small_study_end_to_end_and_deterministic() {
         .as_str()
         .unwrap()
         .starts_with("driveby "));
+    // The sources' digest is recorded (scenario hashes include it, so a
+    // build from other sources recomputes instead of resuming).
+    let digest = driveby::SOURCE_DIGEST;
+    assert!(digest.len() == 16 && digest.chars().all(|c| c.is_ascii_hexdigit()));
+    assert!(
+        manifest["program"].as_str().unwrap().contains(digest),
+        "{}",
+        manifest["program"]
+    );
     assert!(manifest["timings_s"]["wall"].as_f64().unwrap() > 0.0);
     // Same study, fresh directory: bit-identical results.
     run(&study, &opts(b.path())).unwrap();

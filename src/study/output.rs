@@ -413,7 +413,7 @@ pub fn write_manifest(
         "study": study.name,
         "description": study.description,
         "study_sha256": study.hash,
-        "program": format!("driveby {}", env!("CARGO_PKG_VERSION")),
+        "program": crate::program_name(),
         "backend": report.backend,
         "adapter": report.adapter,
         "gpu_cost_model": report.gpu_cost_model,

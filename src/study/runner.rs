@@ -163,12 +163,14 @@ impl Share {
     }
 }
 
-/// Hash of everything that determines a scenario's results.
+/// Hash of everything that determines a scenario's results, the program's
+/// sources included ([`crate::SOURCE_DIGEST`]).
 pub fn scenario_hash(study: &Study, s: &Scenario) -> String {
     use sha2::Digest;
     let text = format!(
-        "{}|{:?}|{:?}|{:?}|{:?}|{:?}|{}|{:?}|{:?}|{}|{}|{}|{}",
+        "{}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{}|{:?}|{:?}|{}|{}|{}|{}",
         env!("CARGO_PKG_VERSION"),
+        crate::SOURCE_DIGEST,
         s.test,
         s.reference,
         study.frequencies,

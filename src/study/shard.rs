@@ -260,7 +260,7 @@ impl ShardRecord {
             shard,
             jobs: [jobs.start, jobs.end],
             finished: finished && !report.interrupted && !starting,
-            program: format!("driveby {}", env!("CARGO_PKG_VERSION")),
+            program: crate::program_name(),
             backend: report.backend.clone(),
             adapter: report.adapter.clone(),
             simd: crate::simd::kernel_path().to_string(),
