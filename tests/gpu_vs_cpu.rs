@@ -1320,3 +1320,75 @@ fn calibrate_measures_usable_constants_on_this_adapter() {
     assert_eq!(gpu.cost(), file.constants);
     assert_no_fallback(&gpu, test);
 }
+
+/// `driveby cwt --gpu-calibration FILE`: the transform's per-scale choice
+/// under a calibration of this adapter, recorded in the sidecar (cost model
+/// and backend name); the same coefficients as the stated choice within
+/// the golden bound (both methods are within it); refused on the CPU backend.
+#[test]
+fn cwt_command_takes_a_gpu_calibration() {
+    let test = "cwt_command_takes_a_gpu_calibration";
+    let Some(gpu) = gpu_or_skip(test) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let cal = dir.path().join("calibration.json");
+    write_calibration(&gpu, FFT_DEAR, &cal);
+    drop(gpu);
+    let csv = dir.path().join("s.csv");
+    let mut text = String::from("a\n");
+    for k in 0..700 {
+        text += &format!(
+            "{}\n",
+            (k as f64 * 0.113).sin() + 0.2 * (k as f64 * 0.71).cos()
+        );
+    }
+    std::fs::write(&csv, text).unwrap();
+    let cwt = |out: &str, backend: &str, cal: Option<&std::path::Path>| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_driveby"));
+        c.args(["cwt", "--input"]).arg(&csv);
+        c.args([
+            "--freqs",
+            "0.5:20:24",
+            "--fs",
+            "100",
+            "--backend",
+            backend,
+            "--out",
+        ]);
+        c.arg(dir.path().join(out));
+        if let Some(p) = cal {
+            c.arg("--gpu-calibration").arg(p);
+        }
+        c.output().unwrap()
+    };
+    let read = |out: &str| -> Vec<f32> {
+        let bytes = std::fs::read(dir.path().join(out)).unwrap();
+        let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+        npy.into_vec::<f32>().unwrap()
+    };
+    let o = cwt("stated.npy", "gpu", None);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = cwt("with-cal.npy", "gpu", Some(&cal));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("with-cal.json")).unwrap()).unwrap();
+    assert_eq!(meta["gpu_cost_model"]["source"], "calibration", "{meta}");
+    assert!(meta["backend"]
+        .as_str()
+        .unwrap()
+        .contains("cost model: calibration"));
+    let (a, b) = (read("stated.npy"), read("with-cal.npy"));
+    let num: f64 = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| ((x - y) as f64).powi(2))
+        .sum();
+    let den: f64 = a.iter().map(|x| (*x as f64).powi(2)).sum();
+    let rel = (num / den).sqrt();
+    eprintln!("{test}: stated vs all-direct choice rel L2 {rel:.2e}");
+    assert!(rel < 1e-5, "{rel}");
+    let o = cwt("cpu.npy", "cpu", Some(&cal));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--gpu-calibration"));
+}

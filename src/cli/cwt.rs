@@ -52,6 +52,11 @@ pub struct Args {
     /// Compute backend: cpu, gpu or auto.
     #[arg(long, default_value = "auto", value_name = "cpu|gpu|auto")]
     backend: String,
+    /// GPU only: choose direct or FFT per scale with the constants of this
+    /// calibration file (`driveby bench cwt --backend gpu --calibrate FILE`),
+    /// recorded in the .json sidecar; default: the stated constants.
+    #[arg(long = "gpu-calibration", value_name = "FILE")]
+    gpu_calibration: Option<PathBuf>,
     #[command(flatten)]
     kernel: KernelArgs,
     /// Output .npy file.
@@ -217,6 +222,9 @@ pub fn run(args: Args) -> Result<()> {
     let n = data.columns[0].len();
     let plan = CwtPlanner::new().plan_for(spec, n, &scales)?;
     let mut backend = select_backend(kind)?;
+    if let Some(path) = &args.gpu_calibration {
+        backend.set_gpu_calibration(crate::cwt::gpu::calibration::Calibration::load(path)?)?;
+    }
     let name = backend.name();
     if name.starts_with("gpu") {
         // Every command that used a GPU names the adapter.
@@ -270,6 +278,7 @@ pub fn run(args: Args) -> Result<()> {
         "scales_samples": scales,
         "frequencies_hz": freqs,
         "backend": backend.name(),
+        "gpu_cost_model": backend.gpu_cost_model(),
     });
     set.stage(&sidecar(&args.out, ".json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &meta)?;
