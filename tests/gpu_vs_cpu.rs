@@ -493,18 +493,8 @@ fn study_options(
     backend: driveby::study::transform::BackendChoice,
 ) -> driveby::study::runner::RunOptions {
     driveby::study::runner::RunOptions {
-        out_dir: dir.to_path_buf(),
-        backend,
         jobs: Some(1),
-        progress: false,
-        stop_after: None,
-        stop_after_runs: None,
-        vbi_only: false,
-        shard: None,
-        study_path: None,
-        force: false,
-        memory_budget: None,
-        gpu_calibration: None,
+        ..driveby::study::runner::RunOptions::new(dir, backend)
     }
 }
 

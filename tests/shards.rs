@@ -66,18 +66,9 @@ indicator = "peak_abs_diff"
 
 fn opts(dir: &Path, shard: Option<Shard>) -> RunOptions {
     RunOptions {
-        out_dir: dir.to_path_buf(),
-        backend: BackendChoice::Cpu,
         jobs: Some(2),
-        progress: false,
-        stop_after: None,
-        stop_after_runs: None,
-        vbi_only: false,
         shard,
-        study_path: None,
-        force: false,
-        memory_budget: None,
-        gpu_calibration: None,
+        ..RunOptions::new(dir, BackendChoice::Cpu)
     }
 }
 

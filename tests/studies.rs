@@ -9,18 +9,8 @@ use driveby::study::transform::BackendChoice;
 
 fn opts(dir: &Path) -> RunOptions {
     RunOptions {
-        out_dir: dir.to_path_buf(),
-        backend: BackendChoice::Cpu,
         jobs: Some(2),
-        progress: false,
-        stop_after: None,
-        stop_after_runs: None,
-        vbi_only: false,
-        shard: None,
-        study_path: None,
-        force: false,
-        memory_budget: None,
-        gpu_calibration: None,
+        ..RunOptions::new(dir, BackendChoice::Cpu)
     }
 }
 

@@ -434,52 +434,48 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
     // Every map channel's signal (m/s²) of every record: the measured ones,
     // then the contact points reconstructed from them.
     let cutoff = spec.contact_cutoff_hz();
-    let signals_of = |name: &str, a: &Aligned| -> Result<Vec<Vec<f64>>> {
-        let mut s = a.signals.clone();
-        if let Some(v) = &spec.vehicle {
-            let slices: Vec<&[f64]> = a.signals.iter().map(|x| x.as_slice()).collect();
-            let contact = contact_point::contact_point_response(v, &slices, a.fs, cutoff)
-                .map_err(|e| Error::Input(format!("{name}: contact points: {e}")))?;
-            s.extend(contact);
-        }
-        Ok(s)
+    // Per record: the contact points reconstructed from its measured
+    // channels (none without a vehicle model), and every map channel's
+    // standard deviation over the bridge, each computed once.
+    let prepare = |name: &str, a: &Aligned| -> Result<(Vec<Vec<f64>>, Vec<f64>)> {
+        let contact = match &spec.vehicle {
+            Some(v) => {
+                let slices: Vec<&[f64]> = a.signals.iter().map(|x| x.as_slice()).collect();
+                contact_point::contact_point_response(v, &slices, a.fs, cutoff)
+                    .map_err(|e| Error::Input(format!("{name}: contact points: {e}")))?
+            }
+            None => Vec::new(),
+        };
+        let std = a
+            .signals
+            .iter()
+            .chain(&contact)
+            .map(|s| window_std(s, &a.x_front, window.length_m))
+            .collect();
+        Ok((contact, std))
     };
-    let base_signals: Vec<Vec<Vec<f64>>> = base
-        .iter()
-        .map(|(name, _, a)| signals_of(name, a))
-        .collect::<Result<_>>()?;
-    let cur_signals: Vec<Vec<Vec<f64>>> = cur
-        .iter()
-        .map(|(name, _, a)| signals_of(name, a))
-        .collect::<Result<_>>()?;
+    let prepare_all = |v: &[(String, f64, Aligned)]| -> Result<Vec<_>> {
+        v.iter().map(|(name, _, a)| prepare(name, a)).collect()
+    };
+    let base_prep = prepare_all(&base)?;
+    let cur_prep = prepare_all(&cur)?;
     // Normalisation: a measured channel by its own standard deviation over
     // the bridge (the studies' rule); a contact channel by the baseline's
     // mean of it, one scale for every record (each by its own would carry
     // the change of its level into ΔW; the studies scale by the reference's).
-    let stds = |sig: &[Vec<f64>], a: &Aligned| -> Vec<f64> {
-        sig.iter()
-            .map(|s| window_std(s, &a.x_front, window.length_m))
-            .collect()
-    };
-    let base_std: Vec<Vec<f64>> = base_signals
-        .iter()
-        .zip(&base)
-        .map(|(sig, (_, _, a))| stds(sig, a))
-        .collect();
     let common: Vec<f64> = (0..nch)
-        .map(|c| base_std.iter().map(|s| s[c]).sum::<f64>() / base_std.len() as f64)
+        .map(|c| base_prep.iter().map(|(_, sd)| sd[c]).sum::<f64>() / base_prep.len() as f64)
         .collect();
     let mut transformer = Transformer::new(spec.backend)?;
     let mut to_maps = |v: Vec<(String, f64, Aligned)>,
-                       sigs: Vec<Vec<Vec<f64>>>|
+                       prep: Vec<(Vec<Vec<f64>>, Vec<f64>)>|
      -> Result<Vec<Crossing>> {
         v.into_iter()
-            .zip(sigs)
-            .map(|((name, fs_in, aligned), sig)| {
+            .zip(prep)
+            .map(|((name, fs_in, aligned), (contact, own))| {
                 let len = aligned.x_front.len();
-                let own = stds(&sig, &aligned);
                 let mut maps = Vec::with_capacity(nch);
-                for (c, s) in sig.iter().enumerate() {
+                for (c, s) in aligned.signals.iter().chain(&contact).enumerate() {
                     let sd = if channels[c].derived { common[c] } else { own[c] };
                     if sd.is_nan() || sd <= 0.0 {
                         return Err(Error::Input(format!(
@@ -505,8 +501,8 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
             })
             .collect()
     };
-    let baseline = to_maps(base, base_signals)?;
-    let current = to_maps(cur, cur_signals)?;
+    let baseline = to_maps(base, base_prep)?;
+    let current = to_maps(cur, cur_prep)?;
     let mut baseline_stats = Vec::with_capacity(nch);
     let mut comparisons = Vec::new();
     let mut per_channel = Vec::with_capacity(nch);
@@ -608,15 +604,16 @@ fn two_wheel_location(
     let tau = v.wheelbase() / axes.dx_m;
     let rows = axes.scales.len();
     let n = axes.n;
-    let row_of = |m: &'_ [f32], band: &Range<usize>| -> (Vec<f32>, usize) {
+    // The row of the map's band peak: (its values, its index).
+    fn row_of<'a>(m: &'a [f32], rows: usize, n: usize, band: &Range<usize>) -> (&'a [f32], usize) {
         let r = peak_abs(m, rows, n, band.clone()).map_or(band.start, |p| p.scale_index);
-        (m[r * n..(r + 1) * n].to_vec(), r)
-    };
+        (&m[r * n..(r + 1) * n], r)
+    }
     let geo = axes.geometry(spec.kernel, &channels[c1]);
     let joint = |a: &[f32], b: &[f32]| {
-        let (ra, ia) = row_of(a, &channels[c1].band);
-        let (rb, ib) = row_of(b, &channels[c2].band);
-        indicators::joint_location((&ra, ia), (&rb, ib), tau, &geo)
+        let front = row_of(a, rows, n, &channels[c1].band);
+        let rear = row_of(b, rows, n, &channels[c2].band);
+        indicators::joint_location(front, rear, tau, &geo)
     };
     let (i1, i2) = (
         group.iter().position(|g| g.channel == c1),
@@ -625,14 +622,9 @@ fn two_wheel_location(
     let (Some(i1), Some(i2)) = (i1, i2) else {
         return;
     };
-    let set = |ind: &mut Indicators, (lo, loc, hi): (f64, f64, f64)| {
-        ind.location_lo_m = lo;
-        ind.location_m = loc;
-        ind.location_hi_m = hi;
-    };
     if let Some(j) = joint(&group[i1].delta, &group[i2].delta) {
-        set(&mut group[i1].indicators, j);
-        set(&mut group[i2].indicators, j);
+        group[i1].indicators.set_location(j);
+        group[i2].indicators.set_location(j);
     }
     let zj = match (&group[i1].z, &group[i2].z) {
         (Some(a), Some(b)) => joint(a, b),
@@ -641,7 +633,7 @@ fn two_wheel_location(
     if let Some(j) = zj {
         for i in [i1, i2] {
             if let Some(zi) = group[i].z_indicators.as_mut() {
-                set(zi, j);
+                zi.set_location(j);
             }
         }
     }

@@ -393,6 +393,44 @@ impl IntegratedTable {
 mod tests {
     use super::*;
 
+    /// The cone of influence against its definition: the wavelet power a
+    /// spike leaves at `coi_scales() × a` from it is e⁻² of the power at the
+    /// spike (for `morl`, of its Gaussian envelope: the cos(5t) carrier
+    /// divided out; `mexh` has (1 − t²)² = 1 there). Measured on the CWT
+    /// of a unit spike at scale 40 samples; tolerance 3 % (the discretised
+    /// integrated wavelet at this scale).
+    #[test]
+    fn cone_of_influence_is_where_a_spike_s_power_falls_by_e_squared() {
+        let a = 40.0;
+        let mut x = vec![0.0; 801];
+        x[400] = 1.0;
+        for w in [Wavelet::Morl, Wavelet::Mexh] {
+            // Precision 16: PyWavelets' default (10) samples the integrated
+            // wavelet coarser than 1/a here, ±10 % sample to sample.
+            let spec = KernelSpec::new(w, Precision::new("precision", 16).unwrap());
+            let row = crate::cwt::kernel::naive_cwt_row_for(&spec, &x, a).unwrap();
+            let t = w.coi_scales() * a;
+            let at = |t: f64| {
+                let k = 400.0 + t;
+                let (i, f) = (k.floor() as usize, k - k.floor());
+                row[i] * (1.0 - f) + row[i + 1] * f
+            };
+            let carrier = match w {
+                Wavelet::Morl => (5.0 * t / a).cos(),
+                _ => 1.0,
+            };
+            // at(t)·at(−t): a sub-sample offset of the response's centre
+            // cancels to first order.
+            let ratio = at(t) * at(-t) / (at(0.0) * carrier).powi(2);
+            let want = (-2.0f64).exp();
+            assert!(
+                (ratio / want - 1.0).abs() < 0.03,
+                "{}: power ratio {ratio} at {t} samples, want e^-2 = {want}",
+                w.name()
+            );
+        }
+    }
+
     #[test]
     fn names_round_trip_and_bad_names_error() {
         for w in ALL {

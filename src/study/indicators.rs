@@ -83,6 +83,16 @@ pub struct Indicators {
     pub location_hi_m: f64,
 }
 
+impl Indicators {
+    /// Replaces the location and its interval with `(lo, location, hi)`
+    /// (m), e.g. the two-wheel estimate of [`joint_location`].
+    pub fn set_location(&mut self, (lo, location, hi): (f64, f64, f64)) {
+        self.location_lo_m = lo;
+        self.location_m = location;
+        self.location_hi_m = hi;
+    }
+}
+
 /// Every indicator a study can report, map and test: one table of names
 /// (the `summary.csv` column and the study-file spelling), units and where
 /// the value comes from. Map indicators come from one ΔW map

@@ -337,21 +337,24 @@ pub fn reduce_chunk(
     let mut out = Vec::with_capacity(jobs.len());
     for ((job, (mut maps, bands, wheelbase)), per_channel) in jobs.iter().zip(shells).zip(found) {
         let s = &study.scenarios[job.scenario];
+        // The geometry of this scenario's maps, for an axle `axle_offset` m
+        // behind the front one.
+        let geometry = |scales, n, axle_offset, band| MapGeometry {
+            kernel: study.kernel,
+            scales,
+            n,
+            fs: s.test.crossing.fs,
+            speed: s.test.crossing.speed,
+            axle_offset,
+            band,
+            span: s.test.beam.span,
+        };
         for (slot, [test, healthy]) in per_channel.into_iter().enumerate() {
             let ch = &study.channels[slot % nch];
             let band = &bands[slot % nch];
             let k = passes[slot / nch];
             let offset = ch.axle_offset(wheelbase);
-            let geo = MapGeometry {
-                kernel: study.kernel,
-                scales: &maps.scales,
-                n: maps.n,
-                fs: s.test.crossing.fs,
-                speed: s.test.crossing.speed,
-                axle_offset: offset,
-                band: band.clone(),
-                span: s.test.beam.span,
-            };
+            let geo = geometry(&maps.scales, maps.n, offset, band.clone());
             let test = test.expect("every test map is reduced");
             let indicators = indicators::from_reductions(&test.reductions, &test.band_row, &geo);
             let healthy =
@@ -369,16 +372,7 @@ pub fn reduce_chunk(
         let c1 = study.channels.iter().position(|c| *c == Channel::Contact1);
         let c2 = study.channels.iter().position(|c| *c == Channel::Contact2);
         if let (Some(c1), Some(c2)) = (c1, c2) {
-            let geo = MapGeometry {
-                kernel: study.kernel,
-                scales: &maps.scales,
-                n: maps.n,
-                fs: s.test.crossing.fs,
-                speed: s.test.crossing.speed,
-                axle_offset: 0.0,
-                band: bands[c1].clone(),
-                span: s.test.beam.span,
-            };
+            let geo = geometry(&maps.scales, maps.n, 0.0, bands[c1].clone());
             let tau = wheelbase / s.test.crossing.speed * s.test.crossing.fs;
             for ki in 0..passes.len() {
                 let (a, b) = (ki * nch + c1, ki * nch + c2);
@@ -386,12 +380,9 @@ pub fn reduce_chunk(
                     let t = &maps.channels[i].test;
                     (t.band_row.as_slice(), t.reductions.band_peak.scale_index)
                 };
-                if let Some((lo, loc, hi)) = indicators::joint_location(row(a), row(b), tau, &geo) {
+                if let Some(j) = indicators::joint_location(row(a), row(b), tau, &geo) {
                     for i in [a, b] {
-                        let ind = &mut maps.channels[i].indicators;
-                        ind.location_lo_m = lo;
-                        ind.location_m = loc;
-                        ind.location_hi_m = hi;
+                        maps.channels[i].indicators.set_location(j);
                     }
                 }
             }

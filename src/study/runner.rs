@@ -74,6 +74,28 @@ pub struct RunOptions {
     pub gpu_calibration: Option<PathBuf>,
 }
 
+impl RunOptions {
+    /// A run of `backend` into `out_dir` with every other option at its
+    /// default: all cores, no progress bar, no interruption, no shard, no
+    /// force, the default memory budget, the stated GPU cost model.
+    pub fn new(out_dir: impl Into<PathBuf>, backend: BackendChoice) -> Self {
+        RunOptions {
+            out_dir: out_dir.into(),
+            backend,
+            jobs: None,
+            progress: false,
+            stop_after: None,
+            stop_after_runs: None,
+            vbi_only: false,
+            shard: None,
+            study_path: None,
+            force: false,
+            memory_budget: None,
+            gpu_calibration: None,
+        }
+    }
+}
+
 /// What `driveby run --check` reports: the study's size, its estimated
 /// peak memory and an ETA.
 #[derive(Debug, Clone)]
