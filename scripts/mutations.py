@@ -268,26 +268,29 @@ MUTATIONS = {
         [("tests/contact_point.rs", "xd * xd * d2 + xdd * d1", "xd * xd * d2", 1)],
     ),
     # Issue 14, the GPU FFT path (caught by gpu_vs_cpu on lavapipe or a GPU).
-    "fft-twiddle-sign": (
-        "fft.wgsl: the inverse FFT uses the forward twiddles (twiddle sign)",
-        [("shaders/fft.wgsl", "return vec2<f32>(w.x, -w.y);", "return w;", 1)],
+    "fft-inverse-conj": (
+        "fft.wgsl: the inverse FFT without its input conjugation (conj(FFT(conj z)) becomes conj(FFT(z)))",
+        [("shaders/fft.wgsl", "u[v] = vec2<f32>(z.x, -z.y);", "u[v] = z;", 1)],
     ),
-    "fft-stage-stride": (
-        "fft.wgsl: the (tail) radix-4 stage's twiddle stride M/(4p) taken as M/(2p) (wrong stage index)",
-        [("shaders/fft.wgsl", "let ts = M / (4u * p);", "let ts = M / (2u * p);", 1)],
+    "fft-output-index": (
+        "fft.wgsl: the last stage's outputs placed with the first stage's stride M/R_FIRST",
+        [("shaders/fft.wgsl", "return lid + (v / R_LAST) * WG + (v % R_LAST) * (M / R_LAST);",
+          "return lid + (v / R_LAST) * WG + (v % R_LAST) * (M / R_FIRST);", 1)],
     ),
-    "fft-butterfly-rotation": (
-        "fft.wgsl: radix-4 outputs 1 and 3 swapped (the ∓i rotation of the wrong sign)",
-        [("shaders/fft.wgsl", "buf[j + p] = d02 + rot;", "buf[j + p] = d02 - rot;", 1),
-         ("shaders/fft.wgsl", "buf[j + 3u * p] = d02 - rot;", "buf[j + 3u * p] = d02 + rot;", 1)],
+    "fft-stage-twiddle-stride": (
+        "fft_stages.rs: the generated stages' twiddle stride M/(R·p) taken as M/(2R·p)",
+        [("src/cwt/gpu/fft_stages.rs", "                    p - 1,\n                    m / (r * p)\n",
+          "                    p - 1,\n                    m / (2 * r * p)\n", 1)],
     ),
-    "fft-radix8-stride": (
-        "fft.wgsl: the radix-8 stage's twiddle stride M/(8p) taken as M/(4p) (wrong stage index)",
-        [("shaders/fft.wgsl", "let ts8 = M / (8u * p);", "let ts8 = M / (4u * p);", 1)],
+    "fft-register-bitreverse": (
+        "fft_stages.rs: the generated register DFTs load their inputs in natural order",
+        [("src/cwt/gpu/fft_stages.rs", 'let _ = writeln!(out, "    x[{j}] = a[{}];", bit_reverse(j, bits));',
+          'let _ = writeln!(out, "    x[{j}] = a[{}];", j);', 1)],
     ),
-    "fft-radix8-root": (
-        "fft.wgsl: the radix-8 butterfly's eighth root of unity conjugated",
-        [("shaders/fft.wgsl", "let o1 = w8(o[1], inverse);", "let o1 = w8(o[1], !inverse);", 1)],
+    "fft-register-eighth": (
+        "fft_stages.rs: the generated register DFTs' e^(-iπ/4) conjugated",
+        [("src/cwt/gpu/fft_stages.rs", 'format!("SQRT1_2 * vec2<f32>(x[{b}].x + x[{b}].y, x[{b}].y - x[{b}].x)")',
+          'format!("SQRT1_2 * vec2<f32>(x[{b}].x - x[{b}].y, x[{b}].y + x[{b}].x)")', 1)],
     ),
     "fft-pair-packing": (
         "fft.rs: the pair spectrum packed as Ka - i·Kb (scale b's row negated)",
@@ -299,10 +302,10 @@ MUTATIONS = {
         [("src/cwt/gpu/fft.rs", "buf[(d - a).rem_euclid(m as isize) as usize].re = ek / m as f64;",
           "buf[(d + a).rem_euclid(m as isize) as usize].re = ek / m as f64;", 1)],
     ),
-    "fft-mirror-twiddle-sign": (
-        "fft.rs: the CPU mirror's inverse FFT uses the forward twiddles",
-        [("src/cwt/gpu/fft.rs", "let w = |t: usize| if inverse { tw[t].conj() } else { tw[t] };",
-          "let w = |t: usize| tw[t];", 1)],
+    "fft-mirror-inverse": (
+        "fft_stages.rs: the CPU mirror's inverse FFT runs forward (no conjugations)",
+        [("src/cwt/gpu/fft_stages.rs", "        buf.iter_mut().for_each(|v| *v = v.conj());\n",
+          "        buf.iter_mut().for_each(|v| *v = *v);\n", 2)],
     ),
     # Issue 14 follow-up: reuse, timestamps, calibration (gpu_vs_cpu).
     "params-one-slot": (

@@ -10,22 +10,24 @@
 //   written once and shared by every scale of the group.
 // * `scales`: one workgroup per (scale pair, block, signal): Z = X · C with
 //   C = Ka + i·Kb the pair's packed kernel spectra (1/M folded in, computed
-//   on the host in f64), inverse FFT in workgroup memory; since both
+//   on the host in f64), inverse FFT as conj(FFT(conj Z)); since both
 //   results are real, Re z is scale a's block and Im z scale b's.
 //
-// The FFT: Stockham autosort, radix 8 (then one radix-4 or radix-2 stage
-// when log2 M is not a multiple of 3), in place in workgroup memory: every
-// invocation reads all its butterflies' inputs into registers, a barrier,
-// then writes the outputs.
-// Stage with span p (1, 8, 64, …), butterfly i (0 … M/R − 1), k = i mod p:
-//   u_r = x[i + r·M/R] · w^(r·k),  w = e^(∓2πi/(p·R)),  y = DFT_R(u),
+// The FFT (src/cwt/gpu/fft_stages.rs): two or three Stockham stages of radix
+// up to 64; each invocation holds one stage's butterflies in registers and
+// runs them as unrolled register DFTs. The first stage takes its inputs from
+// the caller's registers, the last leaves its outputs there, so between them
+// the values pass through workgroup memory once per inner stage boundary.
+// Stage with span p, radix R, butterfly i (0 … M/R − 1), k = i mod p:
+//   u_r = x[i + r·M/R] · w^(r·k),  w = e^(−2πi/(p·R)),  y = DFT_R(u),
 //   x'[(i − k)·R + k + r·p] = y_r.
-// Twiddles come from a table e^(−2πi t/M), t = 0 … M − 1, computed on the host
-// in f64 (WGSL's sin/cos are only 2^-11 accurate).
+// Twiddles between stages come from a table e^(−2πi t/M), t = 0 … M − 1,
+// computed on the host in f64 (WGSL's sin/cos are only 2^-11 accurate); those
+// inside the register DFTs are literals.
 //
-// The host substitutes the four `const` lines marked TEMPLATE with the
-// group's size (src/cwt/gpu/fft.rs, `shader_source`); the values below are
-// one valid instance, for naga.
+// The host replaces the part between GENERATED BEGIN and GENERATED END with
+// the size's constants, register DFTs and `fft()` (`shader_source` in
+// src/cwt/gpu/fft.rs); the part below is the instance for M = 64, for naga.
 
 // Keep in sync with src/cwt/gpu/types.rs (`FftParams`).
 struct FftParams {
@@ -60,23 +62,6 @@ struct FftPair {
 
 const NO_ROW: u32 = 0xffffffffu;
 
-// TEMPLATE: FFT size (a power of two, 16 … 8192).
-const M: u32 = 2048u;
-// TEMPLATE: invocations per workgroup, min(256, M / 8).
-const WG: u32 = 256u;
-// TEMPLATE: radix-8 stages ⌊log2 M / 3⌋.
-const R8_STAGES: u32 = 3u;
-// TEMPLATE: radix-4 stages after them: 1 when log2 M mod 3 = 2, else 0.
-const R4_STAGES: u32 = 1u;
-
-// Complex values held per invocation: M / WG.
-const RV: u32 = M / WG;
-// Radix-8 butterflies per invocation and stage.
-const BF8: u32 = M / (8u * WG);
-// Radix-4 butterflies per invocation and stage.
-const BF4: u32 = M / (4u * WG);
-// True when a final radix-2 stage follows (log2 M mod 3 = 1).
-const HAS_R2: bool = (1u << (3u * R8_STAGES + 2u * R4_STAGES)) != M;
 // 1/√2, for the eighth roots of unity.
 const SQRT1_2: f32 = 0.70710678118654752;
 
@@ -99,135 +84,101 @@ fn cmul(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x);
 }
 
-// w^t of the size-M table, conjugated for the inverse.
-fn twiddle(t: u32, inverse: bool) -> vec2<f32> {
-    let w = twiddles[t];
-    if (inverse) {
-        return vec2<f32>(w.x, -w.y);
-    }
-    return w;
+// GENERATED BEGIN by src/cwt/gpu/fft_stages.rs (`generated_wgsl`) for M = 64: stages [8, 8].
+// FFT size.
+const M: u32 = 64u;
+// Invocations per workgroup: M over the largest radix.
+const WG: u32 = 8u;
+// Complex values per invocation: the largest radix.
+const RV: u32 = 8u;
+// Radix of the first stage (register v = b·R_FIRST + r holds input lid + b·WG + r·M/R_FIRST).
+const R_FIRST: u32 = 8u;
+// Radix of the last stage (register v = b·R_LAST + r holds output lid + b·WG + r·M/R_LAST).
+const R_LAST: u32 = 8u;
+
+// Forward DFT of 8 values in registers: radix-2 decimation in time,
+// inputs loaded bit-reversed, outputs in natural order.
+fn dft8(a: array<vec2<f32>, 8>) -> array<vec2<f32>, 8> {
+    var x: array<vec2<f32>, 8>;
+    x[0] = a[0];
+    x[1] = a[4];
+    x[2] = a[2];
+    x[3] = a[6];
+    x[4] = a[1];
+    x[5] = a[5];
+    x[6] = a[3];
+    x[7] = a[7];
+    var t: vec2<f32>;
+    t = x[1]; x[1] = x[0] - t; x[0] = x[0] + t;
+    t = x[3]; x[3] = x[2] - t; x[2] = x[2] + t;
+    t = x[5]; x[5] = x[4] - t; x[4] = x[4] + t;
+    t = x[7]; x[7] = x[6] - t; x[6] = x[6] + t;
+    t = x[2]; x[2] = x[0] - t; x[0] = x[0] + t;
+    t = vec2<f32>(x[3].y, -x[3].x); x[3] = x[1] - t; x[1] = x[1] + t;
+    t = x[6]; x[6] = x[4] - t; x[4] = x[4] + t;
+    t = vec2<f32>(x[7].y, -x[7].x); x[7] = x[5] - t; x[5] = x[5] + t;
+    t = x[4]; x[4] = x[0] - t; x[0] = x[0] + t;
+    t = SQRT1_2 * vec2<f32>(x[5].x + x[5].y, x[5].y - x[5].x); x[5] = x[1] - t; x[1] = x[1] + t;
+    t = vec2<f32>(x[6].y, -x[6].x); x[6] = x[2] - t; x[2] = x[2] + t;
+    t = SQRT1_2 * vec2<f32>(x[7].y - x[7].x, -x[7].x - x[7].y); x[7] = x[3] - t; x[3] = x[3] + t;
+    return x;
 }
 
-// v · (∓i): forward −i, inverse +i.
-fn rot(v: vec2<f32>, inverse: bool) -> vec2<f32> {
-    if (inverse) {
-        return vec2<f32>(-v.y, v.x);
+// The forward FFT of the M values spread over the workgroup's registers
+// (`u`, see R_FIRST) into its registers (see R_LAST). Uses `buf`; every
+// invocation of the workgroup must call it.
+fn fft(lid: u32, u0: array<vec2<f32>, RV>) -> array<vec2<f32>, RV> {
+    var u = u0;
+    // Stage 0: radix 8, span 1.
+    {
+        let i = lid + 0u;
+        let y = dft8(array<vec2<f32>, 8>(u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7]));
+        let j = i * 8u;
+        buf[j + 0u] = y[0];
+        buf[j + 1u] = y[1];
+        buf[j + 2u] = y[2];
+        buf[j + 3u] = y[3];
+        buf[j + 4u] = y[4];
+        buf[j + 5u] = y[5];
+        buf[j + 6u] = y[6];
+        buf[j + 7u] = y[7];
     }
-    return vec2<f32>(v.y, -v.x);
+    workgroupBarrier();
+    // Stage 1: radix 8, span 8.
+    u[0] = buf[lid + 0u];
+    u[1] = buf[lid + 8u];
+    u[2] = buf[lid + 16u];
+    u[3] = buf[lid + 24u];
+    u[4] = buf[lid + 32u];
+    u[5] = buf[lid + 40u];
+    u[6] = buf[lid + 48u];
+    u[7] = buf[lid + 56u];
+    {
+        let i = lid + 0u;
+        let k = i & 7u;
+        let ts = k * 1u;
+        let y = dft8(array<vec2<f32>, 8>(u[0], cmul(u[1], twiddles[1u * ts]), cmul(u[2], twiddles[2u * ts]), cmul(u[3], twiddles[3u * ts]), cmul(u[4], twiddles[4u * ts]), cmul(u[5], twiddles[5u * ts]), cmul(u[6], twiddles[6u * ts]), cmul(u[7], twiddles[7u * ts])));
+        u[0] = y[0];
+        u[1] = y[1];
+        u[2] = y[2];
+        u[3] = y[3];
+        u[4] = y[4];
+        u[5] = y[5];
+        u[6] = y[6];
+        u[7] = y[7];
+    }
+    return u;
+}
+// GENERATED END
+
+// Register v of the first stage holds input lid + b·WG + r·M/R_FIRST
+// (v = b·R_FIRST + r); of the last stage, output lid + b·WG + r·M/R_LAST.
+fn input_index(lid: u32, v: u32) -> u32 {
+    return lid + (v / R_FIRST) * WG + (v % R_FIRST) * (M / R_FIRST);
 }
 
-// v · e^(∓2πi/8) = v · (1 ∓ i)/√2.
-fn w8(v: vec2<f32>, inverse: bool) -> vec2<f32> {
-    if (inverse) {
-        return SQRT1_2 * vec2<f32>(v.x - v.y, v.x + v.y);
-    }
-    return SQRT1_2 * vec2<f32>(v.x + v.y, v.y - v.x);
-}
-
-// The 4-point DFT of (b0, b1, b2, b3), forward or inverse.
-fn dft4(b0: vec2<f32>, b1: vec2<f32>, b2: vec2<f32>, b3: vec2<f32>, inverse: bool) -> array<vec2<f32>, 4> {
-    let s02 = b0 + b2;
-    let d02 = b0 - b2;
-    let s13 = b1 + b3;
-    let r13 = rot(b1 - b3, inverse);
-    return array<vec2<f32>, 4>(s02 + s13, d02 + r13, s02 - s13, d02 - r13);
-}
-
-// The FFT of `buf` (unnormalised), forward (e^−) or inverse (e^+). Expects
-// `buf` complete (a barrier before the call); leaves it complete.
-fn fft(lid: u32, inverse: bool) {
-    var u: array<vec2<f32>, RV>;
-    var p = 1u;
-    for (var s = 0u; s < R8_STAGES; s++) {
-        for (var b = 0u; b < BF8; b++) {
-            let i = lid + b * WG;
-            for (var r = 0u; r < 8u; r++) {
-                u[8u * b + r] = buf[i + r * (M / 8u)];
-            }
-        }
-        workgroupBarrier();
-        // w^(r·k) with w = e^(−2πi/(8p)) is table entry r·k·M/(8p).
-        let ts8 = M / (8u * p);
-        for (var b = 0u; b < BF8; b++) {
-            let i = lid + b * WG;
-            let k = i & (p - 1u);
-            var a: array<vec2<f32>, 8>;
-            a[0] = u[8u * b];
-            for (var r = 1u; r < 8u; r++) {
-                a[r] = cmul(u[8u * b + r], twiddle(r * k * ts8, inverse));
-            }
-            // 8 = 2 × 4: DFT4 of the even and the odd inputs, then
-            // y[m] = E[m] + ω^m O[m], y[m + 4] = E[m] − ω^m O[m].
-            let e = dft4(a[0], a[2], a[4], a[6], inverse);
-            let o = dft4(a[1], a[3], a[5], a[7], inverse);
-            let o1 = w8(o[1], inverse);
-            let o2 = rot(o[2], inverse);
-            let o3 = rot(w8(o[3], inverse), inverse);
-            let j = ((i - k) << 3u) + k;
-            buf[j] = e[0] + o[0];
-            buf[j + p] = e[1] + o1;
-            buf[j + 2u * p] = e[2] + o2;
-            buf[j + 3u * p] = e[3] + o3;
-            buf[j + 4u * p] = e[0] - o[0];
-            buf[j + 5u * p] = e[1] - o1;
-            buf[j + 6u * p] = e[2] - o2;
-            buf[j + 7u * p] = e[3] - o3;
-        }
-        workgroupBarrier();
-        p *= 8u;
-    }
-    for (var s = 0u; s < R4_STAGES; s++) {
-        for (var b = 0u; b < BF4; b++) {
-            let i = lid + b * WG;
-            for (var r = 0u; r < 4u; r++) {
-                u[4u * b + r] = buf[i + r * (M / 4u)];
-            }
-        }
-        workgroupBarrier();
-        // w^(r·k) with w = e^(−2πi/(4p)) is table entry r·k·M/(4p).
-        let ts = M / (4u * p);
-        for (var b = 0u; b < BF4; b++) {
-            let i = lid + b * WG;
-            let k = i & (p - 1u);
-            let a0 = u[4u * b];
-            let a1 = cmul(u[4u * b + 1u], twiddle(k * ts, inverse));
-            let a2 = cmul(u[4u * b + 2u], twiddle(2u * k * ts, inverse));
-            let a3 = cmul(u[4u * b + 3u], twiddle(3u * k * ts, inverse));
-            let s02 = a0 + a2;
-            let d02 = a0 - a2;
-            let s13 = a1 + a3;
-            let d13 = a1 - a3;
-            // ∓i · d13: forward −i, inverse +i.
-            var rot = vec2<f32>(d13.y, -d13.x);
-            if (inverse) {
-                rot = -rot;
-            }
-            let j = ((i - k) << 2u) + k;
-            buf[j] = s02 + s13;
-            buf[j + p] = d02 + rot;
-            buf[j + 2u * p] = s02 - s13;
-            buf[j + 3u * p] = d02 - rot;
-        }
-        workgroupBarrier();
-        p *= 4u;
-    }
-    if (HAS_R2) {
-        // p = M/2: k = i, outputs i and i + M/2, twiddle w^k with w = e^(∓2πi/M).
-        for (var b = 0u; b < 2u * BF4; b++) {
-            let i = lid + b * WG;
-            u[2u * b] = buf[i];
-            u[2u * b + 1u] = buf[i + M / 2u];
-        }
-        workgroupBarrier();
-        for (var b = 0u; b < 2u * BF4; b++) {
-            let i = lid + b * WG;
-            let a0 = u[2u * b];
-            let a1 = cmul(u[2u * b + 1u], twiddle(i, inverse));
-            buf[i] = a0 + a1;
-            buf[i + M / 2u] = a0 - a1;
-        }
-        workgroupBarrier();
-    }
+fn output_index(lid: u32, v: u32) -> u32 {
+    return lid + (v / R_LAST) * WG + (v % R_LAST) * (M / R_LAST);
 }
 
 @compute @workgroup_size(WG)
@@ -239,19 +190,19 @@ fn forward(
     let block = wg.x;
     let sig = wg.y;
     let start = i32(block * params.block_outputs) - i32(params.lead);
-    for (var t = lid; t < M; t += WG) {
-        let xi = start + i32(t);
-        var v = 0.0;
+    var u: array<vec2<f32>, RV>;
+    for (var v = 0u; v < RV; v++) {
+        let xi = start + i32(input_index(lid, v));
+        var s = 0.0;
         if (xi >= 0 && xi < i32(n)) {
-            v = signals[sig * n + u32(xi)];
+            s = signals[sig * n + u32(xi)];
         }
-        buf[t] = vec2<f32>(v, 0.0);
+        u[v] = vec2<f32>(s, 0.0);
     }
-    workgroupBarrier();
-    fft(lid, false);
+    let y = fft(lid, u);
     let base = (sig * params.blocks + block) * M;
-    for (var t = lid; t < M; t += WG) {
-        spectra[base + t] = buf[t];
+    for (var v = 0u; v < RV; v++) {
+        spectra[base + output_index(lid, v)] = y[v];
     }
 }
 
@@ -265,11 +216,13 @@ fn scales(
     let block = wg.y;
     let sig = wg.z;
     let xs = (sig * params.blocks + block) * M;
-    for (var t = lid; t < M; t += WG) {
-        buf[t] = cmul(spectra[xs + t], kspec[pair.spectrum + t]);
+    var u: array<vec2<f32>, RV>;
+    for (var v = 0u; v < RV; v++) {
+        let t = input_index(lid, v);
+        let z = cmul(spectra[xs + t], kspec[pair.spectrum + t]);
+        u[v] = vec2<f32>(z.x, -z.y);
     }
-    workgroupBarrier();
-    fft(lid, true);
+    let y = fft(lid, u);
     let b0 = block * params.block_outputs;
     // A chunk of scales holds rows row_begin … row_begin + out_rows − 1; a
     // pair may have one row (or none) there.
@@ -284,15 +237,16 @@ fn scales(
     if (has_b) {
         row_b = (sig * params.out_rows + pair.row_b - params.row_begin) * n;
     }
-    for (var t = lid; t < params.block_outputs; t += WG) {
+    for (var v = 0u; v < RV; v++) {
+        let t = output_index(lid, v);
         let b = b0 + t;
-        if (b < n) {
-            let z = buf[t];
+        if (t < params.block_outputs && b < n) {
+            // The inverse is the conjugate of the forward FFT of conj Z.
             if (in_a) {
-                coefs[row_a + b] = z.x;
+                coefs[row_a + b] = y[v].x;
             }
             if (has_b) {
-                coefs[row_b + b] = z.y;
+                coefs[row_b + b] = -y[v].y;
             }
         }
     }

@@ -770,6 +770,52 @@ fn fft_path_matches_pywavelets_fixtures() {
     assert_no_fallback(&gpu, "fft_path_matches_pywavelets_fixtures");
 }
 
+/// Every FFT size the adapter allows, 16 points up (each its own generated
+/// schedule of stages, `src/cwt/gpu/fft_stages.rs`): with the FFT made cheap
+/// and the size capped at M, two scales whose filters are about M/5 long runs by
+/// M-point overlap-save blocks on a signal of 3M + 5 samples, within
+/// [`FFT_REL_L2`] of the f64 reference.
+#[test]
+fn fft_every_size_matches_the_f64_reference() {
+    let test = "fft_every_size_matches_the_f64_reference";
+    let Some(mut gpu) = gpu_or_skip(test) else {
+        return;
+    };
+    let adapter_max = gpu.max_fft();
+    gpu.set_cost(FFT_CHEAP).unwrap();
+    let mut m = 16;
+    while m <= adapter_max {
+        gpu.set_max_fft(Some(m));
+        // Morlet filters span about 16·a + 1 taps; overlap-save blocks must
+        // be at least twice the filter.
+        let grid = [m as f64 / 100.0, m as f64 / 80.0];
+        let kernels = gpu.kernels_for_scales(&grid).unwrap();
+        let (n, batch) = (3 * m + 5, 2);
+        let plan = gpu.device_plan(&kernels, n).unwrap();
+        assert!(
+            plan.groups
+                .iter()
+                .any(|g| g.group.size == m && g.group.blocks > 1),
+            "M {m}: {:?}",
+            plan.methods(&kernels)
+        );
+        let signals = random_signals(m as u64, batch, n);
+        let want = reference_f64(&signals, n, &grid);
+        let mut out = vec![f32::NAN; batch * grid.len() * n];
+        gpu.transform_kernels_f32(&kernels, n, &signals, true, &mut out)
+            .unwrap();
+        let worst = (0..batch * grid.len())
+            .map(|r| rel_l2(&out[r * n..(r + 1) * n], &want[r * n..(r + 1) * n]))
+            .fold(0.0, f64::max);
+        eprintln!("{test}: M {m}, n {n}: worst rel L2 {worst:.3e}");
+        assert!(worst <= FFT_REL_L2, "M {m}: rel L2 {worst:e}");
+        m *= 2;
+    }
+    gpu.set_max_fft(None);
+    gpu.set_cost(STATED_COST).unwrap();
+    assert_no_fallback(&gpu, test);
+}
+
 /// The per-scale choice is a pure function of (filter lengths, n, largest
 /// FFT size): the same plan twice, short filters direct, long ones by FFT,
 /// and `set_max_fft(Some(0))` (or a size below 16) makes everything direct.

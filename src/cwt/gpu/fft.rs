@@ -21,12 +21,13 @@
 //! in f64 on the host and cached on the device with the plan.
 //!
 //! [`DevicePlan::mirror_transform`] is the CPU mirror: the same blocks,
-//! pairs and Stockham radix-8/4/2 stages ([`mirror_fft`]) in f64.
+//! pairs and Stockham stages ([`fft_stages::mirror_fft`]) in f64.
 
 use std::sync::Arc;
 
 use realfft::num_complex::Complex;
 
+use crate::cwt::gpu::fft_stages::{self, mirror_fft, twiddles};
 use crate::cwt::gpu::kernels::DiffKernels;
 use crate::cwt::gpu::types::{FftPair, NO_ROW};
 use crate::cwt::plan::cost::{self, Model, Sizes};
@@ -36,11 +37,9 @@ use crate::error::{Error, Result};
 /// The smallest FFT size of the GPU path.
 pub const FFT_MIN: usize = 16;
 /// The largest FFT size of the GPU path, whatever the adapter allows: at
-/// 8192 points each of 256 invocations holds 32 complex values in registers.
+/// 8192 points each of 256 invocations holds 32 complex values in registers
+/// ([`fft_stages::Schedule`]).
 pub const FFT_CAP: usize = 8192;
-/// Invocations per workgroup of `fft.wgsl` at most.
-pub const FFT_WORKGROUP: usize = 256;
-
 /// The five constants of the GPU cost model ([`gpu_model_with`]), each a
 /// time in one unit common to all five: multiply–adds of the direct
 /// kernel for the stated [`STATED_COST`], nanoseconds on the adapter for a
@@ -65,12 +64,13 @@ pub struct GpuCost {
 /// kernel (estimates from operation counts, not timings):
 /// * direct: 1 per tap and output, plus 8 per output (staging the signal
 ///   segment and the store, `cwt.wgsl`);
-/// * FFT: 3 per `M·log2 M` (a radix-4 butterfly is 34 flops for 4 points
-///   and 2 levels, ≈ 2.1 multiply–adds per point and level, plus one
-///   workgroup-memory read and write per point and stage), 6 per block
+/// * FFT: 3 per `M·log2 M` (a radix-2 register butterfly of
+///   [`fft_stages`] is 10 flops for 2 points and one level, ≈ 2.5
+///   multiply–adds per point and level, plus a workgroup-memory write and
+///   read per point at each of the one to three stage boundaries), 6 per block
 ///   sample (reading the signal spectrum and the pair spectrum, the complex
-///   product, the store), 500 per workgroup (launch and two barriers per
-///   stage).
+///   product, the store), 500 per workgroup (launch and the barriers
+///   between stages).
 pub const STATED_COST: GpuCost = GpuCost {
     direct_per_mac: 1.0,
     direct_per_output: 8.0,
@@ -103,36 +103,31 @@ pub const fn gpu_model(max_fft: usize) -> Model {
 pub const GPU_MODEL: Model = gpu_model(2048);
 
 /// The largest FFT size one workgroup holds: a power of two `M` with
-/// `8·M ≤ storage_bytes` (one complex f32 per point, in place), between
-/// [`FFT_MIN`] and [`FFT_CAP`]; 0 when even [`FFT_MIN`] does not fit.
+/// `8·M ≤ storage_bytes` (one complex f32 per point, in place) whose
+/// workgroup ([`fft_stages::Schedule::workgroup`]) is at most
+/// `max_invocations`, between [`FFT_MIN`] and [`FFT_CAP`]; 0 when even
+/// [`FFT_MIN`] does not fit.
 pub fn max_fft_size(storage_bytes: u32, max_invocations: u32) -> usize {
-    let by_memory = storage_bytes as usize / 8;
-    if by_memory < FFT_MIN || (max_invocations as usize) < FFT_MIN / 4 {
-        return 0;
+    let mut m = FFT_CAP;
+    while m >= FFT_MIN {
+        if 8 * m <= storage_bytes as usize
+            && fft_stages::Schedule::new(m).workgroup() <= max_invocations as usize
+        {
+            return m;
+        }
+        m /= 2;
     }
-    let m = 1usize << (usize::BITS - 1 - by_memory.leading_zeros());
-    m.min(FFT_CAP)
+    0
 }
 
-/// Invocations per workgroup of `fft.wgsl` at size `m`: min(256, m/8)
-/// (every invocation holds at least one radix-8 butterfly).
-pub fn workgroup_size(m: usize) -> usize {
-    (m / 8).min(FFT_WORKGROUP)
-}
-
-/// Radix-8 stages of a size-`m` FFT: ⌊log2 m / 3⌋.
-pub fn radix8_stages(m: usize) -> usize {
-    m.trailing_zeros() as usize / 3
-}
-
-/// Radix-4 stages after the radix-8 ones: 1 when log2 m mod 3 = 2, else 0
-/// (one radix-2 stage follows instead when log2 m mod 3 = 1).
-pub fn radix4_stages(m: usize) -> usize {
-    usize::from(m.trailing_zeros() % 3 == 2)
-}
+/// The size of the committed instance in `shaders/fft.wgsl` (the one naga
+/// and readers see in the file).
+pub const FILE_INSTANCE: usize = 64;
 
 /// The source of `shaders/fft.wgsl` for FFT size `m` (a power of two,
-/// [`FFT_MIN`] … [`FFT_CAP`]): the four TEMPLATE constants replaced.
+/// [`FFT_MIN`] … [`FFT_CAP`]): its generated part replaced by
+/// [`fft_stages::generated_wgsl`]`(m)` and its loops over registers
+/// unrolled ([`fft_stages::unroll_register_loops`]).
 pub fn shader_source(m: usize) -> Result<String> {
     if !m.is_power_of_two() || !(FFT_MIN..=FFT_CAP).contains(&m) {
         return Err(Error::invalid(
@@ -141,128 +136,30 @@ pub fn shader_source(m: usize) -> Result<String> {
             format!("must be a power of two in {FFT_MIN} … {FFT_CAP}"),
         ));
     }
-    let src = include_str!("../../../shaders/fft.wgsl");
-    let mut out = String::with_capacity(src.len());
-    let mut replaced = 0;
-    for line in src.lines() {
-        let new = if line.starts_with("const M: u32 =") {
-            format!("const M: u32 = {m}u;")
-        } else if line.starts_with("const WG: u32 =") {
-            format!("const WG: u32 = {}u;", workgroup_size(m))
-        } else if line.starts_with("const R8_STAGES: u32 =") {
-            format!("const R8_STAGES: u32 = {}u;", radix8_stages(m))
-        } else if line.starts_with("const R4_STAGES: u32 =") {
-            format!("const R4_STAGES: u32 = {}u;", radix4_stages(m))
-        } else {
-            out.push_str(line);
-            out.push('\n');
-            continue;
-        };
-        replaced += 1;
-        out.push_str(&new);
-        out.push('\n');
-    }
-    if replaced != 4 {
-        return Err(Error::Backend(format!(
-            "shaders/fft.wgsl: found {replaced} of its 4 TEMPLATE constants"
-        )));
-    }
-    Ok(out)
+    let src = with_generated(include_str!("../../../shaders/fft.wgsl"), m)?;
+    fft_stages::unroll_register_loops(&src, fft_stages::Schedule::new(m).per_invocation())
 }
 
-/// `e^(−2πi t/m)`, `t = 0 … m − 1`, in f64 (the shader gets it rounded to f32).
-pub fn twiddles(m: usize) -> Vec<Complex<f64>> {
-    (0..m)
-        .map(|t| {
-            let a = -2.0 * std::f64::consts::PI * t as f64 / m as f64;
-            Complex::new(a.cos(), a.sin())
-        })
-        .collect()
-}
-
-/// CPU mirror of `fft()` in `shaders/fft.wgsl`: the unnormalised FFT of
-/// `buf` (a power of two ≥ 8 long) by the same Stockham stages (radix 8,
-/// then one radix-4 or radix-2 stage), forward (`e^−`) or inverse (`e^+`),
-/// with the table `tw` of [`twiddles`].
-pub fn mirror_fft(buf: &mut [Complex<f64>], inverse: bool, tw: &[Complex<f64>]) {
-    let m = buf.len();
-    debug_assert!(m.is_power_of_two() && m >= 8 && tw.len() == m);
-    let w = |t: usize| if inverse { tw[t].conj() } else { tw[t] };
-    // v · (∓i) and v · e^(∓2πi/8).
-    let rot = |v: Complex<f64>| {
-        if inverse {
-            Complex::new(-v.im, v.re)
-        } else {
-            Complex::new(v.im, -v.re)
-        }
+/// `src` with its generated part replaced by the one of size `m`.
+fn with_generated(src: &str, m: usize) -> Result<String> {
+    let missing = || {
+        Error::Backend(format!(
+            "shaders/fft.wgsl: no `{}` … `{}` part",
+            fft_stages::GENERATED_BEGIN,
+            fft_stages::GENERATED_END
+        ))
     };
-    let s = std::f64::consts::FRAC_1_SQRT_2;
-    let w8 = |v: Complex<f64>| {
-        if inverse {
-            Complex::new(v.re - v.im, v.re + v.im) * s
-        } else {
-            Complex::new(v.re + v.im, v.im - v.re) * s
-        }
-    };
-    let dft4 = |b: [Complex<f64>; 4]| {
-        let (s02, d02, s13, r13) = (b[0] + b[2], b[0] - b[2], b[1] + b[3], rot(b[1] - b[3]));
-        [s02 + s13, d02 + r13, s02 - s13, d02 - r13]
-    };
-    let mut u = vec![Complex::new(0.0, 0.0); m];
-    let mut p = 1;
-    let e8 = m / 8;
-    for _ in 0..radix8_stages(m) {
-        u.copy_from_slice(buf);
-        let ts = m / (8 * p);
-        for i in 0..e8 {
-            let k = i & (p - 1);
-            let a: [Complex<f64>; 8] =
-                std::array::from_fn(|r| u[i + r * e8] * if r == 0 { tw[0] } else { w(r * k * ts) });
-            let e = dft4([a[0], a[2], a[4], a[6]]);
-            let o = dft4([a[1], a[3], a[5], a[7]]);
-            let om = [o[0], w8(o[1]), rot(o[2]), rot(w8(o[3]))];
-            let j = ((i - k) << 3) + k;
-            for r in 0..4 {
-                buf[j + r * p] = e[r] + om[r];
-                buf[j + (r + 4) * p] = e[r] - om[r];
-            }
-        }
-        p *= 8;
-    }
-    let q = m / 4;
-    for _ in 0..radix4_stages(m) {
-        u.copy_from_slice(buf);
-        let ts = m / (4 * p);
-        for i in 0..q {
-            let k = i & (p - 1);
-            let a0 = u[i];
-            let a1 = u[i + q] * w(k * ts);
-            let a2 = u[i + 2 * q] * w(2 * k * ts);
-            let a3 = u[i + 3 * q] * w(3 * k * ts);
-            let (s02, d02, s13, d13) = (a0 + a2, a0 - a2, a1 + a3, a1 - a3);
-            let rot = if inverse {
-                Complex::new(-d13.im, d13.re)
-            } else {
-                Complex::new(d13.im, -d13.re)
-            };
-            let j = ((i - k) << 2) + k;
-            buf[j] = s02 + s13;
-            buf[j + p] = d02 + rot;
-            buf[j + 2 * p] = s02 - s13;
-            buf[j + 3 * p] = d02 - rot;
-        }
-        p *= 4;
-    }
-    if p != m {
-        debug_assert_eq!(2 * p, m);
-        u.copy_from_slice(buf);
-        for i in 0..m / 2 {
-            let a0 = u[i];
-            let a1 = u[i + m / 2] * w(i);
-            buf[i] = a0 + a1;
-            buf[i + m / 2] = a0 - a1;
-        }
-    }
+    let begin = src.find(fft_stages::GENERATED_BEGIN).ok_or_else(missing)?;
+    let end = src[begin..]
+        .find(fft_stages::GENERATED_END)
+        .map(|e| begin + e + fft_stages::GENERATED_END.len() + 1)
+        .ok_or_else(missing)?;
+    Ok(format!(
+        "{}{}{}",
+        &src[..begin],
+        fft_stages::generated_wgsl(m),
+        &src[end.min(src.len())..]
+    ))
 }
 
 /// One FFT group on the device: its geometry, its pairs and their packed spectra.
@@ -511,40 +408,23 @@ pub type SharedPlan = Arc<DevicePlan>;
 mod tests {
     use super::*;
 
-    fn naive_dft(x: &[Complex<f64>], inverse: bool) -> Vec<Complex<f64>> {
-        let m = x.len();
-        let sign = if inverse { 1.0 } else { -1.0 };
-        (0..m)
-            .map(|k| {
-                x.iter()
-                    .enumerate()
-                    .fold(Complex::new(0.0, 0.0), |acc, (t, &v)| {
-                        let a = sign * 2.0 * std::f64::consts::PI * ((k * t) % m) as f64 / m as f64;
-                        acc + v * Complex::new(a.cos(), a.sin())
-                    })
-            })
-            .collect()
-    }
-
+    /// The generated part committed in `shaders/fft.wgsl` is what
+    /// `generated_wgsl` writes for [`FILE_INSTANCE`]. With
+    /// `DRIVEBY_REGENERATE_SHADERS=1` the test rewrites it instead.
     #[test]
-    fn mirror_fft_is_the_dft_for_even_and_odd_log2() {
-        for m in [8usize, 16, 32, 64, 128, 256, 512, 1024] {
-            let x: Vec<Complex<f64>> = (0..m)
-                .map(|t| Complex::new((t as f64 * 0.37).sin() + 0.1, (t as f64 * 1.3).cos()))
-                .collect();
-            let tw = twiddles(m);
-            for inverse in [false, true] {
-                let want = naive_dft(&x, inverse);
-                let mut got = x.clone();
-                mirror_fft(&mut got, inverse, &tw);
-                let err = got
-                    .iter()
-                    .zip(&want)
-                    .map(|(g, w)| (g - w).norm())
-                    .fold(0.0, f64::max);
-                assert!(err < 1e-10 * m as f64, "m {m} inverse {inverse}: {err}");
-            }
+    fn the_committed_instance_is_generated() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/fft.wgsl");
+        let file = std::fs::read_to_string(path).unwrap();
+        let want = with_generated(&file, FILE_INSTANCE).unwrap();
+        if file != want && std::env::var_os("DRIVEBY_REGENERATE_SHADERS").is_some() {
+            std::fs::write(path, &want).unwrap();
+            return;
         }
+        assert!(
+            file == want,
+            "shaders/fft.wgsl's generated part is stale: run \
+             DRIVEBY_REGENERATE_SHADERS=1 cargo test --lib the_committed_instance_is_generated"
+        );
     }
 
     #[test]
@@ -554,14 +434,13 @@ mod tests {
         assert_eq!(max_fft_size(20000, 256), 2048);
         assert_eq!(max_fft_size(1 << 20, 1024), FFT_CAP);
         assert_eq!(max_fft_size(64, 256), 0);
-        assert_eq!(workgroup_size(16), 2);
-        assert_eq!(workgroup_size(4096), 256);
-        assert_eq!((radix8_stages(2048), radix4_stages(2048)), (3, 1));
-        assert_eq!((radix8_stages(4096), radix4_stages(4096)), (4, 0));
-        assert_eq!((radix8_stages(1024), radix4_stages(1024)), (3, 0)); // then radix 2
+        // 8192 and 4096 points need 256 invocations, 2048 only 128.
+        assert_eq!(max_fft_size(1 << 20, 128), 2048);
+        assert_eq!(max_fft_size(1 << 20, 3), 0);
         for m in [16, 32, 2048, 8192] {
             let s = shader_source(m).unwrap();
             assert!(s.contains(&format!("const M: u32 = {m}u;")));
+            assert_eq!(s.matches("const M: u32").count(), 1);
         }
         assert!(shader_source(24).is_err());
         assert!(shader_source(1 << 14).is_err());

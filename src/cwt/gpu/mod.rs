@@ -25,6 +25,7 @@ pub mod bindings;
 pub mod calibration;
 pub mod context;
 pub mod fft;
+pub mod fft_stages;
 pub mod kernels;
 pub mod timestamps;
 pub mod types;
