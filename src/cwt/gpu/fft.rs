@@ -441,6 +441,11 @@ mod tests {
             let s = shader_source(m).unwrap();
             assert!(s.contains(&format!("const M: u32 = {m}u;")));
             assert_eq!(s.matches("const M: u32").count(), 1);
+            // Every loop over registers unrolled, one block per register.
+            assert!(!s.contains(fft_stages::REGISTER_LOOP));
+            let rv = fft_stages::Schedule::new(m).per_invocation();
+            assert_eq!(s.matches(&format!("let v = {}u;", rv - 1)).count(), 4);
+            assert_eq!(s.matches(&format!("let v = {rv}u;")).count(), 0);
         }
         assert!(shader_source(24).is_err());
         assert!(shader_source(1 << 14).is_err());

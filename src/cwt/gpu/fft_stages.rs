@@ -2,15 +2,15 @@
 //! the in-register DFTs and the generated WGSL of both, with the f64 mirror
 //! that runs the same schedule.
 //!
-//! A size-`M` FFT runs in two or three Stockham stages of radix up to 64
-//! (2048 = 64 · 32, 8192 = 32 · 16 · 16). Each invocation holds one stage's
-//! butterflies in registers and evaluates each as an unrolled radix-2 DFT
-//! with literal twiddles ([`register_dft`]); only the twiddles between
-//! stages come from the size-`M` table. The first stage reads its inputs
-//! from the caller's registers and the last one leaves its outputs there, so
-//! a two-stage FFT passes through workgroup memory once, with one barrier
-//! (the radix-8 kernel this replaces made five passes and ten barriers at
-//! 2048 points).
+//! A size-`M` FFT runs in two to four Stockham stages of radix up to 16
+//! (32 at 8192 points): 512 = 8 · 8 · 8, 2048 = 16 · 16 · 8 ([`Schedule`]).
+//! Each invocation holds one stage's butterflies in registers and evaluates
+//! each as an unrolled radix-2 DFT with literal twiddles ([`register_dft`]);
+//! only the twiddles between stages come from the size-`M` table. The first
+//! stage reads its inputs from the caller's registers and the last one
+//! leaves its outputs there, so workgroup memory is crossed only at the
+//! boundaries between stages: twice at 2048 points, with two barriers (the
+//! radix-8 kernel this replaces made five passes and ten barriers).
 //!
 //! Stage `s` with radix `R` and span `p` (1, R₀, R₀R₁, …), butterfly
 //! `i = 0 … M/R − 1`, `k = i mod p`:
