@@ -92,6 +92,7 @@ fn fleet(c: &mut Criterion) {
             fs: 100.0,
             road: RoadSpec::default(),
             contact: Contact::Linear,
+            run_out: 0.0,
         };
         g.bench_function(format!("traffic_halfcars_{n}_axles_{}", 2 * n), |b| {
             b.iter(|| simulate_traffic(&bridge, &vehicles, &spec).unwrap())

@@ -77,6 +77,16 @@ MUTATIONS = {
         "Type 1 damage applied at half its severity (element stiffness)",
         [("src/physics/beam.rs", "spec.ej * (1.0 - s)", "spec.ej * (1.0 - 0.5 * s)", 1)],
     ),
+    "rayleigh-beta-1pct": (
+        "Rayleigh beta 1 % too large (mode 1's damping ratio 0.2 % off)",
+        [("src/physics/beam.rs", "(2.0 * xi * w1 * w2 / (w1 + w2), 2.0 * xi / (w1 + w2))",
+          "(2.0 * xi * w1 * w2 / (w1 + w2), 2.02 * xi / (w1 + w2))", 1)],
+    ),
+    "run-out-ignored": (
+        "traffic: the --run-out ignored (the event ends when the last rear axle leaves)",
+        [("src/physics/traffic.rs", "let leave = length + v.wheelbase() + self.run_out;",
+          "let leave = length + v.wheelbase();", 1)],
+    ),
     "rayleigh-from-damaged": (
         "Rayleigh alpha, beta from the damaged beam instead of the healthy one",
         [

@@ -198,6 +198,30 @@ fn simulate_traffic_and_unilateral_contact() {
     let x3 = last[head.split(',').position(|c| c == "v3_x_front").unwrap()];
     // (the last sample at or before it: within one sample, 0.15 m, of 15 m).
     assert!(x3 > 14.85 && x3 <= 15.0, "{x3}");
+    // With --run-out 12 it ends when the quarter-car is 12 m past the exit.
+    let p3 = dir.path().join("r.csv");
+    let out = driveby()
+        .args([
+            "simulate",
+            "--traffic",
+            "quarter-car:-20:15:-0.2",
+            "--run-out",
+            "12",
+            "--out",
+        ])
+        .arg(&p3)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&p3).unwrap();
+    let x = text.lines().last().unwrap().split(',').nth(3).unwrap();
+    let x: f64 = x.parse().unwrap();
+    assert!(text.lines().next().unwrap().split(',').nth(3) == Some("v1_x_front"));
+    assert!(x > 26.85 && x <= 27.0, "{x}");
     // Unilateral contact: the quarter-car off a 5 cm drop on its approach.
     let p2 = dir.path().join("u.csv");
     let out = driveby()
@@ -242,6 +266,11 @@ fn simulate_traffic_and_unilateral_contact() {
             vec!["--traffic", "halfcar:-1:10", "--approach", "3"],
             "--approach",
         ),
+        (
+            vec!["--traffic", "halfcar:-1:10", "--run-out", "-2"],
+            "--run-out",
+        ),
+        (vec!["--vehicle", "halfcar", "--run-out", "5"], "--run-out"),
         (
             vec!["--vehicle", "halfcar", "--unsprung-mass", "500"],
             "--tyre-stiffness",

@@ -97,6 +97,7 @@ fn traffic(motions: Vec<Motion>) -> TrafficSpec {
         fs: 100.0,
         road: RoadSpec::default(),
         contact: Contact::Linear,
+        run_out: 0.0,
     }
 }
 
@@ -309,4 +310,109 @@ fn bad_traffic_is_refused() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("--traffic"), "{e}");
+}
+
+/// Local maxima of `y` (sampled at `fs` Hz) from sample `from` on, each
+/// refined by a parabola through it and its neighbours: (time s, value).
+fn peaks(y: &[f64], fs: f64, from: usize) -> Vec<(f64, f64)> {
+    (from.max(1)..y.len() - 1)
+        .filter(|&i| y[i] > y[i - 1] && y[i] >= y[i + 1] && y[i] > 0.0)
+        .map(|i| {
+            let (a, b, c) = (y[i - 1], y[i], y[i + 1]);
+            let d = 0.5 * (a - c) / (a - 2.0 * b + c);
+            ((i as f64 + d) / fs, b - 0.25 * (a - c) * d)
+        })
+        .collect()
+}
+
+/// With a run-out the event goes on after the last axle leaves: its
+/// samples up to the exit are those of the event without one, bit for
+/// bit, and after the exit the bridge vibrates freely. A moving force at
+/// 10 m/s, 40 m of run-out (4 s): from 0.3 s after the exit (when the
+/// third mode, with Rayleigh damping 1.9 ζ at 9 f1, has decayed below
+/// 0.5 %) the midspan deflection's peaks give the first mode's damped
+/// period 1/(f1·√(1 − ζ²)), f1 of the FE model, and its logarithmic
+/// decrement 2πζ/√(1 − ζ²) (Rayleigh damping gives mode 1 exactly ζ):
+/// measured 2.5e-6 and 8.5e-6 off (peaks by parabolic interpolation at
+/// 1 kHz); the bounds 1e-4 and 1e-3 leave room for Wilson-θ's period error
+/// and the third mode's remainder, and fail for a damping 0.1 % off.
+#[test]
+fn run_out_continues_the_event_with_the_bridge_in_free_vibration() {
+    let spec = BeamSpec::preset(Preset::Span15).unwrap();
+    let bridge = BridgeModel::new(&spec);
+    let m = Motion {
+        start: 0.0,
+        speed: 10.0,
+        accel: 0.0,
+    };
+    let mut ts = traffic(vec![m]);
+    ts.dt = 1e-4;
+    ts.fs = 1000.0;
+    let short = simulate_traffic(&bridge, &[force(1e5)], &ts).unwrap();
+    ts.run_out = 40.0;
+    let long = simulate_traffic(&bridge, &[force(1e5)], &ts).unwrap();
+    let n = short.t.len();
+    assert_eq!(long.t.len(), n + 4000, "4 s more at 1 kHz");
+    assert_eq!(long.t[..n], short.t[..]);
+    assert_eq!(long.mid_disp[..n], short.mid_disp[..]);
+    assert_eq!(long.mid_acc[..n], short.mid_acc[..]);
+    assert_eq!(long.x_front[0][..n], short.x_front[0][..]);
+    assert!((long.x_front[0].last().unwrap() - 55.0).abs() < 1e-9);
+    // Free vibration after the exit at t = 1.5 s.
+    let zeta = spec.damping;
+    let f1 = bridge.frequencies_hz()[0];
+    let p = peaks(&long.mid_disp, ts.fs, 1800);
+    assert!(p.len() > 15, "{} peaks", p.len());
+    let cycles = (p.len() - 1) as f64;
+    let period = (p[p.len() - 1].0 - p[0].0) / cycles;
+    let want_period = 1.0 / (f1 * (1.0 - zeta * zeta).sqrt());
+    let decrement = (p[0].1 / p[p.len() - 1].1).ln() / cycles;
+    let want_decrement = 2.0 * PI * zeta / (1.0 - zeta * zeta).sqrt();
+    eprintln!(
+        "free vibration after the exit: {} peaks, period {period:.6} s vs {want_period:.6} s ({:.1e}), \
+         decrement {decrement:.5} vs {want_decrement:.5} ({:.1e}) (f1 {f1:.4} Hz, zeta {zeta})",
+        p.len(),
+        period / want_period - 1.0,
+        decrement / want_decrement - 1.0
+    );
+    assert!((period / want_period - 1.0).abs() < 1e-4, "period {period}");
+    assert!(
+        (decrement / want_decrement - 1.0).abs() < 1e-3,
+        "decrement {decrement}"
+    );
+    // Without damping the same record would not decay: the decrement measures ζ.
+    assert!(zeta > 0.005, "the preset is damped: {zeta}");
+}
+
+/// A run-out out of [0, 10 km] is refused naming `--run-out`; a vehicle that
+/// stops before the end of its run-out is refused naming its acceleration.
+#[test]
+fn bad_run_out_is_refused() {
+    let bridge = BridgeModel::new(&BeamSpec::preset(Preset::Span15).unwrap());
+    let f = force(1e5);
+    let m = Motion {
+        start: 0.0,
+        speed: 5.0,
+        accel: 0.0,
+    };
+    for bad in [-1.0, 2e4, f64::NAN] {
+        let mut ts = traffic(vec![m]);
+        ts.run_out = bad;
+        let e = simulate_traffic(&bridge, std::slice::from_ref(&f), &ts)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--run-out"), "{e}");
+    }
+    // Decelerating at 0.5 m/s²: stops 25 m after the start, past the 15 m
+    // span but before 15 + 20 m.
+    let mut ts = traffic(vec![Motion { accel: -0.5, ..m }]);
+    assert!(simulate_traffic(&bridge, std::slice::from_ref(&f), &ts).is_ok());
+    ts.run_out = 20.0;
+    let e = simulate_traffic(&bridge, std::slice::from_ref(&f), &ts)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("--traffic vehicle 1 acceleration") && e.contains("--run-out 20 m"),
+        "{e}"
+    );
 }

@@ -60,6 +60,12 @@ pub struct Args {
     /// to every vehicle they fit; --vehicle, --speed and --approach do not apply.
     #[arg(long = "traffic", value_name = "KIND:START:SPEED[:ACCEL]")]
     traffic: Vec<String>,
+    /// With --traffic: how far (m) every vehicle's rear axle drives on past
+    /// the bridge's exit before the record ends (default 0: it ends when
+    /// the last one leaves); the bridge then vibrates freely, as a record
+    /// that runs past the bridge would show.
+    #[arg(long = "run-out", value_name = "M")]
+    run_out: Option<f64>,
     /// Output CSV file (default: standard output).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -85,7 +91,15 @@ pub fn run(args: Args) -> Result<()> {
                 "does not apply with --traffic (give each vehicle's start)",
             ));
         }
-        return super::traffic::run(&args.traffic, args.out.as_deref(), &spec, &vspec, &cs);
+        let run_out = args.run_out.unwrap_or(0.0);
+        return super::traffic::run(
+            &args.traffic,
+            run_out,
+            args.out.as_deref(),
+            &spec,
+            &vspec,
+            &cs,
+        );
     }
     let contact = Contact::parse(&args.contact, "--contact")?;
     let (out, f1) = simulate(&args)?;
@@ -122,6 +136,13 @@ pub fn simulate(args: &Args) -> Result<(Crossing, f64)> {
             "--traffic",
             args.traffic.join(" "),
             "several vehicles are written by `driveby simulate` only (one crossing here)",
+        ));
+    }
+    if let Some(r) = args.run_out {
+        return Err(Error::invalid(
+            "--run-out",
+            r,
+            "applies with --traffic only (a single crossing ends when its rear axle leaves)",
         ));
     }
     let vehicle = vspec.build("--")?;

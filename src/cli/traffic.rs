@@ -35,10 +35,12 @@ fn parse_traffic(s: &str) -> Result<(VehicleKind, Motion)> {
     ))
 }
 
-/// `driveby simulate --traffic ...`: several vehicles in one event, the
-/// CSV to `out` (standard output without it).
+/// `driveby simulate --traffic ...`: several vehicles in one event until
+/// every rear axle is `run_out` m past the exit, the CSV to `out` (standard
+/// output without it).
 pub fn run(
     traffic: &[String],
+    run_out: f64,
     out_path: Option<&Path>,
     spec: &BeamSpec,
     vspec: &VehicleSpec,
@@ -57,6 +59,7 @@ pub fn run(
         fs: cs.fs,
         road: cs.road.clone(),
         contact: cs.contact,
+        run_out,
     };
     let bridge = BridgeModel::try_new(spec)?;
     let out = simulate_traffic(&bridge, &vehicles, &ts)?;

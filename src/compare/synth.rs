@@ -82,6 +82,7 @@ pub fn worked_example(dir: &Path, amplitude: f64, seed: u64) -> Result<f64> {
                 fs: FS_SIM,
                 road: RoadSpec::default(),
                 contact: Default::default(),
+                run_out: 0.0,
             };
             let sim = simulate_traffic(bridge, std::slice::from_ref(&vehicle), &spec)?;
             let signals = [sim.axles[0].acc.as_slice(), sim.axles[1].acc.as_slice()];

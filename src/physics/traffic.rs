@@ -7,7 +7,9 @@
 //! x = 0 at the bridge entry), its axles `offset` behind it; the record
 //! starts at t = 0 with every vehicle at its start (at or before the
 //! bridge, which starts at rest) and ends when the last rear axle leaves
-//! the bridge. The road rate under an axle is `ṙ = ẋ_k(t) r'(x)`.
+//! the bridge, or `run_out` metres after that (the vehicles drive on along
+//! the road and the bridge vibrates freely). The road rate under an axle is
+//! `ṙ = ẋ_k(t) r'(x)`.
 
 use super::bridge::BridgeModel;
 use super::crossing::{check_sampling, Contact, MAX_STEPS, MIN_SAMPLES, SPEED_RANGE};
@@ -25,6 +27,8 @@ pub const MAX_TOTAL_AXLES: usize = 32;
 pub const ACCEL_RANGE: (f64, f64) = (-9.81, 9.81);
 /// Farthest start before the bridge (m).
 pub const MAX_START_DISTANCE: f64 = 10_000.0;
+/// Longest run-out past the exit (m).
+pub const MAX_RUN_OUT: f64 = 10_000.0;
 
 /// How one vehicle moves.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,6 +85,9 @@ pub struct TrafficSpec {
     pub road: RoadSpec,
     /// Wheel contact law.
     pub contact: Contact,
+    /// How far (m) every rear axle drives past the bridge's exit before the
+    /// record ends (0: it ends when the last one leaves), 0 … [`MAX_RUN_OUT`].
+    pub run_out: f64,
 }
 
 /// A wheel's time off the road.
@@ -224,6 +231,13 @@ impl TrafficSpec {
                 format!("axles in all; at most {MAX_TOTAL_AXLES}"),
             ));
         }
+        in_range(
+            "--run-out",
+            self.run_out,
+            0.0,
+            MAX_RUN_OUT,
+            "m past the bridge's exit",
+        )?;
         let mut t_end: f64 = 0.0;
         for (k, (m, v)) in self.motions.iter().zip(vehicles).enumerate() {
             let f = |what: &str| format!("--traffic vehicle {} {what}", k + 1);
@@ -243,13 +257,18 @@ impl TrafficSpec {
                 "m/s^2",
             )?;
             check_contact(v, self.contact, "--contact")?;
-            let leave = length + v.wheelbase();
+            let leave = length + v.wheelbase() + self.run_out;
             let t = m.time_at(leave).ok_or_else(|| {
+                let past = if self.run_out > 0.0 {
+                    format!(" and drives the --run-out {} m past it", self.run_out)
+                } else {
+                    String::new()
+                };
                 Error::invalid(
                     f("acceleration"),
                     m.accel,
                     format!(
-                        "stops the vehicle at x = {:.3} m, before its rear axle leaves the bridge",
+                        "stops the vehicle at x = {:.3} m, before its rear axle leaves the bridge{past}",
                         m.start - m.speed * m.speed / (2.0 * m.accel)
                     ),
                 )
