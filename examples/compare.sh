@@ -23,8 +23,8 @@ example=${EXAMPLE:-target/debug/examples/compare_records}
 common=(--time-column t_s --position-column x_front_m
         --channel axle1_acc --channel axle2_acc:4.75 --vehicle halfcar
         --span 15 --vehicle-length 4.75 --band-hz 1.1175:3.125 --backend cpu)
-# Measured: in g, 1 m kept before the entry; the engine's crossing ends when
-# the rear axle leaves, so there is no margin after it.
+# Measured: in g, 1 m kept before the entry; cut at the exit (the records
+# run 2 m past it, so the cut has samples on both sides).
 "$driveby" compare --baseline "$out"/records/measured/baseline_*.csv \
     --current "$out"/records/measured/current_*.csv --out "$out/measured" \
     --units g --margin 1 --margin-after 0 "${common[@]}"

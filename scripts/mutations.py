@@ -87,6 +87,11 @@ MUTATIONS = {
         [("src/physics/traffic.rs", "let leave = length + v.wheelbase() + self.run_out;",
           "let leave = length + v.wheelbase();", 1)],
     ),
+    "example-no-run-out": (
+        "compare worked example: records end at the exit again (the cut's end effect in the contact maps)",
+        [("src/compare/synth.rs", "pub const EXAMPLE_RUN_OUT_M: f64 = 2.0;",
+          "pub const EXAMPLE_RUN_OUT_M: f64 = 0.0;", 1)],
+    ),
     "rayleigh-from-damaged": (
         "Rayleigh alpha, beta from the damaged beam instead of the healthy one",
         [

@@ -655,7 +655,8 @@ fn contact_channels_locate_the_damage_at_5_percent_speed_variation() {
     // shipped seed and four more draws of the example (speed profiles,
     // rates, offsets, noise), and at constant speed. The raw axle channels
     // fail it at ±5 % (their vehicle ringing is locked to time: see
-    // docs/compare.md).
+    // docs/compare.md). And the contact channels' band peaks, measured
+    // against clean.
     let near = |x: f64| (7.5 - 0.5..=8.0 + 0.5).contains(&x);
     for (amp, seed) in [
         (0.05, synth::EXAMPLE_SEED),
@@ -679,6 +680,18 @@ fn contact_channels_locate_the_damage_at_5_percent_speed_variation() {
                 a.indicators.location_hi_m,
                 b.indicators.location_m,
                 a.z_indicators.unwrap().location_m
+            );
+        }
+        // The records run past the exit (synth::EXAMPLE_RUN_OUT_M), so the
+        // contact channels' band peak carries no end effect of the cut:
+        // measured within 10 % of clean (0.3–4.6 % measured; 13x for seed 4
+        // when the records ended at the exit).
+        for (a, b) in m.iter().zip(&c) {
+            let r = a.indicators.band_peak_abs_diff / b.indicators.band_peak_abs_diff;
+            assert!(
+                !names[a.channel].starts_with("contact") || (r - 1.0).abs() <= 0.10,
+                "amp {amp} seed {seed} {}: band peak measured / clean {r}",
+                names[a.channel]
             );
         }
         for (all, what) in [(&m, "measured"), (&c, "clean")] {

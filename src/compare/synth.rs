@@ -8,7 +8,8 @@
 //!
 //! Before the entry the signal is 0: on a smooth road the vehicle rides at
 //! its static state, where the engine starts each crossing. The record ends
-//! when the rear axle leaves the bridge (where the engine's crossing ends).
+//! [`EXAMPLE_RUN_OUT_M`] after the rear axle leaves the bridge (the engine
+//! drives the vehicle on along the road, the bridge in free vibration).
 
 use std::io::Write;
 use std::path::Path;
@@ -34,6 +35,10 @@ pub const EXAMPLE_FS_SIM: f64 = 1000.0;
 pub const EXAMPLE_SNR_DB: f64 = 40.0;
 /// Seed of every random draw of the shipped worked example.
 pub const EXAMPLE_SEED: u64 = 15;
+/// How far (m) the worked example's records run past the exit (the rear
+/// axle's run-out, [`TrafficSpec::run_out`]): a record cut at the exit then
+/// has samples on both sides of the cut, as a real one has.
+pub const EXAMPLE_RUN_OUT_M: f64 = 2.0;
 
 /// The worked example's records (docs/compare.md): the paper's half-car
 /// crossing the 15 m span (Table 1) on a smooth road, healthy and with 10 %
@@ -82,7 +87,7 @@ pub fn worked_example(dir: &Path, amplitude: f64, seed: u64) -> Result<f64> {
                 fs: FS_SIM,
                 road: RoadSpec::default(),
                 contact: Default::default(),
-                run_out: 0.0,
+                run_out: EXAMPLE_RUN_OUT_M,
             };
             let sim = simulate_traffic(bridge, std::slice::from_ref(&vehicle), &spec)?;
             let signals = [sim.axles[0].acc.as_slice(), sim.axles[1].acc.as_slice()];
