@@ -508,6 +508,14 @@ pub mod cost {
         pub factor_penalty: bool,
         /// The FFT sizes allowed.
         pub sizes: Sizes,
+        /// Overlap-save blocks hold at least `block_factor · (L + 1)` points
+        /// (L the group's longest filter): 2 on the CPU, whose sizes are
+        /// unbounded (a block then yields at least as many outputs as the
+        /// filter has taps); 1 on the GPU, whose sizes the workgroup memory
+        /// caps, so that a filter longer than half the largest block still
+        /// runs by FFT with fewer outputs per block where the model finds
+        /// that cheaper than direct.
+        pub block_factor: usize,
     }
 
     impl Model {
@@ -521,6 +529,7 @@ pub mod cost {
             scales_per_inverse: 1,
             factor_penalty: true,
             sizes: Sizes::Fast,
+            block_factor: 2,
         };
 
         /// Time of one FFT of size `m`, forward or inverse.
@@ -618,9 +627,9 @@ pub mod cost {
             None => (f64::INFINITY, 0, 0, n, true),
         };
         // Overlap-save: A = ⌈L/2⌉, P = M − A − ⌊L/2⌋ = M − L (longest filter);
-        // block sizes at least twice the filter.
+        // block sizes at least `block_factor` times the filter.
         for &m in block_sizes.iter().take_while(|&&m| m < bound) {
-            if m < 2 * (lmax + 1) {
+            if m < model.block_factor * (lmax + 1) {
                 continue;
             }
             let p = m - lmax;

@@ -80,7 +80,9 @@ pub const STATED_COST: GpuCost = GpuCost {
 };
 
 /// The GPU cost model of `cost`: two scales per inverse FFT (packed into
-/// one complex inverse), powers of two up to `max_fft`, no factor penalty.
+/// one complex inverse), powers of two up to `max_fft`, no factor penalty,
+/// overlap-save blocks down to one point longer than the filter (the
+/// model weighs the blocks; the workgroup caps M).
 pub const fn gpu_model_with(cost: &GpuCost, max_fft: usize) -> Model {
     Model {
         direct_per_mac: cost.direct_per_mac,
@@ -91,6 +93,7 @@ pub const fn gpu_model_with(cost: &GpuCost, max_fft: usize) -> Model {
         scales_per_inverse: 2,
         factor_penalty: false,
         sizes: Sizes::PowersOfTwoUpTo(max_fft),
+        block_factor: 1,
     }
 }
 
@@ -451,6 +454,27 @@ mod tests {
         assert!(shader_source(1 << 14).is_err());
     }
 
+    /// A filter longer than half the largest block still runs by FFT, in
+    /// blocks of fewer outputs than taps (`block_factor` 1), where the
+    /// model finds that cheaper than direct: a filter of length L = 2601
+    /// in 4096-point blocks (P = 1495) on a long signal.
+    #[test]
+    fn long_filters_use_short_blocks_on_the_gpu() {
+        let k = DiffKernels::from_scales(&[162.5]).unwrap();
+        let l = k.rows[0].0.len() - 1;
+        assert!(l > 2048 && l < 4096, "{l}");
+        let plan = DevicePlan::new(&k, 16384, 4096).unwrap();
+        assert!(plan.direct.is_empty(), "{:?}", plan.methods(&k));
+        let g = &plan.groups[0].group;
+        assert_eq!((g.size, g.block_outputs), (4096, 4096 - l));
+        assert!(g.blocks > 1 && g.block_outputs < l);
+        // The CPU planner keeps blocks of at least twice the filter.
+        let (groups, _) = cost::choose(16384, &[l]);
+        assert!(groups
+            .iter()
+            .all(|g| g.single_block || g.size >= 2 * (l + 1)));
+    }
+
     #[test]
     fn mirror_transform_matches_the_naive_transform() {
         use crate::cwt::kernel;
@@ -458,7 +482,13 @@ mod tests {
         // 256-point blocks forces overlap-save.
         let scales = [1.0, 2.5, 8.0, 30.0, 31.0, 32.0, 60.0];
         let k = DiffKernels::from_scales(&scales).unwrap();
-        for (n, max_fft) in [(997usize, 256usize), (997, 2048), (64, 2048), (5, 16)] {
+        for (n, max_fft) in [
+            (997usize, 256usize),
+            (997, 2048),
+            (64, 2048),
+            (5, 16),
+            (997, 128),
+        ] {
             let x: Vec<f64> = (0..n)
                 .map(|i| (i as f64 * 0.21).sin() + ((i * 7919) % 13) as f64 * 0.05)
                 .collect();
