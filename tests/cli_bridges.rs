@@ -11,6 +11,23 @@ fn driveby() -> Command {
     Command::new(env!("CARGO_BIN_EXE_driveby"))
 }
 
+/// `driveby simulate ARGS --out PATH` must succeed; its CSV.
+fn simulate_csv(args: &[&str], path: &std::path::Path) -> String {
+    let out = driveby()
+        .arg("simulate")
+        .args(args)
+        .arg("--out")
+        .arg(path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::read_to_string(path).unwrap()
+}
+
 fn modes(args: &[&str]) -> (bool, serde_json::Value, String) {
     let out = driveby()
         .args(["modes", "--json"])
@@ -115,24 +132,7 @@ damage = ["element:L/4:0.1", "interval:7.1:8.2:0.2;support:15:1e9"]
 fn simulate_takes_road_shapes() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("x.csv");
-    let out = driveby()
-        .args([
-            "simulate",
-            "--road",
-            "ramp:-1:3:0.01",
-            "--approach",
-            "2",
-            "--out",
-        ])
-        .arg(&p)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = std::fs::read_to_string(&p).unwrap();
+    let text = simulate_csv(&["--road", "ramp:-1:3:0.01", "--approach", "2"], &p);
     let last = text.lines().last().unwrap();
     // road1_m is the 9th column (after 2 accelerations and 2 forces); the ramp has ended.
     let r: f64 = last.split(',').nth(8).unwrap().parse().unwrap();
@@ -155,9 +155,8 @@ fn simulate_takes_road_shapes() {
 fn simulate_traffic_and_unilateral_contact() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("t.csv");
-    let out = driveby()
-        .args([
-            "simulate",
+    let text = simulate_csv(
+        &[
             "--traffic",
             "moving-force:0:10",
             "--traffic",
@@ -166,17 +165,9 @@ fn simulate_traffic_and_unilateral_contact() {
             "quarter-car:-20:15:-0.2",
             "--force",
             "1e5",
-            "--out",
-        ])
-        .arg(&p)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
+        &p,
     );
-    let text = std::fs::read_to_string(&p).unwrap();
     let head = text.lines().next().unwrap();
     for col in [
         "t,mid_disp,mid_acc",
@@ -200,24 +191,10 @@ fn simulate_traffic_and_unilateral_contact() {
     assert!(x3 > 14.85 && x3 <= 15.0, "{x3}");
     // With --run-out 12 it ends when the quarter-car is 12 m past the exit.
     let p3 = dir.path().join("r.csv");
-    let out = driveby()
-        .args([
-            "simulate",
-            "--traffic",
-            "quarter-car:-20:15:-0.2",
-            "--run-out",
-            "12",
-            "--out",
-        ])
-        .arg(&p3)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let text = simulate_csv(
+        &["--traffic", "quarter-car:-20:15:-0.2", "--run-out", "12"],
+        &p3,
     );
-    let text = std::fs::read_to_string(&p3).unwrap();
     let x = text.lines().last().unwrap().split(',').nth(3).unwrap();
     let x: f64 = x.parse().unwrap();
     assert!(text.lines().next().unwrap().split(',').nth(3) == Some("v1_x_front"));

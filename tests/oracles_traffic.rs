@@ -11,6 +11,10 @@ use driveby::physics::road::{RoadClass, RoadSpec};
 use driveby::physics::traffic::{simulate_traffic, Motion, TrafficSpec};
 use driveby::physics::vehicle::{Vehicle, VehicleKind, VehicleSpec};
 
+#[path = "common/decay.rs"]
+mod decay;
+use decay::log_decrement;
+
 fn vehicle(kind: VehicleKind) -> Vehicle {
     VehicleSpec {
         kind: Some(kind),
@@ -90,6 +94,15 @@ fn fleet_solver_equals_modal_solver_for_one_vehicle() {
     }
 }
 
+/// [`traffic`] at a step of 1e-4 s and 1 kHz output (the modal oracles' grid).
+fn traffic_1khz(motions: Vec<Motion>) -> TrafficSpec {
+    TrafficSpec {
+        dt: 1e-4,
+        fs: 1000.0,
+        ..traffic(motions)
+    }
+}
+
 fn traffic(motions: Vec<Motion>) -> TrafficSpec {
     TrafficSpec {
         motions,
@@ -166,9 +179,7 @@ fn accelerating_force_matches_modal_solution() {
         speed: 4.0,
         accel: 3.0,
     };
-    let mut ts = traffic(vec![m]);
-    ts.dt = 1e-4;
-    ts.fs = 1000.0;
+    let ts = traffic_1khz(vec![m]);
     let out = simulate_traffic(&bridge, &[force(p)], &ts).unwrap();
     // The oracle.
     let modes = 20;
@@ -245,9 +256,7 @@ fn accelerating_force_matches_modal_solution() {
     );
     assert!(e < 1e-2, "{e:e}");
     // The same force at constant speed is a different history: well outside the tolerance.
-    let mut cs = traffic(vec![Motion { accel: 0.0, ..m }]);
-    cs.dt = 1e-4;
-    cs.fs = 1000.0;
+    let cs = traffic_1khz(vec![Motion { accel: 0.0, ..m }]);
     let flat = simulate_traffic(&bridge, &[force(p)], &cs).unwrap();
     let n = flat.t.len().min(want.len());
     assert!(max_diff(&flat.mid_disp[..n], &want[..n]) / max_abs(&want) > 0.1);
@@ -312,19 +321,6 @@ fn bad_traffic_is_refused() {
     assert!(e.contains("--traffic"), "{e}");
 }
 
-/// Local maxima of `y` (sampled at `fs` Hz) from sample `from` on, each
-/// refined by a parabola through it and its neighbours: (time s, value).
-fn peaks(y: &[f64], fs: f64, from: usize) -> Vec<(f64, f64)> {
-    (from.max(1)..y.len() - 1)
-        .filter(|&i| y[i] > y[i - 1] && y[i] >= y[i + 1] && y[i] > 0.0)
-        .map(|i| {
-            let (a, b, c) = (y[i - 1], y[i], y[i + 1]);
-            let d = 0.5 * (a - c) / (a - 2.0 * b + c);
-            ((i as f64 + d) / fs, b - 0.25 * (a - c) * d)
-        })
-        .collect()
-}
-
 /// With a run-out the event goes on after the last axle leaves: its
 /// samples up to the exit are those of the event without one, bit for
 /// bit, and after the exit the bridge vibrates freely. A moving force at
@@ -332,9 +328,9 @@ fn peaks(y: &[f64], fs: f64, from: usize) -> Vec<(f64, f64)> {
 /// third mode, with Rayleigh damping 1.9 ζ at 9 f1, has decayed below
 /// 0.5 %) the midspan deflection's peaks give the first mode's damped
 /// period 1/(f1·√(1 − ζ²)), f1 of the FE model, and its logarithmic
-/// decrement 2πζ/√(1 − ζ²) (Rayleigh damping gives mode 1 exactly ζ):
-/// measured 2.5e-6 and 8.5e-6 off (peaks by parabolic interpolation at
-/// 1 kHz); the bounds 1e-4 and 1e-3 leave room for Wilson-θ's period error
+/// decrement 2πζ/√(1 − ζ²) (Rayleigh damping gives mode 1 exactly ζ),
+/// both from the extrema by `decay::log_decrement` (parabola-refined at
+/// 1 kHz, least-squares over ≈ 20 cycles); the bounds 1e-4 and 1e-3 leave room for Wilson-θ's period error
 /// and the third mode's remainder, and fail for a damping 0.1 % off.
 #[test]
 fn run_out_continues_the_event_with_the_bridge_in_free_vibration() {
@@ -345,9 +341,7 @@ fn run_out_continues_the_event_with_the_bridge_in_free_vibration() {
         speed: 10.0,
         accel: 0.0,
     };
-    let mut ts = traffic(vec![m]);
-    ts.dt = 1e-4;
-    ts.fs = 1000.0;
+    let mut ts = traffic_1khz(vec![m]);
     let short = simulate_traffic(&bridge, &[force(1e5)], &ts).unwrap();
     ts.run_out = 40.0;
     let long = simulate_traffic(&bridge, &[force(1e5)], &ts).unwrap();
@@ -361,17 +355,14 @@ fn run_out_continues_the_event_with_the_bridge_in_free_vibration() {
     // Free vibration after the exit at t = 1.5 s.
     let zeta = spec.damping;
     let f1 = bridge.frequencies_hz()[0];
-    let p = peaks(&long.mid_disp, ts.fs, 1800);
-    assert!(p.len() > 15, "{} peaks", p.len());
-    let cycles = (p.len() - 1) as f64;
-    let period = (p[p.len() - 1].0 - p[0].0) / cycles;
+    let (xi, omega) = log_decrement(&long.mid_disp, 1.0 / ts.fs, 1.8, 5.5);
+    let period = 2.0 * PI / (omega * (1.0 - xi * xi).sqrt());
     let want_period = 1.0 / (f1 * (1.0 - zeta * zeta).sqrt());
-    let decrement = (p[0].1 / p[p.len() - 1].1).ln() / cycles;
+    let decrement = 2.0 * PI * xi / (1.0 - xi * xi).sqrt();
     let want_decrement = 2.0 * PI * zeta / (1.0 - zeta * zeta).sqrt();
     eprintln!(
-        "free vibration after the exit: {} peaks, period {period:.6} s vs {want_period:.6} s ({:.1e}), \
+        "free vibration after the exit: period {period:.6} s vs {want_period:.6} s ({:.1e}), \
          decrement {decrement:.5} vs {want_decrement:.5} ({:.1e}) (f1 {f1:.4} Hz, zeta {zeta})",
-        p.len(),
         period / want_period - 1.0,
         decrement / want_decrement - 1.0
     );

@@ -100,8 +100,7 @@ impl Twiddle {
         } else if 8 * t == 3 * len {
             Twiddle::ThreeEighths
         } else {
-            let a = -2.0 * std::f64::consts::PI * t as f64 / len as f64;
-            Twiddle::General(Complex::new(a.cos(), a.sin()))
+            Twiddle::General(root(t, len))
         }
     }
 
@@ -200,14 +199,16 @@ pub fn mirror_fft(buf: &mut [Complex<f64>], inverse: bool, tw: &[Complex<f64>]) 
     }
 }
 
+/// `e^(−2πi t/n)` in f64: every twiddle of the device FFT, the table's and
+/// the register DFTs' literals.
+pub fn root(t: usize, n: usize) -> Complex<f64> {
+    let a = -2.0 * std::f64::consts::PI * t as f64 / n as f64;
+    Complex::new(a.cos(), a.sin())
+}
+
 /// `e^(−2πi t/m)`, `t = 0 … m − 1`, in f64 (the shader gets it rounded to f32).
 pub fn twiddles(m: usize) -> Vec<Complex<f64>> {
-    (0..m)
-        .map(|t| {
-            let a = -2.0 * std::f64::consts::PI * t as f64 / m as f64;
-            Complex::new(a.cos(), a.sin())
-        })
-        .collect()
+    (0..m).map(|t| root(t, m)).collect()
 }
 
 /// The loop header over an invocation's registers that
