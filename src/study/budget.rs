@@ -139,10 +139,19 @@ pub fn estimate(study: &Study, threads: usize, jobs_here: u64) -> Result<Estimat
     } else {
         0
     };
-    let accs = if study.montecarlo.is_some() {
-        (chunk + 1).min(study.scenarios.len() as u64) * runs * (channels * 24 + 16)
-    } else {
-        0
+    let accs = match &study.montecarlo {
+        Some(m) => {
+            // Per run: h0, h1 and a location per slot, seeds; with the bound,
+            // up to MAX_FEATURES f32 per slot and hypothesis.
+            let slots = channels * m.passes.len() as u64;
+            let features = if m.bound {
+                slots * 2 * super::bound::MAX_FEATURES as u64 * 4
+            } else {
+                0
+            };
+            (chunk + 1).min(study.scenarios.len() as u64) * runs * (channels * 24 + 16 + features)
+        }
+        None => 0,
     };
     let results = study.scenarios.len() as u64 * 4096;
     let memory_bytes = BASE_BYTES + 16 * jobs_here + signals + in_flight + kept + accs + results;
@@ -165,7 +174,8 @@ pub fn check_memory(e: &Estimate, budget: u64) -> Result<()> {
             format!("{:.0} MiB", budget as f64 / 1048576.0),
             format!(
                 "this run needs about {:.0} MiB ({} jobs, signals of {} samples × {} scales); \
-                 raise --memory-budget, use fewer --jobs, or shard the study",
+                 raise --memory-budget, use fewer --jobs, or shard the study (a Monte-Carlo study: \
+                 montecarlo.bound = false keeps no bound features)",
                 e.memory_bytes as f64 / 1048576.0,
                 e.jobs,
                 e.max_samples,

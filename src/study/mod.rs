@@ -12,6 +12,7 @@
 //! A study can be cut into [`shard`]s computed by separate processes (each
 //! folder with one writer, [`lock`]) and rebuilt by [`merge`].
 
+pub mod bound;
 pub mod budget;
 pub mod indicators;
 pub mod jobs;

@@ -254,10 +254,15 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
                 ] {
                     rw.push((k.into(), fmt(x)));
                 }
+                let b = r.bound_of(&t.channel, t.passes);
+                if plan.bound {
+                    rw.extend(bound_columns(b));
+                }
                 rows.push(rw);
                 json.push(serde_json::json!({
                     "id": r.id, "label": r.label, "channel": t.channel,
                     "indicator": t.indicator, "passes": t.passes, "stats": m,
+                    "bound": b,
                 }));
             }
             if study.output.pictures && !r.montecarlo.is_empty() {
@@ -274,6 +279,7 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
             "speed_jitter": plan.speed_jitter,
             "false_alarm": plan.false_alarm,
             "bootstrap": plan.bootstrap,
+            "bound": if plan.bound { BOUND_TEXT } else { "not computed (montecarlo.bound = false)" },
             "statistics": "threshold: (1 - false_alarm) quantile of h0 over the even runs; pfa: measured on the odd runs' h0 (held out); pd: fraction of h1 above the threshold; auc: Mann-Whitney over all runs; *_lo/*_hi: percentile-bootstrap 95 % intervals (h0 and h1 resampled apart, the threshold re-set on the resampled even half); location_lo/hi_m: 2.5-97.5 % of the runs' location estimates",
             "reference_distribution": reference_text(study),
             "scenarios": json,
@@ -283,8 +289,28 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
     Ok(())
 }
 
+/// What the bound columns of `montecarlo.csv` and `montecarlo.json` are.
+pub const BOUND_TEXT: &str = "linear (matched-filter) bound per (channel, K), src/study/bound.rs: features = dW at the band's lowest, middle and highest scale, 4-16 samples each while the channel's axle is on the bridge (bound_features = p); signature s = mean h1 - mean h0 and Ledoit-Wolf-shrunk covariance C of h0 from the even runs; bound_auc = Mann-Whitney AUC of t = s'C^-1 x on the odd runs (held out; half the runs of the indicators' auc, so a wider interval), bound_auc_lo/hi its percentile-bootstrap 95 % interval over the odd runs; bound_dprime = sqrt(d^2), d^2 = (n0-p-2)/(n0-1) s'S^-1 s - p(1/n0 + 1/n1) (plug-in bias removed; S the unshrunk even-run h0 covariance), and bound_auc_dprime = Phi(d'/sqrt 2), only where p <= n0/4; the Neyman-Pearson optimum only for a known signature in equal-covariance Gaussian noise: where the signature varies with the road an indicator may beat it";
+
+/// The bound's columns of a `montecarlo.csv` row (empty values where the
+/// scenario has none, or d′ is not reported).
+fn bound_columns(b: Option<&crate::study::bound::Bound>) -> Vec<(String, String)> {
+    let opt = |v: Option<f64>| v.map_or(String::new(), fmt);
+    vec![
+        (
+            "bound_features".into(),
+            b.map_or(String::new(), |b| b.features.to_string()),
+        ),
+        ("bound_auc".into(), opt(b.map(|b| b.auc))),
+        ("bound_auc_lo".into(), opt(b.map(|b| b.auc_lo))),
+        ("bound_auc_hi".into(), opt(b.map(|b| b.auc_hi))),
+        ("bound_dprime".into(), opt(b.and_then(|b| b.dprime))),
+        ("bound_auc_dprime".into(), opt(b.and_then(|b| b.auc_dprime))),
+    ]
+}
+
 /// `detection-<id>.png`: AUC of every tested (channel, indicator) against
-/// the passes K, one heatmap per scenario.
+/// the passes K, and each channel's linear bound, one heatmap per scenario.
 fn detection_png(study: &Study, r: &ScenarioResult, out: &Path) -> Result<()> {
     let Some(plan) = &study.montecarlo else {
         return Ok(());
@@ -292,10 +318,12 @@ fn detection_png(study: &Study, r: &ScenarioResult, out: &Path) -> Result<()> {
     let xs: Vec<String> = plan.passes.iter().map(|k| k.to_string()).collect();
     let label = |t: &super::results::McResult| format!("{} {}", t.channel, t.indicator);
     let mut ys: Vec<String> = Vec::new();
+    let bound_label = |ch: &str| format!("{ch} linear bound");
     for t in &r.montecarlo {
-        let y = label(t);
-        if !ys.contains(&y) {
-            ys.push(y);
+        for y in [label(t), bound_label(&t.channel)] {
+            if !ys.contains(&y) && (y == label(t) || r.bound_of(&t.channel, t.passes).is_some()) {
+                ys.push(y);
+            }
         }
     }
     let grid: Vec<Vec<f64>> = ys
@@ -304,10 +332,18 @@ fn detection_png(study: &Study, r: &ScenarioResult, out: &Path) -> Result<()> {
             plan.passes
                 .iter()
                 .map(|&k| {
-                    r.montecarlo
+                    let bound = r
+                        .bounds
                         .iter()
-                        .find(|t| &label(t) == y && t.passes == k)
-                        .map_or(f64::NAN, |t| t.stats.auc)
+                        .find(|b| b.passes == k && &bound_label(&b.channel) == y);
+                    match bound {
+                        Some(b) => b.auc,
+                        None => r
+                            .montecarlo
+                            .iter()
+                            .find(|t| &label(t) == y && t.passes == k)
+                            .map_or(f64::NAN, |t| t.stats.auc),
+                    }
                 })
                 .collect()
         })

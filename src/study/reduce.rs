@@ -5,6 +5,7 @@
 
 use std::ops::Range;
 
+use super::bound::{self, FeatureTaps, Features, OnBridge};
 use super::indicators::{self, Indicators, MapGeometry};
 use super::jobs::{CrossingJob, Job};
 use super::results::{LiftInfo, McResult, ScenarioResult};
@@ -93,6 +94,9 @@ pub struct ChannelMaps {
     pub test: DiffMap,
     /// Indicators of the healthy test map (Monte-Carlo).
     pub healthy: Option<Indicators>,
+    /// The linear bound's features of the test (h1) and the healthy test
+    /// (h0) map (Monte-Carlo with `montecarlo.bound`).
+    pub features: Option<[Vec<f32>; 2]>,
 }
 
 /// One job's reduction, per study channel; `scales` and `n` give the maps' shape.
@@ -153,6 +157,21 @@ fn pass_mean(
     acc.iter().map(|&a| (a / k as f64) as f32).collect()
 }
 
+/// The linear bound's features of the pair (`reference`, `other`): ΔW of
+/// the two as the backend forms it (each divided by its own std when
+/// `normalize`), at the rows and samples of `taps`.
+fn pair_features(
+    taps: &FeatureTaps,
+    reference: &[f32],
+    other: &[f32],
+    normalize: bool,
+) -> Result<Vec<f32>> {
+    let r = crate::cwt::prepare_signal(0, reference, normalize)?;
+    let o = crate::cwt::prepare_signal(1, other, normalize)?;
+    let d: Vec<f64> = o.iter().zip(&r).map(|(a, b)| a - b).collect();
+    Ok(taps.features(&d))
+}
+
 /// One batch for the backend: the pairs of a chunk that share (length, fs, band).
 struct Group {
     n: usize,
@@ -193,8 +212,12 @@ pub fn reduce_chunk(
     let kmax = *passes.last().expect("at least one K");
     let nch = study.channels.len();
     let mut groups: Vec<Group> = Vec::new();
-    // Per job: its maps (channels filled in below), band rows per channel and wheelbase (m).
-    let mut shells: Vec<(JobMaps, Vec<Range<usize>>, f64)> = Vec::with_capacity(jobs.len());
+    let with_bound = study.montecarlo.as_ref().is_some_and(|m| m.bound);
+    // Per job: its maps (channels filled in below), band rows per channel,
+    // wheelbase (m), and per slot the bound's features [h1, h0].
+    #[allow(clippy::type_complexity)]
+    let mut shells: Vec<(JobMaps, Vec<Range<usize>>, f64, Vec<Option<[Vec<f32>; 2]>>)> =
+        Vec::with_capacity(jobs.len());
     for (ji, job) in jobs.iter().enumerate() {
         let s = &study.scenarios[job.scenario];
         let base = ji * per_job;
@@ -222,6 +245,25 @@ pub fn reduce_chunk(
                 "transform.band-hz",
             )?);
         }
+        let taps: Vec<Option<FeatureTaps>> = if with_bound {
+            study
+                .channels
+                .iter()
+                .zip(&bands)
+                .map(|(ch, band)| {
+                    let g = OnBridge {
+                        fs,
+                        speed: s.test.crossing.speed,
+                        axle_offset: ch.axle_offset(vehicle.wheelbase()),
+                        span: s.test.beam.span,
+                    };
+                    FeatureTaps::new(&study.kernel, &scales, band.clone(), n, g).map(Some)
+                })
+                .collect::<Result<_>>()?
+        } else {
+            vec![None; nch]
+        };
+        let mut job_features = vec![None; passes.len() * nch];
         for (ki, &k) in passes.iter().enumerate() {
             for (c, band) in bands.iter().enumerate() {
                 let derived = study.channels[c].derived();
@@ -276,6 +318,10 @@ pub fn reduce_chunk(
                         sims[base + 1].signals[c][..n].to_vec(),
                     )
                 };
+                let h1_features = match &taps[c] {
+                    Some(t) if mc => Some(pair_features(t, &ra, &oa, normalize)?),
+                    _ => None,
+                };
                 g.references.extend(ra);
                 g.others.extend(oa);
                 g.reference_of.push(r);
@@ -291,6 +337,9 @@ pub fn reduce_chunk(
                         pass_mean(sims, base, kmax, 2, k, c, n),
                         pass_mean(sims, base, kmax, 3, k, c, n),
                     );
+                    if let (Some(t), Some(f1)) = (&taps[c], h1_features) {
+                        job_features[slot] = Some([f1, pair_features(t, &rb, &ob, normalize)?]);
+                    }
                     g.references.extend(rb);
                     g.others.extend(ob);
                     g.reference_of.push(r2);
@@ -306,7 +355,7 @@ pub fn reduce_chunk(
             band_hz,
             channels: Vec::with_capacity(passes.len() * nch),
         };
-        shells.push((maps, bands, vehicle.wheelbase()));
+        shells.push((maps, bands, vehicle.wheelbase(), job_features));
     }
     let slots = passes.len() * nch;
     let mut found: Vec<Vec<[Option<DiffMap>; 2]>> = (0..jobs.len())
@@ -335,7 +384,9 @@ pub fn reduce_chunk(
         }
     }
     let mut out = Vec::with_capacity(jobs.len());
-    for ((job, (mut maps, bands, wheelbase)), per_channel) in jobs.iter().zip(shells).zip(found) {
+    for ((job, (mut maps, bands, wheelbase, mut job_features)), per_channel) in
+        jobs.iter().zip(shells).zip(found)
+    {
         let s = &study.scenarios[job.scenario];
         // The geometry of this scenario's maps, for an axle `axle_offset` m
         // behind the front one.
@@ -366,6 +417,7 @@ pub fn reduce_chunk(
                 indicators,
                 test,
                 healthy,
+                features: job_features[slot].take(),
             });
         }
         // Both contact points: the two-wheel location replaces each one's.
@@ -425,6 +477,10 @@ pub struct ScenarioAcc {
     pub vehicle_hz: Vec<f64>,
     /// Band (Hz); the high end clamped to f64::MAX (a moving force's band is unbounded).
     pub band_hz: [f64; 2],
+    /// Per (K, channel) slot: the linear bound's features of every run
+    /// (empty without `montecarlo.bound`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub features: Vec<Features>,
 }
 
 impl ScenarioAcc {
@@ -453,6 +509,23 @@ impl ScenarioAcc {
         }
         for (c, loc) in next.loc.into_iter().enumerate() {
             self.loc[c].extend(loc);
+        }
+        if self.features.len() != next.features.len() {
+            return Err(format!(
+                "bound features of {} slots do not follow {} slots",
+                next.features.len(),
+                self.features.len()
+            ));
+        }
+        for (mine, theirs) in self.features.iter_mut().zip(next.features) {
+            if mine.p != theirs.p {
+                return Err(format!(
+                    "bound features of {} per run do not follow {} per run",
+                    theirs.p, mine.p
+                ));
+            }
+            mine.h0.extend(theirs.h0);
+            mine.h1.extend(theirs.h1);
         }
         self.seeds.extend(next.seeds);
         for (mine, theirs) in self.first.iter_mut().zip(next.first) {
@@ -494,6 +567,15 @@ pub fn accumulate(
         done_jobs: 0,
         vehicle_hz: maps.vehicle_hz.clone(),
         band_hz: [maps.band_hz[0], maps.band_hz[1].min(f64::MAX)],
+        features: maps
+            .channels
+            .iter()
+            .filter_map(|m| m.features.as_ref())
+            .map(|[f1, _]| Features {
+                p: f1.len(),
+                ..Features::default()
+            })
+            .collect(),
     });
     let first = acc.done_jobs == 0;
     acc.test_lift.merge_worst(&sims[base + 1].lift, first);
@@ -503,6 +585,14 @@ pub fn accumulate(
         jobs[base].road_seed.unwrap_or(0),
         jobs[base + kmax].road_seed.unwrap_or(0),
     ));
+    for (f, [h1, h0]) in acc
+        .features
+        .iter_mut()
+        .zip(maps.channels.iter().filter_map(|m| m.features.as_ref()))
+    {
+        f.h1.extend_from_slice(h1);
+        f.h0.extend_from_slice(h0);
+    }
     for (slot, m) in maps.channels.iter().enumerate() {
         acc.loc[slot].push(m.indicators.location_m);
         if job.run == 0 && slot < nch {
@@ -553,6 +643,24 @@ pub fn finish(study: &Study, s: &Scenario, hash: &str, acc: &ScenarioAcc) -> Sce
             });
         }
     }
+    let bounds = match &study.montecarlo {
+        Some(plan) if plan.bound => acc
+            .features
+            .iter()
+            .enumerate()
+            .filter_map(|(slot, f)| {
+                let nch = study.channels.len();
+                bound::bound(
+                    study.channels[slot % nch].name(),
+                    plan.passes[slot / nch],
+                    f,
+                    plan.bootstrap,
+                    bootstrap_seed(plan.seed, &s.id, bound::BOUND_STREAM + slot),
+                )
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
     ScenarioResult {
         id: s.id.clone(),
         label: s.label(),
@@ -574,5 +682,6 @@ pub fn finish(study: &Study, s: &Scenario, hash: &str, acc: &ScenarioAcc) -> Sce
         vehicle_hz: acc.vehicle_hz.clone(),
         band_hz: [acc.band_hz[0], acc.band_hz[1].min(f64::MAX)],
         dt_s: acc.dt,
+        bounds,
     }
 }

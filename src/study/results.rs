@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::bound::Bound;
 use super::indicators::{Indicator, Indicators};
 use super::stats::McStats;
 
@@ -124,6 +125,10 @@ pub struct ScenarioResult {
     pub band_hz: [f64; 2],
     /// Integration step used (s).
     pub dt_s: f64,
+    /// The linear bound per (channel, K) of a Monte-Carlo scenario, stored
+    /// beside `result.json` in `bound.json` (so `result.json` keeps its form).
+    #[serde(skip)]
+    pub bounds: Vec<Bound>,
 }
 
 /// One Monte-Carlo test: a channel's indicator compared over K passes.
@@ -180,6 +185,13 @@ impl ScenarioResult {
             .filter(|m| &m.channel == name && m.indicator == first.indicator)
             .max_by_key(|m| m.passes)
             .map(|m| &m.stats)
+    }
+
+    /// The linear bound of `channel` at `passes` K, if computed.
+    pub fn bound_of(&self, channel: &str, passes: usize) -> Option<&Bound> {
+        self.bounds
+            .iter()
+            .find(|b| b.channel == channel && b.passes == passes)
     }
 
     /// Centre of the damaged element (m), if any.

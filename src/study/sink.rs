@@ -8,6 +8,7 @@
 
 use std::path::Path;
 
+use super::bound::Bound;
 use super::output;
 use super::plot;
 use super::reduce::{ChannelMaps, JobMaps, ScenarioAcc};
@@ -29,10 +30,30 @@ pub fn finished(
         .map(|(s, h)| {
             let p = scenarios_dir.join(&s.id).join("result.json");
             let text = std::fs::read_to_string(&p).ok()?;
-            let r = serde_json::from_str::<ScenarioResult>(&text).ok()?;
-            (r.hash == *h).then_some(r)
+            let mut r = serde_json::from_str::<ScenarioResult>(&text).ok()?;
+            if r.hash != *h {
+                return None;
+            }
+            if study.montecarlo.as_ref().is_some_and(|m| m.bound) {
+                // Written before result.json: a finished scenario has it.
+                let p = scenarios_dir.join(&s.id).join(BOUND);
+                let b: Bounds = serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()?;
+                (b.hash == r.hash).then_some(())?;
+                r.bounds = b.bounds;
+            }
+            Some(r)
         })
         .collect()
+}
+
+/// The linear bound of a finished Monte-Carlo scenario ([`Bounds`]).
+pub const BOUND: &str = "bound.json";
+
+/// What `bound.json` holds: the scenario's hash and its bounds per (channel, K).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Bounds {
+    hash: String,
+    bounds: Vec<Bound>,
 }
 
 /// The resume file of an unfinished scenario (its runs so far).
@@ -231,6 +252,18 @@ pub fn write_scenario(
             &acc.h1,
             &acc.loc,
         )?;
+    }
+    if study.montecarlo.as_ref().is_some_and(|m| m.bound) {
+        let doc = Bounds {
+            hash: res.hash.clone(),
+            bounds: res.bounds.clone(),
+        };
+        let json = serde_json::to_string_pretty(&doc)
+            .map_err(|e| Error::Input(format!("internal: {e}")))?;
+        crate::io::write_atomic(&dir.join(BOUND), |w| {
+            use std::io::Write;
+            w.write_all(json.as_bytes())
+        })?;
     }
     let json =
         serde_json::to_string_pretty(res).map_err(|e| Error::Input(format!("internal: {e}")))?;

@@ -39,6 +39,8 @@ pub struct MonteCarloPlan {
     pub speed_jitter: f64,
     /// Bootstrap resamples.
     pub bootstrap: usize,
+    /// Whether the linear bound ([`crate::study::bound`]) is computed.
+    pub bound: bool,
 }
 
 /// Most repeat passes per hypothesis.
@@ -209,5 +211,6 @@ pub(super) fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
         passes,
         speed_jitter: mc.speed_jitter,
         bootstrap: bootstrap as usize,
+        bound: mc.bound.unwrap_or(true),
     })
 }

@@ -217,6 +217,10 @@ pub struct MonteCarlo {
     pub speed_jitter: f64,
     /// Bootstrap resamples for the intervals of AUC, PD (default 1000).
     pub bootstrap: Option<i64>,
+    /// Whether the linear (matched-filter) bound is computed beside the
+    /// indicators (default true; it keeps up to 48 features per run, slot
+    /// and hypothesis).
+    pub bound: Option<bool>,
 }
 
 /// One value or a list of them, as a study file may write either.
