@@ -13,6 +13,7 @@
 //! folder with one writer, [`lock`]) and rebuilt by [`merge`].
 
 pub mod budget;
+pub mod dist;
 pub mod indicators;
 pub mod jobs;
 pub mod lock;
@@ -20,6 +21,7 @@ pub mod merge;
 pub mod output;
 pub mod paired;
 pub mod plot;
+pub mod pod;
 pub mod preflight;
 pub mod prior;
 pub mod reduce;

@@ -199,7 +199,8 @@ fn delong(a: Runs, b: Runs, d: f64) -> (f64, f64, f64) {
     } else {
         d.signum() * f64::INFINITY
     };
-    (se, z, libm::erfc(z.abs() / std::f64::consts::SQRT_2))
+    // 2(1 − Φ(|z|)) = 2Φ(−|z|) = erfc(|z|/√2): the tail without cancellation.
+    (se, z, 2.0 * super::dist::cdf(-z.abs()))
 }
 
 /// One side of a comparison: a channel's indicator, written `CHANNEL:INDICATOR`.
@@ -432,7 +433,7 @@ mod tests {
         let d = compare(a, b, 0.05, 2000, 3);
         // Hanley & McNeil (1982): var = (A(1−A) + (n1−1)(Q1−A²) + (n0−1)(Q2−A²))/(n0 n1),
         // Q1 = A/(2−A), Q2 = 2A²/(1+A); A = Φ(δ/√2).
-        let phi = |x: f64| 0.5 * libm::erfc(-x / std::f64::consts::SQRT_2);
+        let phi = crate::study::dist::cdf;
         let hm = |shift: f64| {
             let a = phi(shift / std::f64::consts::SQRT_2);
             let (q1, q2) = (a / (2.0 - a), 2.0 * a * a / (1.0 + a));
