@@ -14,6 +14,7 @@
 
 pub mod bound;
 pub mod budget;
+pub mod dist;
 pub mod indicators;
 pub mod jobs;
 pub mod lock;
@@ -21,6 +22,7 @@ pub mod merge;
 pub mod output;
 pub mod paired;
 pub mod plot;
+pub mod pod;
 pub mod preflight;
 pub mod prior;
 pub mod reduce;
