@@ -381,6 +381,7 @@ fn every_shipped_study_is_valid() {
         "fig10-damping-roughness",
         "lab-figs12-14",
         "montecarlo-roughness",
+        "pod-roughness",
         "sensitivity-speed-span",
     ] {
         assert!(
@@ -850,6 +851,10 @@ fn shipped_detection_and_location_studies_run_small() {
         (
             "location-span-speed",
             &["montecarlo.csv", "heatmap-location_error_m-contact1.png"][..],
+        ),
+        (
+            "pod-roughness",
+            &["montecarlo.csv", "pod.csv", "pod.json", "passes.csv"][..],
         ),
     ] {
         let out = tmp.path().join(name);

@@ -295,7 +295,7 @@ pub fn bound(
         auc_hi,
         dprime_plugin,
         dprime,
-        auc_dprime: dprime.map(|d| 0.5 * libm::erfc(-d / 2.0)),
+        auc_dprime: dprime.map(|d| super::dist::cdf(d / std::f64::consts::SQRT_2)),
     })
 }
 
@@ -353,12 +353,12 @@ mod tests {
             let mut out = Vec::with_capacity(n * p);
             for r in 0..n {
                 let mut prev = 0.0;
-                for j in 0..p {
+                for (j, &sj) in s.iter().enumerate() {
                     let z =
                         normal(seed ^ (k << 40) ^ ((r * p + j) as u64).wrapping_mul(0x9e37_79b9));
                     let v = if j == 0 { z } else { 0.6 * prev + 0.8 * z };
                     prev = v;
-                    out.push((v + if k == 1 { s[j] } else { 0.0 }) as f32);
+                    out.push((v + if k == 1 { sj } else { 0.0 }) as f32);
                 }
             }
             out

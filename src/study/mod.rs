@@ -21,6 +21,7 @@ pub mod lock;
 pub mod merge;
 pub mod output;
 pub mod paired;
+pub mod passes;
 pub mod plot;
 pub mod pod;
 pub mod preflight;

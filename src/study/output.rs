@@ -285,8 +285,54 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
             "scenarios": json,
         });
         write_json(&out.join("montecarlo.json"), &doc)?;
+        write_passes(study, results, out)?;
+        let groups = super::pod::analysis::pod(study, results, out)?;
+        super::pod::write::write_pod(study, &groups, out)?;
     }
     Ok(())
+}
+
+/// `passes.csv`: passes needed per (scenario, channel, indicator), see
+/// [`super::passes`].
+fn write_passes(study: &Study, results: &[&ScenarioResult], out: &Path) -> Result<()> {
+    let Some(plan) = &study.montecarlo else {
+        return Ok(());
+    };
+    let ks = |v: &[usize]| {
+        v.iter()
+            .map(|k| k.to_string())
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let mut rows = Vec::new();
+    for r in results {
+        for p in super::passes::passes_needed(r, plan.false_alarm) {
+            let mut rw: Vec<(String, String)> = vec![("id".into(), r.id.clone())];
+            if study.has_cases {
+                rw.push(("case".into(), r.case.clone()));
+            }
+            for (k, x) in &r.swept {
+                rw.push((k.clone(), x.clone()));
+            }
+            let opt = |v: Option<f64>| v.map_or(String::new(), fmt);
+            rw.extend([
+                ("channel".to_string(), p.channel.clone()),
+                ("indicator".into(), p.indicator.clone()),
+                (
+                    "k_pd90".into(),
+                    p.k_pd90.map_or(String::new(), |k| k.to_string()),
+                ),
+                ("fitted_k".into(), ks(&p.fitted)),
+                ("dropped_k".into(), ks(&p.dropped)),
+                ("d1".into(), opt(p.d1)),
+                ("gamma".into(), opt(p.gamma)),
+                ("fit_holds".into(), p.fit_holds.to_string()),
+                ("k90".into(), opt(p.k90)),
+            ]);
+            rows.push(rw);
+        }
+    }
+    write_rows(&out.join("passes.csv"), &rows)
 }
 
 /// What the bound columns of `montecarlo.csv` and `montecarlo.json` are.

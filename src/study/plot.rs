@@ -435,3 +435,125 @@ pub fn histogram_png(
         Ok(())
     })
 }
+
+/// One POD curve of [`pod_png`]: a name, POD(a) and its lower 95 % bound as
+/// functions of a, and a90/95.
+pub struct PodLine<'a> {
+    /// Legend text.
+    pub name: String,
+    /// POD(a).
+    pub pod: &'a dyn Fn(f64) -> f64,
+    /// The lower confidence bound of POD(a).
+    pub lower: &'a dyn Fn(f64) -> f64,
+    /// a90/95, where it exists.
+    pub a90_95: Option<f64>,
+}
+
+/// `pod-….png`: POD(a) of each model with its lower 95 % bound (dashed)
+/// and a90/95 (a vertical line) over a log axis of severity; hits drawn at
+/// POD 1 and misses at 0; the scenarios' empirical PD (hit rate at the
+/// group's threshold) with its bootstrap interval as a check on the models.
+pub fn pod_png(
+    path: &Path,
+    title: &str,
+    hits: &[(f64, bool)],
+    empirical: &[(f64, f64, f64, f64)],
+    lines: &[PodLine],
+) -> Result<()> {
+    let a_lo = hits.iter().map(|h| h.0).fold(f64::INFINITY, f64::min);
+    let a_hi = hits.iter().map(|h| h.0).fold(0.0, f64::max);
+    let (a_lo, a_hi) = if a_lo.is_finite() && a_hi > a_lo {
+        (a_lo / 1.5, a_hi * 1.5)
+    } else {
+        (0.01, 1.0)
+    };
+    atomic_png(path, (900, 600), |root| {
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 17))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(56)
+            .build_cartesian_2d((a_lo..a_hi).log_scale(), -0.06..1.06)
+            .map_err(perr)?;
+        chart
+            .configure_mesh()
+            .x_desc("severity a: stiffness loss (log axis)")
+            .y_desc("probability of detection")
+            .x_label_formatter(&|v| format!("{:.3} %", v * 100.0).replace(".000 ", " "))
+            .light_line_style(WHITE)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(perr)?;
+        let grey = RGBColor(90, 90, 90);
+        chart
+            .draw_series(hits.iter().map(|&(a, h)| {
+                let y = if h { 1.0 } else { 0.0 };
+                Circle::new((a, y), 3, grey.mix(0.25).filled())
+            }))
+            .map_err(perr)?
+            .label("runs: hit (1) / miss (0)")
+            .legend(move |(x, y)| Circle::new((x + 7, y), 3, grey.mix(0.5).filled()));
+        let colours = [RED, BLUE, RGBColor(0, 140, 0)];
+        let n = 200;
+        let grid: Vec<f64> = (0..=n)
+            .map(|i| (a_lo.ln() + (a_hi / a_lo).ln() * i as f64 / n as f64).exp())
+            .collect();
+        for (l, &col) in lines.iter().zip(colours.iter().cycle()) {
+            chart
+                .draw_series(LineSeries::new(
+                    grid.iter().map(|&a| (a, (l.pod)(a))),
+                    col.stroke_width(2),
+                ))
+                .map_err(perr)?
+                .label(l.name.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 14, y)], col.stroke_width(2))
+                });
+            chart
+                .draw_series(DashedLineSeries::new(
+                    grid.iter().map(|&a| (a, (l.lower)(a))),
+                    6,
+                    4,
+                    col.stroke_width(1),
+                ))
+                .map_err(perr)?;
+            if let Some(a) = l.a90_95.filter(|a| (a_lo..a_hi).contains(a)) {
+                chart
+                    .draw_series(LineSeries::new(
+                        vec![(a, 0.0), (a, 0.9)],
+                        col.stroke_width(1),
+                    ))
+                    .map_err(perr)?;
+            }
+        }
+        chart
+            .draw_series(empirical.iter().map(|&(a, _, lo, hi)| {
+                PathElement::new(vec![(a, lo), (a, hi)], BLACK.stroke_width(2))
+            }))
+            .map_err(perr)?;
+        chart
+            .draw_series(
+                empirical
+                    .iter()
+                    .map(|&(a, pd, _, _)| Cross::new((a, pd), 5, BLACK.stroke_width(2))),
+            )
+            .map_err(perr)?
+            .label("empirical PD per severity, 95 % interval")
+            .legend(|(x, y)| Cross::new((x + 7, y), 5, BLACK.stroke_width(2)));
+        chart
+            .draw_series(LineSeries::new(
+                vec![(a_lo, 0.9), (a_hi, 0.9)],
+                BLACK.mix(0.3).stroke_width(1),
+            ))
+            .map_err(perr)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(perr)?;
+        Ok(())
+    })
+}

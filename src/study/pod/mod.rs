@@ -6,4 +6,6 @@
 //! in ln a), the POD curve either implies, a_p (a90 and friends) with Wald
 //! bounds by the delta method, and the likelihood-ratio bound on a_p that the
 //! handbook recommends for hit/miss data.
+pub mod analysis;
 pub mod fit;
+pub mod write;
