@@ -53,6 +53,8 @@ TESTS = [
     "oracles_wheels",
     "stats_oracles",
     "study_keys",
+    "pod",
+    "bound",
 ]
 
 # name -> (what it breaks, [(file, old, new, count)])
@@ -399,6 +401,33 @@ MUTATIONS = {
     "z-no-baseline-term": (
         "compare: z over S*sqrt(1/n) instead of S*sqrt(1/n + 1/n_B) (the baseline mean's own spread dropped)",
         [("src/compare/mod.rs", "(1.0 / n_avg + 1.0 / nb).sqrt()", "(1.0 / n_avg).sqrt()", 1)],
+    ),
+    # Issue 24: POD and the linear bound.
+    "pod-delta-sign": (
+        "POD delta method: d(mu)/d(beta1) = +mu/beta1 instead of -mu/beta1",
+        [("src/study/pod/fit.rs", "[-1.0 / b1, -mu / b1, 0.0]", "[-1.0 / b1, mu / b1, 0.0]", 1)],
+    ),
+    "pod-logit-is-probit": (
+        "the hit/miss logit link evaluated as the probit (normal CDF)",
+        [("src/study/pod/fit.rs", "Link::Logit => 1.0 / (1.0 + (-z).exp()),", "Link::Logit => dist::cdf(z),", 1)],
+    ),
+    "pod-threshold-quantile": (
+        "POD decision threshold at the PFA quantile of h0 instead of 1 - PFA",
+        [(
+            "src/study/pod/analysis.rs",
+            "stats::threshold(&h0_even, plan.false_alarm)",
+            "stats::threshold(&h0_even, 1.0 - plan.false_alarm)",
+            1,
+        )],
+    ),
+    "bound-train-on-odd": (
+        "the linear bound trained on the odd runs it is measured on",
+        [(
+            "src/study/bound.rs",
+            "let (e0, e1) = (half(&f.h0, p, false), half(&f.h1, p, false));",
+            "let (e0, e1) = (half(&f.h0, p, true), half(&f.h1, p, true));",
+            1,
+        )],
     ),
 }
 
