@@ -27,7 +27,12 @@
 //! It is the Neyman–Pearson optimum only for a known signature in
 //! equal-covariance Gaussian noise. Where the h1 signature varies with each
 //! run's road (or its sign does), the optimum is quadratic and an indicator
-//! such as a peak |ΔW| may beat this bound.
+//! such as a peak |ΔW| may beat this bound. Beside it, the **quadratic
+//! (Gaussian) bound**: h0 and h1 as Gaussians with their own means and
+//! (Ledoit–Wolf) covariances from the even runs, t = the log-likelihood
+//! ratio (x−m₀)ᵀC₀⁻¹(x−m₀) − (x−m₁)ᵀC₁⁻¹(x−m₁) + ln|C₀| − ln|C₁| on the odd
+//! runs — the Neyman–Pearson optimum for Gaussian hypotheses of unequal
+//! covariance, which a signature that varies from run to run adds to h1.
 
 use std::ops::Range;
 
@@ -193,6 +198,10 @@ pub struct Bound {
     pub dprime: Option<f64>,
     /// Φ(d′/√2): the AUC of the optimal linear detector, where p ≤ n₀/4.
     pub auc_dprime: Option<f64>,
+    /// AUC of the quadratic (Gaussian log-likelihood-ratio) statistic on
+    /// the held-out runs, with its bootstrap 95 % interval; `None` where the
+    /// h1 covariance is singular.
+    pub quadratic: Option<[f64; 3]>,
 }
 
 /// The rows of `flat` (`p` per row) at even or odd positions.
@@ -260,7 +269,7 @@ pub fn bound(
     let sig = mean(&e1, p) - &m0;
     let x0 = centred(&e0, &m0);
     let (c, shrinkage) = ledoit_wolf(&x0);
-    let w = c.cholesky()?.solve(&sig);
+    let w = c.clone().cholesky()?.solve(&sig);
     let t = |rows: &[&[f32]]| -> Vec<f64> {
         rows.iter()
             .map(|r| r.iter().zip(w.iter()).map(|(&x, &wj)| x as f64 * wj).sum())
@@ -268,6 +277,7 @@ pub fn bound(
     };
     let (t0, t1) = (t(&o0), t(&o1));
     let ([auc_lo, auc_hi], _) = stats::bootstrap(&t0, &t1, 0.05, resamples, seed);
+    let quadratic = quadratic(&m0, &c, &e1, &o0, &o1, resamples, seed);
     let (n0, n1) = (e0.len() as f64, e1.len() as f64);
     let pf = p as f64;
     let (dprime_plugin, dprime) = if pf <= MAX_P_OVER_N * n0 {
@@ -296,7 +306,41 @@ pub fn bound(
         dprime_plugin,
         dprime,
         auc_dprime: dprime.map(|d| super::dist::cdf(d / std::f64::consts::SQRT_2)),
+        quadratic,
     })
+}
+
+/// The quadratic bound: h0 ~ N(m0, c0) and h1 ~ N(m1, c1) with m1, c1
+/// (Ledoit–Wolf) from the training rows `e1`, the log-likelihood ratio on
+/// the held-out rows `o0`, `o1`: [AUC, low, high].
+fn quadratic(
+    m0: &DVector<f64>,
+    c0: &DMatrix<f64>,
+    e1: &[&[f32]],
+    o0: &[&[f32]],
+    o1: &[&[f32]],
+    resamples: usize,
+    seed: u64,
+) -> Option<[f64; 3]> {
+    let m1 = mean(e1, m0.len());
+    let (c1, _) = ledoit_wolf(&centred(e1, &m1));
+    let (k0, k1) = (c0.clone().cholesky()?, c1.cholesky()?);
+    let log_det = |k: &nalgebra::Cholesky<f64, nalgebra::Dyn>| -> f64 {
+        2.0 * k.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>()
+    };
+    let offset = log_det(&k0) - log_det(&k1);
+    let llr = |rows: &[&[f32]]| -> Vec<f64> {
+        rows.iter()
+            .map(|r| {
+                let x = DVector::from_iterator(r.len(), r.iter().map(|&v| v as f64));
+                let (d0, d1) = (&x - m0, &x - &m1);
+                d0.dot(&k0.solve(&d0)) - d1.dot(&k1.solve(&d1)) + offset
+            })
+            .collect()
+    };
+    let (t0, t1) = (llr(o0), llr(o1));
+    let ([lo, hi], _) = stats::bootstrap(&t0, &t1, 0.05, resamples, seed ^ 0x9e37_79b9_7f4a_7c15);
+    Some([stats::auc(&t0, &t1), lo, hi])
 }
 
 #[cfg(test)]
@@ -453,6 +497,42 @@ mod tests {
         assert!(b.auc_lo < 0.5 && 0.5 < b.auc_hi, "{b:?}");
         assert!(b.dprime.is_none(), "p/n = 48/50 is past {MAX_P_OVER_N}");
         assert!(b.shrinkage > 0.0 && b.shrinkage <= 1.0);
+    }
+
+    /// Zero-mean hypotheses that differ only in spread (h1 = 2·h0's scale):
+    /// the linear bound is at chance, the quadratic one matches the energy
+    /// detector ‖x‖² (the optimum for isotropic covariances) computed here
+    /// on the same held-out runs, within its interval.
+    #[test]
+    fn quadratic_bound_sees_a_change_in_spread() {
+        let p = 8;
+        let mut f = gaussian(2000, p, &vec![0.0; p], 21);
+        let g = gaussian(2000, p, &vec![0.0; p], 22);
+        // h1: an independent draw at twice the scale, uncorrelated (isotropic).
+        f.h1 = g.h0.iter().map(|v| 2.0 * v).collect();
+        f.h0 = g.h1.clone();
+        let b = bound("axle1", 1, &f, 500, 9).unwrap();
+        assert!(b.auc_lo < 0.5 && 0.5 < b.auc_hi, "linear: {b:?}");
+        let [q, lo, hi] = b.quadratic.unwrap();
+        // The AR(1) covariance is shared, so the optimum is xᵀC⁻¹x; the
+        // test's detector: xᵀC⁻¹x with the true C.
+        let c = DMatrix::from_fn(p, p, |i, j| 0.6f64.powi((i as i32 - j as i32).abs()));
+        let ch = c.cholesky().unwrap();
+        let energy = |flat: &[f32]| -> Vec<f64> {
+            half(flat, p, true)
+                .iter()
+                .map(|r| {
+                    let x = DVector::from_iterator(p, r.iter().map(|&v| v as f64));
+                    x.dot(&ch.solve(&x))
+                })
+                .collect()
+        };
+        let want = stats::auc(&energy(&f.h0), &energy(&f.h1));
+        assert!(want > 0.9, "{want}");
+        assert!(
+            lo <= want && want <= hi && (q - want).abs() < 0.02,
+            "quadratic {q} [{lo}, {hi}] vs {want}"
+        );
     }
 
     /// Ledoit–Wolf against the estimator written as scikit-learn's

@@ -336,7 +336,7 @@ fn write_passes(study: &Study, results: &[&ScenarioResult], out: &Path) -> Resul
 }
 
 /// What the bound columns of `montecarlo.csv` and `montecarlo.json` are.
-pub const BOUND_TEXT: &str = "linear (matched-filter) bound per (channel, K), src/study/bound.rs: features = dW at the band's lowest, middle and highest scale, 4-16 samples each while the channel's axle is on the bridge (bound_features = p); signature s = mean h1 - mean h0 and Ledoit-Wolf-shrunk covariance C of h0 from the even runs; bound_auc = Mann-Whitney AUC of t = s'C^-1 x on the odd runs (held out; half the runs of the indicators' auc, so a wider interval), bound_auc_lo/hi its percentile-bootstrap 95 % interval over the odd runs; bound_dprime = sqrt(d^2), d^2 = (n0-p-2)/(n0-1) s'S^-1 s - p(1/n0 + 1/n1) (plug-in bias removed; S the unshrunk even-run h0 covariance), and bound_auc_dprime = Phi(d'/sqrt 2), only where p <= n0/4; the Neyman-Pearson optimum only for a known signature in equal-covariance Gaussian noise: where the signature varies with the road an indicator may beat it";
+pub const BOUND_TEXT: &str = "linear (matched-filter) bound per (channel, K), src/study/bound.rs: features = dW at the band's lowest, middle and highest scale, 4-16 samples each while the channel's axle is on the bridge (bound_features = p); signature s = mean h1 - mean h0 and Ledoit-Wolf-shrunk covariance C of h0 from the even runs; bound_auc = Mann-Whitney AUC of t = s'C^-1 x on the odd runs (held out; half the runs of the indicators' auc, so a wider interval), bound_auc_lo/hi its percentile-bootstrap 95 % interval over the odd runs; bound_dprime = sqrt(d^2), d^2 = (n0-p-2)/(n0-1) s'S^-1 s - p(1/n0 + 1/n1) (plug-in bias removed; S the unshrunk even-run h0 covariance), and bound_auc_dprime = Phi(d'/sqrt 2), only where p <= n0/4; the Neyman-Pearson optimum only for a known signature in equal-covariance Gaussian noise: where the signature varies with the road an indicator may beat it; bound_quadratic_auc (lo/hi) = the held-out AUC of the Gaussian log-likelihood ratio with h0 and h1 each given its own even-run mean and Ledoit-Wolf covariance (the optimum for Gaussian hypotheses of unequal covariance, which a road-dependent signature adds to h1)";
 
 /// The bound's columns of a `montecarlo.csv` row (empty values where the
 /// scenario has none, or d′ is not reported).
@@ -352,6 +352,18 @@ fn bound_columns(b: Option<&crate::study::bound::Bound>) -> Vec<(String, String)
         ("bound_auc_hi".into(), opt(b.map(|b| b.auc_hi))),
         ("bound_dprime".into(), opt(b.and_then(|b| b.dprime))),
         ("bound_auc_dprime".into(), opt(b.and_then(|b| b.auc_dprime))),
+        (
+            "bound_quadratic_auc".into(),
+            opt(b.and_then(|b| b.quadratic).map(|q| q[0])),
+        ),
+        (
+            "bound_quadratic_auc_lo".into(),
+            opt(b.and_then(|b| b.quadratic).map(|q| q[1])),
+        ),
+        (
+            "bound_quadratic_auc_hi".into(),
+            opt(b.and_then(|b| b.quadratic).map(|q| q[2])),
+        ),
     ]
 }
 
