@@ -375,11 +375,26 @@ fn detection_png(study: &Study, r: &ScenarioResult, out: &Path) -> Result<()> {
     };
     let xs: Vec<String> = plan.passes.iter().map(|k| k.to_string()).collect();
     let label = |t: &super::results::McResult| format!("{} {}", t.channel, t.indicator);
+    // Rows: each tested (channel, indicator), then the channel's bounds.
     let mut ys: Vec<String> = Vec::new();
-    let bound_label = |ch: &str| format!("{ch} linear bound");
+    let mut cells: Vec<(String, usize, f64)> = Vec::new();
     for t in &r.montecarlo {
-        for y in [label(t), bound_label(&t.channel)] {
-            if !ys.contains(&y) && (y == label(t) || r.bound_of(&t.channel, t.passes).is_some()) {
+        cells.push((label(t), t.passes, t.stats.auc));
+    }
+    for b in &r.bounds {
+        cells.push((format!("{} linear bound", b.channel), b.passes, b.auc));
+        if let Some([q, _, _]) = b.quadratic {
+            cells.push((format!("{} quadratic bound", b.channel), b.passes, q));
+        }
+    }
+    for t in &r.montecarlo {
+        let rows = [
+            label(t),
+            format!("{} linear bound", t.channel),
+            format!("{} quadratic bound", t.channel),
+        ];
+        for y in rows {
+            if !ys.contains(&y) && cells.iter().any(|c| c.0 == y) {
                 ys.push(y);
             }
         }
@@ -390,18 +405,10 @@ fn detection_png(study: &Study, r: &ScenarioResult, out: &Path) -> Result<()> {
             plan.passes
                 .iter()
                 .map(|&k| {
-                    let bound = r
-                        .bounds
+                    cells
                         .iter()
-                        .find(|b| b.passes == k && &bound_label(&b.channel) == y);
-                    match bound {
-                        Some(b) => b.auc,
-                        None => r
-                            .montecarlo
-                            .iter()
-                            .find(|t| &label(t) == y && t.passes == k)
-                            .map_or(f64::NAN, |t| t.stats.auc),
-                    }
+                        .find(|c| &c.0 == y && c.1 == k)
+                        .map_or(f64::NAN, |c| c.2)
                 })
                 .collect()
         })
