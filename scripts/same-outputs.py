@@ -11,12 +11,19 @@ digest by design and are left out too: each `result.json`'s scenario
 resumes; everything they hash besides the digest is compared through the
 results themselves). PNG pictures are not compared.
 
-    python3 scripts/same-outputs.py BEFORE_DIR AFTER_DIR [BEFORE_DIR AFTER_DIR ...]
+    python3 scripts/same-outputs.py [--added PREFIX] BEFORE_DIR AFTER_DIR [BEFORE_DIR AFTER_DIR ...]
+
+`--added bound` compares `montecarlo.csv` and `.json` as they were before a
+change that added columns and keys: the AFTER side's `montecarlo.csv`
+columns starting with `bound_` and its `montecarlo.json` keys named `bound`
+are dropped first, and everything else must still match byte for byte (the
+CSV) or value for value (the JSON). Issue 24's closing check.
 
 Exits 1 and names every difference; 0 when every pair matches.
 """
 
 import json
+import csv
 import os
 import sys
 
@@ -49,9 +56,32 @@ def strip_manifest(v, path=()):
     return v
 
 
+ADDED = None
+
+
+def drop_key(v, key):
+    if isinstance(v, dict):
+        return {k: drop_key(x, key) for k, x in v.items() if k != key}
+    if isinstance(v, list):
+        return [drop_key(x, key) for x in v]
+    return v
+
+
+def csv_without(path, prefix):
+    """The CSV's text with the columns whose names start with `prefix` removed."""
+    lines = open(path, newline="").read().split("\n")
+    rows = list(csv.reader(lines[:-1] if lines and lines[-1] == "" else lines))
+    keep = [i for i, h in enumerate(rows[0]) if not h.startswith(prefix)]
+    return [[r[i] for i in keep] for r in rows]
+
+
 def same(a, b, rel):
     pa, pb = os.path.join(a, rel), os.path.join(b, rel)
     name = os.path.basename(rel)
+    if ADDED and name == "montecarlo.csv":
+        return [r for r in csv.reader(open(pa, newline=""))] == csv_without(pb, ADDED + "_")
+    if ADDED and name == "montecarlo.json":
+        return json.load(open(pa)) == drop_key(json.load(open(pb)), ADDED)
     if name == "manifest.json":
         ja, jb = (strip_manifest(json.load(open(p))) for p in (pa, pb))
         return ja == jb
@@ -68,6 +98,9 @@ def _raw_without_hash(p):
 
 
 def main(argv):
+    global ADDED
+    if argv[:1] == ["--added"] and len(argv) > 1:
+        ADDED, argv = argv[1], argv[2:]
     if len(argv) < 2 or len(argv) % 2:
         print(__doc__)
         return 2
