@@ -328,6 +328,7 @@ fn write_passes(study: &Study, results: &[&ScenarioResult], out: &Path) -> Resul
                 ("gamma".into(), opt(p.gamma)),
                 ("fit_holds".into(), p.fit_holds.to_string()),
                 ("k90".into(), opt(p.k90)),
+                ("note".into(), p.note.clone()),
             ]);
             rows.push(rw);
         }
@@ -387,12 +388,16 @@ fn detection_png(study: &Study, r: &ScenarioResult, out: &Path) -> Result<()> {
             cells.push((format!("{} quadratic bound", b.channel), b.passes, q));
         }
     }
-    for t in &r.montecarlo {
-        let rows = [
-            label(t),
-            format!("{} linear bound", t.channel),
-            format!("{} quadratic bound", t.channel),
-        ];
+    // Per channel (in study order): its indicators, then its two bounds.
+    for ch in &study.channels {
+        let mut rows: Vec<String> = r
+            .montecarlo
+            .iter()
+            .filter(|t| t.channel == ch.name())
+            .map(label)
+            .collect();
+        rows.push(format!("{} linear bound", ch.name()));
+        rows.push(format!("{} quadratic bound", ch.name()));
         for y in rows {
             if !ys.contains(&y) && cells.iter().any(|c| c.0 == y) {
                 ys.push(y);
