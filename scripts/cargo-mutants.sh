@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Issue 29: cargo-mutants (crates.io) over the statistics, the indicators,
+# the study spec and compare's maps, narrowed with --file to that code and
+# with the test binaries that exercise it (a whole-crate run takes days on
+# 2 cores). Runs in place in a scratch git worktree (its own target, a hard
+# link copy of this checkout's warm one), so this checkout is never mutated.
+#
+#     bash scripts/cargo-mutants.sh [FILE ...]     # default: the issue's four
+#
+# Output: $MUTANTS_OUT (default /tmp/driveby-cargo-mutants)/mutants.out/
+# (caught.txt, missed.txt, timeout.txt, unviable.txt, outcomes.json).
+# Survivors are triaged in docs/testing.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+out=${MUTANTS_OUT:-/tmp/driveby-cargo-mutants}
+files=("$@")
+[ ${#files[@]} -gt 0 ] || files=(src/study/stats.rs src/study/indicators.rs 'src/study/spec/*.rs' src/compare/maps.rs)
+command -v cargo-mutants >/dev/null || cargo install --locked cargo-mutants
+wt="$out/tree"
+if [ ! -d "$wt" ]; then
+    git worktree add --detach "$wt" HEAD
+    [ -d target ] && cp -al target "$wt/target"
+fi
+args=()
+for f in "${files[@]}"; do args+=(--file "$f"); done
+cd "$wt"
+cargo mutants --in-place --no-shuffle -j 1 "${args[@]}" --output "$out" \
+    -- --lib --test stats_oracles --test study_keys --test studies --test paired \
+    --test compare --test bound --test pod
+echo "cargo-mutants: report in $out/mutants.out (worktree $wt: remove with git worktree remove --force $wt)"
