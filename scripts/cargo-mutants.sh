@@ -25,7 +25,7 @@ fi
 args=()
 for f in "${files[@]}"; do args+=(--file "$f"); done
 cd "$wt"
-cargo mutants --in-place --no-shuffle -j 1 "${args[@]}" --output "$out" \
+cargo mutants --in-place --no-shuffle "${args[@]}" --output "$out" \
     -- --lib --test stats_oracles --test study_keys --test studies --test paired \
     --test compare --test bound --test pod
 echo "cargo-mutants: report in $out/mutants.out (worktree $wt: remove with git worktree remove --force $wt)"
