@@ -72,7 +72,7 @@ fn slurm_word(name: &str, v: &str) -> Result<()> {
     } else {
         Err(Error::invalid(
             name,
-            v,
+            v.escape_debug(),
             "must be 1 to 200 characters of letters, digits and - _ . , : = @ + / %",
         ))
     }
@@ -81,6 +81,53 @@ fn slurm_word(name: &str, v: &str) -> Result<()> {
 /// Quotes a string for a POSIX shell.
 fn sh_quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', r"'\''"))
+}
+
+/// Refuses a value that a generated script cannot hold on one line: a
+/// newline, carriage return or NUL would end the `#SBATCH` directive or the
+/// command line it is in (and start a new shell line), however it is quoted.
+fn one_line(name: &str, v: &str) -> Result<()> {
+    if v.contains(['\n', '\r', '\0']) {
+        return Err(Error::invalid(
+            name,
+            v.escape_debug(),
+            "must not contain a newline, carriage return or NUL (it would start a new line of the generated script)",
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a path that an `#SBATCH` directive cannot hold as written. sbatch,
+/// not a shell, reads those lines: it splits them at whitespace and treats
+/// quotes and backslashes by its own rules, which differ between Slurm
+/// versions, and expands `%` patterns (`%a`, `%j`) in `--output`/`--error`
+/// file names. So the log paths are written bare, and a path with
+/// whitespace, a quote, a backslash, `%` or a control character is refused
+/// rather than quoted.
+fn sbatch_path(name: &str, p: &Path) -> Result<String> {
+    let s = p.to_str().ok_or_else(|| {
+        Error::invalid(
+            name,
+            p.display(),
+            "must be valid UTF-8 (it is written into the #SBATCH lines of the scripts)",
+        )
+    })?;
+    one_line(name, s)?;
+    if let Some(c) = s
+        .chars()
+        .find(|c| c.is_whitespace() || c.is_control() || "'\"\\%".contains(*c))
+    {
+        return Err(Error::invalid(
+            name,
+            s.escape_debug(),
+            format!(
+                "holds {c:?}: the Slurm logs go to this folder through `#SBATCH --output=`/`--error=` lines, \
+                 which sbatch reads without a shell and cannot quote portably; choose a folder without \
+                 whitespace, quotes, backslashes or '%'"
+            ),
+        ));
+    }
+    Ok(s.to_string())
 }
 
 /// Absolute form of `p` (for scripts that run elsewhere).
@@ -97,7 +144,20 @@ fn scripts(
     array: &str,
 ) -> Result<(String, String)> {
     let exe = std::env::current_exe().map_err(|e| Error::io("driveby executable", e))?;
-    let logs = out.join("slurm");
+    let exe = exe.display().to_string();
+    one_line("driveby executable", &exe)?;
+    let study_text = study_path.display().to_string();
+    one_line("STUDY", &study_text)?;
+    let out_key = match args.out {
+        Some(_) => "--out",
+        None => "--out (default: out/<study name> in the current folder)",
+    };
+    let out_text = out.display().to_string();
+    one_line(out_key, &out_text)?;
+    let logs = sbatch_path(out_key, &out.join("slurm"))?;
+    // The study name is file-name safe (Study::parse_in); it is checked
+    // again here because it is written into a comment and `--job-name`.
+    slurm_word("name", &study.name)?;
     let head = |job: &str| {
         let mut s = String::from("#!/bin/bash\n");
         s += &format!(
@@ -125,27 +185,27 @@ fn scripts(
     let mut arr = head(&name);
     arr += &format!("#SBATCH --array={array}\n");
     arr += &format!("#SBATCH --cpus-per-task={}\n", args.cpus_per_task);
-    arr += &format!("#SBATCH --output={}\n", logs.join("shard-%a.out").display());
-    arr += &format!("#SBATCH --error={}\n", logs.join("shard-%a.err").display());
+    arr += &format!("#SBATCH --output={logs}/shard-%a.out\n");
+    arr += &format!("#SBATCH --error={logs}/shard-%a.err\n");
     arr += "set -eu\n";
     arr += &format!(
         "exec {} run {} --out {} --shard \"${{SLURM_ARRAY_TASK_ID}}/{}\" --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --backend {}{runs}\n",
-        sh_quote(&exe.display().to_string()),
-        sh_quote(&study_path.display().to_string()),
-        sh_quote(&out.display().to_string()),
+        sh_quote(&exe),
+        sh_quote(&study_text),
+        sh_quote(&out_text),
         args.shards,
         args.backend
     );
     let mut mer = head(&format!("{name}-merge"));
     mer += "#SBATCH --cpus-per-task=1\n";
-    mer += &format!("#SBATCH --output={}\n", logs.join("merge.out").display());
-    mer += &format!("#SBATCH --error={}\n", logs.join("merge.err").display());
+    mer += &format!("#SBATCH --output={logs}/merge.out\n");
+    mer += &format!("#SBATCH --error={logs}/merge.err\n");
     mer += "set -eu\n";
     mer += &format!(
         "exec {} run {} --out {} --merge --shards {}{runs}\n",
-        sh_quote(&exe.display().to_string()),
-        sh_quote(&study_path.display().to_string()),
-        sh_quote(&out.display().to_string()),
+        sh_quote(&exe),
+        sh_quote(&study_text),
+        sh_quote(&out_text),
         args.shards
     );
     Ok((arr, mer))
@@ -296,10 +356,16 @@ pub fn run(args: Args) -> Result<()> {
             mer_path.display()
         );
         if todo.is_empty() {
-            println!("sbatch {}", mer_path.display());
+            println!("sbatch {}", sh_quote(&mer_path.display().to_string()));
         } else {
-            println!("jid=$(sbatch --parsable {})", arr_path.display());
-            println!("sbatch --dependency=afterok:$jid {}", mer_path.display());
+            println!(
+                "jid=$(sbatch --parsable {})",
+                sh_quote(&arr_path.display().to_string())
+            );
+            println!(
+                "sbatch --dependency=afterok:$jid {}",
+                sh_quote(&mer_path.display().to_string())
+            );
         }
         println!("# or run `driveby slurm ... --submit`.");
         return Ok(());
