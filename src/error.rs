@@ -69,6 +69,18 @@ impl Error {
 /// The crate's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// A number as the messages print it: as Rust prints it where that is
+/// short, in e-notation beyond 1e15 or below 1e-6 in magnitude (`1e308`,
+/// not 309 digits; `1e-300`, not 300 zeros).
+pub fn num(x: f64) -> String {
+    let a = x.abs();
+    if x.is_finite() && x != 0.0 && !(1e-6..1e15).contains(&a) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
+
 /// Checks that a value is finite and strictly positive.
 pub fn positive(name: &str, value: f64, unit: &str) -> Result<f64> {
     if value.is_finite() && value > 0.0 {
@@ -76,7 +88,7 @@ pub fn positive(name: &str, value: f64, unit: &str) -> Result<f64> {
     } else {
         Err(Error::invalid(
             name,
-            value,
+            num(value),
             format!("must be a finite number > 0 {unit}"),
         ))
     }
@@ -89,7 +101,7 @@ pub fn non_negative(name: &str, value: f64, unit: &str) -> Result<f64> {
     } else {
         Err(Error::invalid(
             name,
-            value,
+            num(value),
             format!("must be a finite number >= 0 {unit}"),
         ))
     }
@@ -102,7 +114,7 @@ pub fn in_range_open(name: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
     } else {
         Err(Error::invalid(
             name,
-            value,
+            num(value),
             format!("must be in [{lo}, {hi})"),
         ))
     }
@@ -115,7 +127,7 @@ pub fn in_range(name: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<
     } else {
         Err(Error::invalid(
             name,
-            value,
+            num(value),
             format!("must be in [{lo}, {hi}] {unit}"),
         ))
     }

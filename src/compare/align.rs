@@ -115,6 +115,13 @@ pub fn align(rec: &Record, fs: f64, w: &Window, offset: Offset) -> Result<Aligne
         .x_front
         .partition_point(|&x| x < xb)
         .min(rec.t.len() - 1);
+    // Two samples at least bracket the window (the checks above give that
+    // for finite positions; kept so that no input can index past them).
+    if i1 <= i0 {
+        return Err(Error::Input(format!(
+            "{name}: does not cover the bridge: no two samples bracket the window {xa} m to {xb} m"
+        )));
+    }
     let (t_w, x_w) = (&rec.t[i0..=i1], &rec.x_front[i0..=i1]);
     if let Err(k) = interp::check_increasing(x_w) {
         return Err(Error::Input(format!(

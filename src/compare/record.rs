@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::csv::parse_csv;
 use crate::dsp::interp;
-use crate::error::{Error, Result};
+use crate::error::{num, Error, Result};
 
 /// Standard gravity (m/s²), the `g` of records in g.
 pub const G0: f64 = 9.80665;
@@ -98,6 +98,13 @@ pub struct Layout {
     /// Units of the channels.
     pub units: Units,
 }
+
+/// Fastest vehicle a record may describe (m/s, 360 km/h, as
+/// `physics::limits::SPEED_RANGE`): a speed column or entry and exit times
+/// beyond it are a mistake, and would blow the position grid up.
+pub const MAX_SPEED: f64 = crate::physics::limits::SPEED_RANGE.1;
+/// Slowest constant speed entry and exit times may give (m/s).
+pub const MIN_SPEED: f64 = crate::physics::limits::SPEED_RANGE.0;
 
 /// One record file and, where the layout needs them, its front axle's
 /// entry and exit times (s, on the record's clock).
@@ -382,6 +389,13 @@ pub fn read(file: &RecordFile, layout: &Layout, f_max: f64, span_m: f64) -> Resu
                     v[k]
                 )));
             }
+            if let Some(k) = v.iter().position(|&s| !(s <= MAX_SPEED)) {
+                return Err(Error::Input(format!(
+                    "{name}: row {}: speed '{col}' is {} m/s: it must be at most {MAX_SPEED} m/s (360 km/h)",
+                    k + 1,
+                    num(v[k])
+                )));
+            }
             let entry = file.entry_s.ok_or_else(|| span_needed("speed channel"))?;
             let mut x = vec![0.0; rows];
             for k in 1..rows {
@@ -400,12 +414,47 @@ pub fn read(file: &RecordFile, layout: &Layout, f_max: f64, span_m: f64) -> Resu
                     "{name}: without a position or speed channel the record needs its entry and exit times: give it as {name}@ENTRY:EXIT (s)"
                 ))
             })?;
-            // Constant speed span / (exit − entry) between entry and exit.
+            // Constant speed span / (exit − entry) between entry and exit:
+            // a vehicle's (at most 360 km/h), so that the times cannot put
+            // the positions out of f64's range or the grid out of bounds.
+            let speed = span_m / (exit - entry);
+            if !(speed >= MIN_SPEED && speed <= MAX_SPEED) {
+                return Err(Error::invalid(
+                    format!("{name}@ENTRY:EXIT"),
+                    format!("{name}@{}:{}", num(entry), num(exit)),
+                    format!(
+                        "the front-axle speed span / (EXIT − ENTRY) = {speed:e} m/s must be {MIN_SPEED} to \
+                         {MAX_SPEED} m/s: EXIT − ENTRY {} to {} s for the {span_m} m span",
+                        span_m / MAX_SPEED,
+                        span_m / MIN_SPEED
+                    ),
+                ));
+            }
+            // Times far off the record's clock are a mistake (a record that
+            // stops short of the exit by a sample or two is legitimate).
+            let (t0, t1) = (t[0], t[rows - 1]);
+            let (lo, hi) = (t0 - (t1 - t0), t1 + (t1 - t0));
+            if !(entry >= lo && exit <= hi) {
+                return Err(Error::invalid(
+                    format!("{name}@ENTRY:EXIT"),
+                    format!("{name}@{}:{}", num(entry), num(exit)),
+                    format!(
+                        "the entry and exit times must lie near the record's clock ({t0} to {t1} s): within {lo} to {hi} s"
+                    ),
+                ));
+            }
             t.iter()
                 .map(|&s| span_m * (s - entry) / (exit - entry))
                 .collect()
         }
     };
+    if let Some(k) = x_front.iter().position(|x| !x.is_finite()) {
+        return Err(Error::Input(format!(
+            "{name}: row {}: the front-axle position is {} m: positions must be finite",
+            k + 1,
+            x_front[k]
+        )));
+    }
     let mut channels = Vec::with_capacity(layout.channels.len());
     for _ in &layout.channels {
         let c = cols.next().expect("channel column");

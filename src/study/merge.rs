@@ -75,7 +75,12 @@ pub fn unfinished(study: &Study, out: &Path, count: usize) -> Result<Vec<(Shard,
                 shard,
                 format!(
                     "computed from another study file (sha256 {}…, this one {}…)",
-                    &r.study_sha256[..12.min(r.study_sha256.len())],
+                    // By characters: an edited record may hold any text.
+                    r.study_sha256
+                        .chars()
+                        .take(12)
+                        .collect::<String>()
+                        .escape_debug(),
                     &study.hash[..12]
                 ),
             )),
@@ -87,6 +92,48 @@ pub fn unfinished(study: &Study, out: &Path, count: usize) -> Result<Vec<(Shard,
         }
     }
     Ok(bad)
+}
+
+/// Whether a part read from disk has the study's shape: one `h0`/`h1` list
+/// per Monte-Carlo test, run 0's indicators per channel, a location list
+/// for every (K, channel) slot a test reads and no more bound slots than
+/// (K, channel) pairs. The reduction indexes these lists by the study's
+/// tests, so a damaged or edited part is refused here, by name.
+fn part_fits(study: &Study, part: &ScenarioAcc) -> std::result::Result<(), String> {
+    let nch = study.channels.len();
+    let tests = study.mc_tests();
+    let slots = tests
+        .iter()
+        .map(|t| t.passes_index * nch + t.channel_index + 1)
+        .max()
+        .unwrap_or(0);
+    let pairs = study.montecarlo.as_ref().map_or(0, |m| m.passes.len()) * nch;
+    if part.h1.len() != tests.len() {
+        return Err(format!(
+            "{} h1 lists for the study's {} Monte-Carlo tests",
+            part.h1.len(),
+            tests.len()
+        ));
+    }
+    if part.first.len() != nch {
+        return Err(format!(
+            "run-0 indicators of {} channels for the study's {nch}",
+            part.first.len()
+        ));
+    }
+    if part.loc.len() < slots {
+        return Err(format!(
+            "location lists of {} slots; the study's tests read {slots}",
+            part.loc.len()
+        ));
+    }
+    if part.features.len() > pairs {
+        return Err(format!(
+            "bound features of {} slots for the study's {pairs} (K, channel) pairs",
+            part.features.len()
+        ));
+    }
+    Ok(())
 }
 
 /// Merges the finished shards of `study`; see the module docs.
@@ -201,6 +248,15 @@ pub fn merge(study: &Study, opts: &MergeOptions) -> Result<MergeReport> {
             if want.start == 0 {
                 sink::copy_maps(&sd, &sdir.join(&s.id))?;
             }
+            part_fits(study, &part)
+                .and_then(|()| part.check_lengths())
+                .map_err(|e| {
+                    Error::Input(format!(
+                        "shard {shard}, scenario {}: {}: {e}",
+                        s.id,
+                        sd.join(sink::PART).display()
+                    ))
+                })?;
             match &mut acc {
                 None => acc = Some(part),
                 Some(a) => a

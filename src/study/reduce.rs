@@ -486,7 +486,57 @@ pub struct ScenarioAcc {
 impl ScenarioAcc {
     /// The runs this accumulator holds.
     pub fn runs(&self) -> std::ops::Range<usize> {
-        self.start_run..self.start_run + self.done_jobs
+        self.start_run..self.start_run.saturating_add(self.done_jobs)
+    }
+
+    /// Checks that every per-run list holds `done_jobs` entries (a part
+    /// read from disk may have been damaged or edited): per test `h1` and
+    /// `h0` (`h0` may be empty: no healthy maps), per slot `loc`, the seeds,
+    /// and per bound slot `p × done_jobs` features of each hypothesis; and
+    /// that there are as many `h0` lists as `h1`. Names the list that is
+    /// wrong, so that `append` and [`finish`] never see mismatched lengths.
+    pub fn check_lengths(&self) -> std::result::Result<(), String> {
+        let n = self.done_jobs;
+        let bad = |what: String, len: usize, want: usize| {
+            Err(format!(
+                "{what} holds {len} values for runs {}..{} ({want} expected)",
+                self.start_run,
+                self.start_run.saturating_add(n)
+            ))
+        };
+        if self.h0.len() != self.h1.len() {
+            return Err(format!(
+                "{} h0 lists for {} h1 lists (one of each per test)",
+                self.h0.len(),
+                self.h1.len()
+            ));
+        }
+        for (t, (h0, h1)) in self.h0.iter().zip(&self.h1).enumerate() {
+            if h1.len() != n {
+                return bad(format!("h1 of test {t}"), h1.len(), n);
+            }
+            if !h0.is_empty() && h0.len() != n {
+                return bad(format!("h0 of test {t}"), h0.len(), n);
+            }
+        }
+        for (k, loc) in self.loc.iter().enumerate() {
+            if loc.len() != n {
+                return bad(format!("loc of slot {k}"), loc.len(), n);
+            }
+        }
+        if self.seeds.len() != n {
+            return bad("seeds".into(), self.seeds.len(), n);
+        }
+        for (k, f) in self.features.iter().enumerate() {
+            let want = f.p.checked_mul(n).unwrap_or(usize::MAX);
+            if f.h0.len() != want {
+                return bad(format!("bound features h0 of slot {k}"), f.h0.len(), want);
+            }
+            if f.h1.len() != want {
+                return bad(format!("bound features h1 of slot {k}"), f.h1.len(), want);
+            }
+        }
+        Ok(())
     }
 
     /// Appends `next`, which holds the runs that follow this one's (a later
@@ -494,6 +544,28 @@ impl ScenarioAcc {
     /// every run in one go, since every field is a per-run list in run order,
     /// run 0's values, or a worst case (min, first lift-off per axle).
     pub fn append(&mut self, next: ScenarioAcc) -> std::result::Result<(), String> {
+        self.check_lengths()?;
+        next.check_lengths()?;
+        if (self.h0.len(), self.loc.len(), self.first.len())
+            != (next.h0.len(), next.loc.len(), next.first.len())
+        {
+            return Err(format!(
+                "{} tests, {} slots and {} channels do not follow {} tests, {} slots and {} channels",
+                next.h0.len(),
+                next.loc.len(),
+                next.first.len(),
+                self.h0.len(),
+                self.loc.len(),
+                self.first.len()
+            ));
+        }
+        for (t, (mine, theirs)) in self.h0.iter().zip(&next.h0).enumerate() {
+            if mine.is_empty() != theirs.is_empty() {
+                return Err(format!(
+                    "test {t}: healthy (h0) indicators in one part and not the other"
+                ));
+            }
+        }
         if next.start_run != self.runs().end {
             return Err(format!(
                 "runs {}..{} do not follow runs {}..{}",
