@@ -85,6 +85,39 @@ pub struct Study {
     pub output: OutputSpec,
 }
 
+/// Longest study name (characters): it names the default output folder
+/// `out/<name>/` and the Slurm jobs.
+pub const MAX_NAME_LEN: usize = 100;
+
+/// Refuses a study `name` that is not a safe file name. The name becomes
+/// the default output folder `out/<name>/`, so `.` or `..` would put the
+/// results in `out/` or the working folder, and a separator, control
+/// character or space would leave the folder or break the generated Slurm
+/// scripts: only ASCII letters, digits, `-`, `_` and `.` are allowed, 1 to
+/// [`MAX_NAME_LEN`] of them, not `.` or `..`.
+pub fn check_name(name: &str) -> Result<()> {
+    let rule = if name.is_empty() {
+        Some("must not be empty".to_string())
+    } else if name == "." || name == ".." {
+        Some("must not be '.' or '..': the name is the default output folder out/<name>/".into())
+    } else if name.chars().count() > MAX_NAME_LEN {
+        Some(format!("must be at most {MAX_NAME_LEN} characters"))
+    } else if !name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+    {
+        Some(
+            "must be ASCII letters, digits, '-', '_' or '.' only (no path separators, spaces or control characters): it is the default output folder out/<name>/".into(),
+        )
+    } else {
+        None
+    };
+    match rule {
+        Some(r) => Err(Error::invalid("name", name.escape_debug(), r)),
+        None => Ok(()),
+    }
+}
+
 impl Study {
     /// Reads and validates a study file.
     pub fn load(path: &Path) -> Result<Study> {
@@ -96,7 +129,16 @@ impl Study {
     /// file's text is rewritten, so the study hash, the scenario hashes and
     /// the manifest record the override.
     pub fn load_with_runs(path: &Path, runs: Option<i64>) -> Result<Study> {
-        let mut text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        // A study file is TOML, which is UTF-8: other bytes are the user's
+        // mistake (exit 2), not an I/O failure.
+        let mut text = String::from_utf8(bytes).map_err(|e| {
+            Error::Input(format!(
+                "{}: not a UTF-8 text file (invalid byte at offset {}): a study file is TOML, in UTF-8",
+                path.display(),
+                e.utf8_error().valid_up_to()
+            ))
+        })?;
         if let Some(runs) = runs {
             check_runs("--runs", runs)?;
             let mut table: toml::Table =
@@ -139,17 +181,7 @@ impl Study {
         let file: StudyFile = toml::from_str(text).map_err(|e| input_err("study file", e))?;
         let hash = format!("{:x}", sha2::Sha256::digest(text.as_bytes()));
         let name = file.name.clone().unwrap_or_else(|| default_name.into());
-        if name.is_empty()
-            || !name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
-        {
-            return Err(Error::invalid(
-                "name",
-                &name,
-                "must be non-empty ASCII letters, digits, '-', '_' or '.'",
-            ));
-        }
+        check_name(&name)?;
         Params::from_table(&file.base, "base")?;
         let reference_table = file.reference.clone().unwrap_or_else(|| {
             let mut t = toml::Table::new();
