@@ -13,7 +13,8 @@ fn main() -> ExitCode {
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
         std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
     }
-    let cli = driveby::cli::Cli::parse();
+    let cli =
+        driveby::cli::Cli::parse_from(driveby::cli::join_negative_values(std::env::args_os()));
     match driveby::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

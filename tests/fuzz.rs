@@ -296,7 +296,14 @@ fn options(rng: &mut ChaCha8Rng, table: &[Opt], most: usize) -> (Vec<String>, Ve
         } else {
             BAD[rng.random_range(0..BAD.len())]
         };
-        args.push(format!("{}={v}", o.name));
+        // Half as `--name=value`, half as `--name value`: a value that
+        // starts with `-` must reach the option's check either way.
+        if rng.random_bool(0.5) {
+            args.push(format!("{}={v}", o.name));
+        } else {
+            args.push(o.name.to_string());
+            args.push(v.to_string());
+        }
         names.push(o.name);
     }
     (args, names)

@@ -332,6 +332,38 @@ fn bench_cwt(a: CwtArgs) -> Result<()> {
     }
     crate::error::positive("--min-time", a.min_time, "s")?;
     let spec = a.kernel.spec()?;
+    if a.backend != BackendKind::Gpu {
+        // The GPU-only options do nothing on another backend: refuse them
+        // rather than run and (for --calibrate) write nothing, silently.
+        let files = [
+            ("--calibrate", a.calibrate.as_ref()),
+            ("--gpu-calibration", a.gpu_calibration.as_ref()),
+        ];
+        if let Some((name, Some(path))) = files.iter().find(|(_, p)| p.is_some()) {
+            return Err(Error::invalid(
+                *name,
+                path.display(),
+                format!(
+                    "measures or uses the GPU cost model: give --backend gpu (this is --backend {})",
+                    format!("{:?}", a.backend).to_lowercase()
+                ),
+            ));
+        }
+        let flags = [
+            ("--maps", a.maps),
+            ("--vs-cpu", a.vs_cpu),
+            ("--readback-probe", a.readback_probe),
+            ("--no-timestamps", a.no_timestamps),
+            ("--gpu-method", a.gpu_method != GpuMethod::Auto),
+        ];
+        if let Some((name, _)) = flags.iter().find(|(_, on)| *on) {
+            return Err(Error::invalid(
+                *name,
+                "given",
+                "is a GPU-only option: give --backend gpu",
+            ));
+        }
+    }
     if a.backend == BackendKind::Gpu {
         return bench_cwt_gpu(&a);
     }

@@ -133,7 +133,10 @@ impl BridgeArgs {
                 value,
                 allowed,
             } => Error::Invalid {
-                name: name.replace("--damping", "--bridge-damping"),
+                // The command line's one point mass is --midspan-mass.
+                name: name
+                    .replace("--damping", "--bridge-damping")
+                    .replace("--point-mass", "--midspan-mass"),
                 value,
                 allowed,
             },

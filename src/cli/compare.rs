@@ -13,6 +13,9 @@ use crate::error::{Error, Result};
 use crate::physics::vehicle::VehicleKind;
 use crate::study::transform::BackendChoice;
 
+/// Highest `--sample-rate` (Hz).
+pub const MAX_SAMPLE_RATE: f64 = 1e6;
+
 /// Options of `driveby compare`.
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
@@ -112,7 +115,18 @@ fn pair(key: &str, s: &str, what: &str) -> Result<(f64, f64)> {
 pub fn spec(args: &Args) -> Result<CompareSpec> {
     let time = match (&args.time_column, args.sample_rate) {
         (Some(c), None) => TimeBase::Column(c.clone()),
-        (None, Some(fs)) => TimeBase::Rate(crate::error::positive("--sample-rate", fs, "Hz")?),
+        (None, Some(fs)) => {
+            // Up to 1 MHz (accelerometers sample at most tens of kHz): a
+            // larger rate makes the vehicle implausibly fast, not a record.
+            if !(fs.is_finite() && fs > 0.0 && fs <= MAX_SAMPLE_RATE) {
+                return Err(Error::invalid(
+                    "--sample-rate",
+                    crate::error::num(fs),
+                    format!("must be > 0 and at most {MAX_SAMPLE_RATE:e} Hz"),
+                ));
+            }
+            TimeBase::Rate(fs)
+        }
         (Some(_), Some(fs)) => {
             return Err(Error::invalid(
                 "--sample-rate",

@@ -52,6 +52,48 @@ enum Command {
     Compare(Box<compare::Args>),
 }
 
+/// Joins each long option and a following word that starts with a single
+/// `-` into one `--option=word` (`--dt -1e-3` becomes `--dt=-1e-3`,
+/// `--band-hz -1:2` becomes `--band-hz=-1:2`, `--speed -inf` becomes
+/// `--speed=-inf`), before clap sees them. clap takes such a word for a
+/// short flag ("unexpected argument '-1'") unless it is a plain number, so
+/// a negative value never reached the option's own check, which names the
+/// option, the value and the range. driveby has no short options but
+/// clap's `-h` and `-V`, which are left alone, as are `-` (stdin) and the
+/// words after a bare `--`. A flag given such a word is still refused, by
+/// clap ("unexpected value").
+pub fn join_negative_values<I>(args: I) -> Vec<std::ffi::OsString>
+where
+    I: IntoIterator<Item = std::ffi::OsString>,
+{
+    let mut out: Vec<std::ffi::OsString> = Vec::new();
+    let mut it = args.into_iter().peekable();
+    while let Some(a) = it.next() {
+        let text = a.to_str().unwrap_or("");
+        if text == "--" {
+            out.push(a);
+            out.extend(it);
+            break;
+        }
+        let is_long = text.len() > 2 && text.starts_with("--") && !text.contains('=');
+        let hyphen_value = |w: &std::ffi::OsString| {
+            let w = w.to_string_lossy();
+            w.len() >= 2 && w.starts_with('-') && !w.starts_with("--") && w != "-h" && w != "-V"
+        };
+        match it.peek() {
+            Some(next) if is_long && hyphen_value(next) => {
+                let mut joined = a.clone();
+                joined.push("=");
+                joined.push(next);
+                out.push(joined);
+                it.next();
+            }
+            _ => out.push(a),
+        }
+    }
+    out
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {

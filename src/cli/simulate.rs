@@ -83,8 +83,33 @@ pub fn parse_road(s: &str, field: &str) -> Result<Option<RoadClass>> {
 
 /// Runs `driveby simulate`.
 pub fn run(args: Args) -> Result<()> {
+    run_inner(&args).map_err(|e| default_dt_named(&args, e))
+}
+
+/// An error about `--dt` when the user gave no `--dt`: the step is the
+/// default min(1e-3 s, 1/fs), so the option to change is `--fs` (or an
+/// explicit `--dt`); name that, not an option the user never typed.
+fn default_dt_named(args: &Args, e: Error) -> Error {
+    match e {
+        Error::Invalid {
+            name,
+            value,
+            allowed,
+        } if name == "--dt" && args.dt.is_none() => Error::Invalid {
+            name: "--fs".into(),
+            value: args.fs.to_string(),
+            allowed: format!(
+                "with the default step --dt = min(1e-3 s, 1/fs) = {value} s: {allowed}"
+            ),
+        },
+        other => other,
+    }
+}
+
+/// `driveby simulate` itself; [`run`] names the options in its errors.
+fn run_inner(args: &Args) -> Result<()> {
     if !args.traffic.is_empty() {
-        let (spec, vspec, cs) = inputs(&args)?;
+        let (spec, vspec, cs) = inputs(args)?;
         if let Some(a) = args.approach {
             return Err(Error::invalid(
                 "--approach",
@@ -103,7 +128,7 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     let contact = Contact::parse(&args.contact, "--contact")?;
-    let (out, f1) = simulate(&args)?;
+    let (out, f1) = simulate(args)?;
     match &args.out {
         Some(path) => crate::io::write_atomic(path, |w| write_csv(w, &out, contact))?,
         None => {

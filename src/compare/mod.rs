@@ -175,6 +175,21 @@ impl CompareSpec {
                 "applies to the contact-point channels only: give --vehicle",
             ));
         }
+        // A channel's axle lies on the vehicle: the window ends when the
+        // rear axle (--vehicle-length behind the front) leaves, so an axle
+        // further back would leave the bridge after the window ends.
+        for c in &self.layout.channels {
+            if c.axle_offset_m > self.vehicle_length_m {
+                return Err(Error::invalid(
+                    "--channel",
+                    format!("{}:{}", c.name, crate::error::num(c.axle_offset_m)),
+                    format!(
+                        "its axle offset must be 0 to --vehicle-length = {} m (the front-to-rear axle distance)",
+                        self.vehicle_length_m
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -339,6 +354,14 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
             .map(|f| {
                 let rec = record::read(f, &spec.layout, f_max, spec.span_m)?;
                 let a = align::align(&rec, spec.rate_hz, &window, spec.offset)?;
+                if a.mean_speed.is_nan() || a.mean_speed > record::MAX_SPEED {
+                    return Err(Error::Input(format!(
+                        "{}: the front axle crosses at a mean {:e} m/s: at most {} m/s (360 km/h); check the record's time and position columns (or --sample-rate)",
+                        rec.name,
+                        a.mean_speed,
+                        record::MAX_SPEED
+                    )));
+                }
                 Ok((rec.name, rec.fs, a))
             })
             .collect()

@@ -389,7 +389,7 @@ pub fn read(file: &RecordFile, layout: &Layout, f_max: f64, span_m: f64) -> Resu
                     v[k]
                 )));
             }
-            if let Some(k) = v.iter().position(|&s| !(s <= MAX_SPEED)) {
+            if let Some(k) = v.iter().position(|&s| s.is_nan() || s > MAX_SPEED) {
                 return Err(Error::Input(format!(
                     "{name}: row {}: speed '{col}' is {} m/s: it must be at most {MAX_SPEED} m/s (360 km/h)",
                     k + 1,
@@ -418,7 +418,7 @@ pub fn read(file: &RecordFile, layout: &Layout, f_max: f64, span_m: f64) -> Resu
             // a vehicle's (at most 360 km/h), so that the times cannot put
             // the positions out of f64's range or the grid out of bounds.
             let speed = span_m / (exit - entry);
-            if !(speed >= MIN_SPEED && speed <= MAX_SPEED) {
+            if !(MIN_SPEED..=MAX_SPEED).contains(&speed) {
                 return Err(Error::invalid(
                     format!("{name}@ENTRY:EXIT"),
                     format!("{name}@{}:{}", num(entry), num(exit)),

@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::damage::{self, DamageItem, ElementSite};
 use super::supports::{self, Restraint, Support};
-use crate::error::{in_range, in_range_open, non_negative, Error, Result};
+use crate::error::{in_range, in_range_open, Error, Result};
 
 pub use super::limits::{EJ_RANGE, MAX_ELEMENTS, MU_RANGE, SPAN_RANGE};
 
@@ -313,7 +313,7 @@ impl BeamSpec {
                     format!("must lie on the span, in [0, {}] m", self.span),
                 ));
             }
-            non_negative(&format!("{prefix}point-mass"), m, "kg")?;
+            super::limits::check_point_mass(&format!("{prefix}point-mass"), m, self.span, self.mu)?;
         }
         Ok(())
     }

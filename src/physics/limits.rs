@@ -21,6 +21,12 @@ pub const MU_RANGE: (f64, f64) = (1.0, 1e6);
 /// 500 elements (1000 modes) keep `modes` to seconds and a crossing to minutes.
 pub const MAX_ELEMENTS: usize = 500;
 
+/// Largest point mass on a beam, as a multiple of the beam's own mass
+/// µ·L: 1000 × is far beyond any added mass of a test (the lab's 17.8 kg
+/// on a 280 kg beam is 0.06 ×); above it the first mode's frequency
+/// rounds to 0 Hz in the printed tables (a 1e300 kg mass did).
+pub const MAX_POINT_MASS_RATIO: f64 = 1e3;
+
 /// Vehicle speed range (m/s): walking pace to 360 km/h.
 pub const SPEED_RANGE: (f64, f64) = (0.01, 100.0);
 /// Output rate range (Hz): 1 Hz to 10 kHz (accelerometers of the field).
@@ -74,4 +80,22 @@ pub fn check_sampling(dt: f64, fs: f64, prefix: &str) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// Checks a point mass `m` (kg) on a beam of span `span` (m) and mass per
+/// length `mu` (kg/m): finite, >= 0 and at most [`MAX_POINT_MASS_RATIO`] ×
+/// the beam's mass. `field` names the input. While µ or L is itself bad
+/// only the sign is checked: the beam's own checks name µ or L.
+pub fn check_point_mass(field: &str, m: f64, span: f64, mu: f64) -> Result<f64> {
+    let most = MAX_POINT_MASS_RATIO * mu * span;
+    let bounded = !(most.is_finite() && most > 0.0) || m <= most;
+    if m.is_finite() && m >= 0.0 && bounded {
+        Ok(m)
+    } else {
+        Err(Error::invalid(
+            field,
+            crate::error::num(m),
+            format!("must be 0 to {MAX_POINT_MASS_RATIO:.0} × the beam's mass µL = {most:e} kg"),
+        ))
+    }
 }

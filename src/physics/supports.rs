@@ -140,6 +140,20 @@ pub fn check_spans(spans: &[f64], field: &str) -> Result<()> {
     for &s in spans {
         crate::error::in_range(field, s, lo, hi, "m")?;
     }
+    // The spans' total is the beam's length, held to the same range: named
+    // here, as the spans the user gave, not as a length they never gave.
+    let total: f64 = spans.iter().sum();
+    if total > hi {
+        return Err(Error::invalid(
+            field,
+            spans
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(","),
+            format!("the total length {total} m must be in [{lo}, {hi}] m"),
+        ));
+    }
     Ok(())
 }
 

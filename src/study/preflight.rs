@@ -65,6 +65,30 @@ fn check_study(study: &Study) -> Result<()> {
             "transform.band-hz",
         )
         .map_err(|e| match e {
+            // Without transform.band-hz the band is the vehicle's default:
+            // the key to change is the transform's scales or frequencies.
+            Error::Invalid { value, allowed, .. } if study.band_hz.is_none() => {
+                let key = match study.explicit_scales {
+                    Some(_) => "transform.scales",
+                    None => "transform.frequencies",
+                };
+                let list: Vec<String> = match &study.explicit_scales {
+                    Some(a) => a.iter().map(|v| v.to_string()).collect(),
+                    None => study.frequencies.iter().map(|v| v.to_string()).collect(),
+                };
+                let shown = if list.len() > 4 {
+                    format!("[{}, … {}]", list[..3].join(", "), list[list.len() - 1])
+                } else {
+                    format!("[{}]", list.join(", "))
+                };
+                Error::Invalid {
+                    name: format!("{key} (scenario {}: {})", s.id, s.label()),
+                    value: shown,
+                    allowed: format!(
+                        "the default band {value} (0.75 × the lowest to 1.25 × the highest vehicle frequency) {allowed}"
+                    ),
+                }
+            }
             Error::Invalid {
                 name,
                 value,

@@ -528,7 +528,7 @@ impl ScenarioAcc {
             return bad("seeds".into(), self.seeds.len(), n);
         }
         for (k, f) in self.features.iter().enumerate() {
-            let want = f.p.checked_mul(n).unwrap_or(usize::MAX);
+            let want = f.p.saturating_mul(n);
             if f.h0.len() != want {
                 return bad(format!("bound features h0 of slot {k}"), f.h0.len(), want);
             }

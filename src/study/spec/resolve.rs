@@ -174,6 +174,16 @@ impl Params {
             return Err(Error::invalid(name_of("point-mass"), pm, "must be >= 0 kg"));
         }
         if pm > 0.0 {
+            crate::physics::limits::check_point_mass(
+                &name_of("point-mass"),
+                pm,
+                beam.span,
+                beam.mu,
+            )?;
+        }
+        // The position is checked whenever it is given, even with no mass
+        // (a mistake there is a mistake whatever the mass).
+        if pm > 0.0 || self.point_mass_at.is_some() {
             let key = name_of("point-mass-at");
             let x = self
                 .point_mass_at
@@ -187,7 +197,9 @@ impl Params {
                     format!("must lie on the span, in [0, {}] m", beam.span),
                 ));
             }
-            beam.point_masses.push((x, pm));
+            if pm > 0.0 {
+                beam.point_masses.push((x, pm));
+            }
         }
         if let Some(t) = &self.supports {
             let key = name_of("supports");
