@@ -477,3 +477,187 @@ fn study_files_never_panic_and_name_the_key_they_refuse() {
         "the cases are not mixed: {counts:?}"
     );
 }
+
+const SLURM: &[Opt] = &[
+    Opt {
+        name: "--shards",
+        good: &["1", "2", "7"],
+    },
+    Opt {
+        name: "--cpus-per-task",
+        good: &["1", "8"],
+    },
+    Opt {
+        name: "--throttle",
+        good: &["1"],
+    },
+    Opt {
+        name: "--time",
+        good: &["30", "2:00:00", "1-00:00:00"],
+    },
+    Opt {
+        name: "--partition",
+        good: &["debug", "gpu-a100"],
+    },
+    Opt {
+        name: "--account",
+        good: &["proj_1"],
+    },
+    Opt {
+        name: "--runs",
+        good: &["2", "4"],
+    },
+    Opt {
+        name: "--out",
+        good: &["o", "o$(touch${IFS}PWNED)", "o`touch${IFS}PWNED`"],
+    },
+    Opt {
+        name: "--sbatch-arg",
+        good: &["--qos=short", "--mem=2G"],
+    },
+];
+
+const COMPARE: &[Opt] = &[
+    Opt {
+        name: "--span",
+        good: &["10", "8"],
+    },
+    Opt {
+        name: "--vehicle-length",
+        good: &["0", "1"],
+    },
+    Opt {
+        name: "--margin",
+        good: &["0", "1"],
+    },
+    Opt {
+        name: "--margin-after",
+        good: &["0", "0.5"],
+    },
+    Opt {
+        name: "--rate",
+        good: &["50", "100"],
+    },
+    Opt {
+        name: "--spread-floor",
+        good: &["1e-3", "0.1"],
+    },
+    Opt {
+        name: "--band-hz",
+        good: &["1:3", "0.5:10"],
+    },
+    Opt {
+        name: "--freqs",
+        good: &["0.5:10:16", "1:5:4"],
+    },
+    Opt {
+        name: "--channel",
+        good: &["a1", "a1:0"],
+    },
+];
+
+/// `slurm` and `compare` with random option values: exit 0 or 2, never a
+/// panic; a refused command leaves nothing; every script `slurm` writes
+/// passes `bash -n` and no value runs as a command (no PWNED marker).
+#[test]
+fn slurm_and_compare_never_panic_and_name_what_they_refuse() {
+    let mut rng = ChaCha8Rng::seed_from_u64(27);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    std::fs::write(
+        dir.join("s.toml"),
+        "name = \"fz\"\n[base]\nbridge = \"15\"\nroad = \"A\"\n[montecarlo]\nruns = 2\nseed = 1\nsnr-db = 40.0\n\
+         [transform]\nfrequencies = { min = 0.5, max = 10.0, count = 8 }\n[output]\nchannels = [\"axle1\"]\n",
+    )
+    .unwrap();
+    let mut rec = String::from("t,x,a1\n");
+    for k in 0..1000 {
+        let t = k as f64 * 0.01;
+        rec += &format!("{t},{},{}\n", -2.0 + 5.0 * t, (7.0 * t).sin());
+    }
+    std::fs::write(dir.join("c.csv"), rec).unwrap();
+    let mut counts = [0usize; 2];
+    for case in 0..160 {
+        let before = listing(dir);
+        let slurm = case % 2 == 0;
+        let (args, names) = options(&mut rng, if slurm { SLURM } else { COMPARE }, 3);
+        let mut full: Vec<String> = if slurm {
+            vec!["slurm".into(), "s.toml".into()]
+        } else {
+            [
+                "compare",
+                "--baseline",
+                "c.csv",
+                "c.csv",
+                "--current",
+                "c.csv",
+                "--out",
+                "cmp",
+                "--time-column",
+                "t",
+                "--position-column",
+                "x",
+                "--backend",
+                "cpu",
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+        };
+        // The required options, unless the case sets them.
+        for (o, v) in if slurm {
+            vec![("--shards", "2")]
+        } else {
+            vec![("--span", "10"), ("--channel", "a1")]
+        } {
+            if !args.iter().any(|a| a.starts_with(o)) {
+                full.extend([o.to_string(), v.to_string()]);
+            }
+        }
+        full.extend(args);
+        let (code, err) = run(&full, dir);
+        // A message about a record names its file (e.g. a missing column).
+        let mut all = names.clone();
+        all.extend(["c.csv", "s.toml"]);
+        judge(&full, code, &err, &all);
+        counts[usize::from(code == 2)] += 1;
+        assert!(!dir.join("PWNED").exists(), "driveby {full:?} ran a value");
+        if code == 2 {
+            assert_eq!(
+                listing(dir),
+                before,
+                "driveby {full:?} failed and left files behind"
+            );
+        }
+        if code == 0 && slurm {
+            let out = full
+                .iter()
+                .position(|a| a == "--out")
+                .map(|i| full[i + 1].clone())
+                .or_else(|| {
+                    full.iter()
+                        .find_map(|a| a.strip_prefix("--out=").map(String::from))
+                })
+                .unwrap_or_else(|| "out/fz".into());
+            for s in ["array.sh", "merge.sh"] {
+                let p = dir.join(&out).join("slurm").join(s);
+                let o = Command::new("bash").arg("-n").arg(&p).output().unwrap();
+                assert!(o.status.success(), "bash -n {}: {full:?}", p.display());
+            }
+        }
+        for d in [
+            "o",
+            "o$(touch${IFS}PWNED)",
+            "o`touch${IFS}PWNED`",
+            "out",
+            "cmp",
+        ] {
+            let _ = std::fs::remove_dir_all(dir.join(d));
+        }
+    }
+    eprintln!("fuzz: 160 slurm/compare command lines, {counts:?} (accepted, refused)");
+    assert!(
+        counts[0] > 5 && counts[1] > 5,
+        "the cases are not mixed: {counts:?}"
+    );
+}

@@ -98,6 +98,9 @@ pub struct CompareSpec {
 /// model's axle it stands for.
 pub const AXLE_OFFSET_TOLERANCE_M: f64 = 0.01;
 
+/// Longest `--vehicle-length`, `--margin` or `--margin-after` (m).
+pub const MAX_LENGTH_M: f64 = 1000.0;
+
 impl CompareSpec {
     /// Checks counts and ranges (names the option in errors).
     pub fn check(&self) -> Result<()> {
@@ -110,10 +113,18 @@ impl CompareSpec {
                 ));
             }
         }
-        crate::error::positive("--span", self.span_m, "m")?;
-        crate::error::non_negative("--vehicle-length", self.vehicle_length_m, "m")?;
-        crate::error::non_negative("--margin", self.margin_before_m, "m")?;
-        crate::error::non_negative("--margin-after", self.margin_after_m, "m")?;
+        let (lo, hi) = crate::physics::limits::SPAN_RANGE;
+        crate::error::in_range("--span", self.span_m, lo, hi, "m")?;
+        // Lengths along the road: a vehicle, a margin of road before or
+        // after the bridge; beyond MAX_LENGTH_M they are mistakes (1e300 m
+        // was accepted and met the records' coverage check instead).
+        for (key, v) in [
+            ("--vehicle-length", self.vehicle_length_m),
+            ("--margin", self.margin_before_m),
+            ("--margin-after", self.margin_after_m),
+        ] {
+            crate::error::in_range(key, v, 0.0, MAX_LENGTH_M, "m")?;
+        }
         crate::error::in_range("--rate", self.rate_hz, 1.0, 1e4, "Hz")?;
         crate::error::in_range_open("--spread-floor", self.spread_floor, 1e-12, 1.0)?;
         if self.layout.channels.is_empty() {
