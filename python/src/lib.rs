@@ -373,7 +373,10 @@ struct Opts<A: clap::Args> {
 
 /// Parses `argv` (options only, e.g. `["--bridge", "25"]`) as subcommand
 /// `what`'s options; a clap error becomes `ValueError` with clap's message.
+/// Negative values (`["--dt", "-1e-05"]`) are joined to their option as
+/// the CLI joins them ([`driveby::cli::join_negative_values`]).
 fn parse<A: clap::Args>(what: &str, argv: Vec<String>) -> PyResult<A> {
+    let argv = driveby::cli::join_negative_values(argv.into_iter().map(std::ffi::OsString::from));
     Opts::<A>::try_parse_from(argv)
         .map(|o| o.args)
         .map_err(|e| {
