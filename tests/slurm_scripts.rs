@@ -316,6 +316,22 @@ fn values_a_script_cannot_hold_are_refused_in_one_line() {
     ];
     check_refused(&b, &args, &["STUDY", "newline"]);
     assert!(!b.root.join("out-nl").exists());
+    // A path that is not UTF-8 would be written lossily, naming another folder.
+    use std::os::unix::ffi::OsStrExt;
+    let mut bad = b.root.as_os_str().as_bytes().to_vec();
+    bad.extend_from_slice(b"/o\xff");
+    let before = listing(&b.root);
+    let (code, err) = b.driveby(&[
+        "slurm".as_ref(),
+        study.as_os_str(),
+        "--shards".as_ref(),
+        "2".as_ref(),
+        "--out".as_ref(),
+        std::ffi::OsStr::from_bytes(&bad),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--out") && err.contains("UTF-8"), "{err}");
+    assert_eq!(listing(&b.root), before);
 }
 
 fn check_refused(b: &Bench, args: &[String], needles: &[&str]) {

@@ -97,6 +97,20 @@ fn one_line(name: &str, v: &str) -> Result<()> {
     Ok(())
 }
 
+/// A path as a script's text: UTF-8 (a lossy rendering would name another
+/// file) and on one line ([`one_line`]); `name` names it in errors.
+fn script_path(name: &str, p: &Path) -> Result<String> {
+    let s = p.to_str().ok_or_else(|| {
+        Error::invalid(
+            name,
+            p.display(),
+            "must be valid UTF-8 (it is written into the generated scripts)",
+        )
+    })?;
+    one_line(name, s)?;
+    Ok(s.to_string())
+}
+
 /// Refuses a path that an `#SBATCH` directive cannot hold as written. sbatch,
 /// not a shell, reads those lines: it splits them at whitespace and treats
 /// quotes and backslashes by its own rules, which differ between Slurm
@@ -105,14 +119,7 @@ fn one_line(name: &str, v: &str) -> Result<()> {
 /// whitespace, a quote, a backslash, `%` or a control character is refused
 /// rather than quoted.
 fn sbatch_path(name: &str, p: &Path) -> Result<String> {
-    let s = p.to_str().ok_or_else(|| {
-        Error::invalid(
-            name,
-            p.display(),
-            "must be valid UTF-8 (it is written into the #SBATCH lines of the scripts)",
-        )
-    })?;
-    one_line(name, s)?;
+    let s = script_path(name, p)?;
     if let Some(c) = s
         .chars()
         .find(|c| c.is_whitespace() || c.is_control() || "'\"\\%".contains(*c))
@@ -127,7 +134,7 @@ fn sbatch_path(name: &str, p: &Path) -> Result<String> {
             ),
         ));
     }
-    Ok(s.to_string())
+    Ok(s)
 }
 
 /// Absolute form of `p` (for scripts that run elsewhere).
@@ -144,16 +151,13 @@ fn scripts(
     array: &str,
 ) -> Result<(String, String)> {
     let exe = std::env::current_exe().map_err(|e| Error::io("driveby executable", e))?;
-    let exe = exe.display().to_string();
-    one_line("driveby executable", &exe)?;
-    let study_text = study_path.display().to_string();
-    one_line("STUDY", &study_text)?;
+    let exe = script_path("driveby executable", &exe)?;
+    let study_text = script_path("STUDY", study_path)?;
     let out_key = match args.out {
         Some(_) => "--out",
         None => "--out (default: out/<study name> in the current folder)",
     };
-    let out_text = out.display().to_string();
-    one_line(out_key, &out_text)?;
+    let out_text = script_path(out_key, out)?;
     let logs = sbatch_path(out_key, &out.join("slurm"))?;
     // The study name is file-name safe (Study::parse_in); it is checked
     // again here because it is written into a comment and `--job-name`.
