@@ -436,4 +436,19 @@ fn merges_of_damaged_shard_records_are_refused_not_a_panic() {
     let (code, err) = driveby(&["merge", "o"], d);
     assert_eq!(code, 0, "{err}");
     assert!(o.join("summary.csv").exists());
+    // A rerun of the shard does not reuse a damaged part: it computes it
+    // again, the same as before.
+    let good = std::fs::read_to_string(&part).unwrap();
+    edit_json(&part, |v| {
+        v["acc"]["seeds"].as_array_mut().unwrap().pop();
+    });
+    let (code, err) = driveby(
+        &[
+            "run", "mc.toml", "--shard", "0/2", "--out", "o", "--jobs", "2",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("1 computed"), "{err}");
+    assert_eq!(std::fs::read_to_string(&part).unwrap(), good);
 }

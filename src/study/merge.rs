@@ -98,8 +98,9 @@ pub fn unfinished(study: &Study, out: &Path, count: usize) -> Result<Vec<(Shard,
 /// per Monte-Carlo test, run 0's indicators per channel, a location list
 /// for every (K, channel) slot a test reads and no more bound slots than
 /// (K, channel) pairs. The reduction indexes these lists by the study's
-/// tests, so a damaged or edited part is refused here, by name.
-fn part_fits(study: &Study, part: &ScenarioAcc) -> std::result::Result<(), String> {
+/// tests, so a damaged or edited part is refused here, by name (and a run
+/// does not resume from, or reuse, one: [`sound`]).
+pub(crate) fn part_fits(study: &Study, part: &ScenarioAcc) -> std::result::Result<(), String> {
     let nch = study.channels.len();
     let tests = study.mc_tests();
     let slots = tests
@@ -134,6 +135,13 @@ fn part_fits(study: &Study, part: &ScenarioAcc) -> std::result::Result<(), Strin
         ));
     }
     Ok(())
+}
+
+/// Whether a saved accumulator (part.json or partial.json) can be used as
+/// it is: the study's shape ([`part_fits`]) and every list of its run
+/// count ([`ScenarioAcc::check_lengths`]).
+pub(crate) fn sound(study: &Study, acc: &ScenarioAcc) -> bool {
+    part_fits(study, acc).is_ok() && acc.check_lengths().is_ok()
 }
 
 /// Merges the finished shards of `study`; see the module docs.

@@ -282,7 +282,9 @@ impl Resume {
             .map(|i| {
                 let part = || {
                     sink::read_acc(&sdir.join(&study.scenarios[i].id), sink::PART, &hashes[i])
-                        .is_some_and(|a| a.runs() == share.runs[i])
+                        .is_some_and(|a| {
+                            a.runs() == share.runs[i] && super::merge::sound(study, &a)
+                        })
                 };
                 share.runs[i].is_empty()
                     || results[i].is_some()
@@ -304,7 +306,12 @@ impl Resume {
                 let s = &study.scenarios[i];
                 if let Some(acc) = sink::read_acc(&sdir.join(&s.id), sink::PARTIAL, &hashes[i]) {
                     let r = &share.runs[i];
-                    if acc.start_run == r.start && acc.runs().end < r.end {
+                    // A damaged or edited partial is no resume point: the
+                    // scenario starts over.
+                    if acc.start_run == r.start
+                        && acc.runs().end < r.end
+                        && super::merge::sound(study, &acc)
+                    {
                         accs.insert(i, acc);
                     }
                 }
