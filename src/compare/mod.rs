@@ -98,6 +98,9 @@ pub struct CompareSpec {
 /// model's axle it stands for.
 pub const AXLE_OFFSET_TOLERANCE_M: f64 = 0.01;
 
+/// Longest `--vehicle-length`, `--margin` or `--margin-after` (m).
+pub const MAX_LENGTH_M: f64 = 1000.0;
+
 impl CompareSpec {
     /// Checks counts and ranges (names the option in errors).
     pub fn check(&self) -> Result<()> {
@@ -110,10 +113,18 @@ impl CompareSpec {
                 ));
             }
         }
-        crate::error::positive("--span", self.span_m, "m")?;
-        crate::error::non_negative("--vehicle-length", self.vehicle_length_m, "m")?;
-        crate::error::non_negative("--margin", self.margin_before_m, "m")?;
-        crate::error::non_negative("--margin-after", self.margin_after_m, "m")?;
+        let (lo, hi) = crate::physics::limits::SPAN_RANGE;
+        crate::error::in_range("--span", self.span_m, lo, hi, "m")?;
+        // Lengths along the road: a vehicle, a margin of road before or
+        // after the bridge; beyond MAX_LENGTH_M they are mistakes (1e300 m
+        // was accepted and met the records' coverage check instead).
+        for (key, v) in [
+            ("--vehicle-length", self.vehicle_length_m),
+            ("--margin", self.margin_before_m),
+            ("--margin-after", self.margin_after_m),
+        ] {
+            crate::error::in_range(key, v, 0.0, MAX_LENGTH_M, "m")?;
+        }
         crate::error::in_range("--rate", self.rate_hz, 1.0, 1e4, "Hz")?;
         crate::error::in_range_open("--spread-floor", self.spread_floor, 1e-12, 1.0)?;
         if self.layout.channels.is_empty() {
@@ -174,6 +185,21 @@ impl CompareSpec {
                 "given",
                 "applies to the contact-point channels only: give --vehicle",
             ));
+        }
+        // A channel's axle lies on the vehicle: the window ends when the
+        // rear axle (--vehicle-length behind the front) leaves, so an axle
+        // further back would leave the bridge after the window ends.
+        for c in &self.layout.channels {
+            if c.axle_offset_m > self.vehicle_length_m {
+                return Err(Error::invalid(
+                    "--channel",
+                    format!("{}:{}", c.name, crate::error::num(c.axle_offset_m)),
+                    format!(
+                        "its axle offset must be 0 to --vehicle-length = {} m (the front-to-rear axle distance)",
+                        self.vehicle_length_m
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -339,6 +365,14 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
             .map(|f| {
                 let rec = record::read(f, &spec.layout, f_max, spec.span_m)?;
                 let a = align::align(&rec, spec.rate_hz, &window, spec.offset)?;
+                if a.mean_speed.is_nan() || a.mean_speed > record::MAX_SPEED {
+                    return Err(Error::Input(format!(
+                        "{}: the front axle crosses at a mean {:e} m/s: at most {} m/s (360 km/h); check the record's time and position columns (or --sample-rate)",
+                        rec.name,
+                        a.mean_speed,
+                        record::MAX_SPEED
+                    )));
+                }
                 Ok((rec.name, rec.fs, a))
             })
             .collect()
