@@ -94,56 +94,6 @@ pub fn unfinished(study: &Study, out: &Path, count: usize) -> Result<Vec<(Shard,
     Ok(bad)
 }
 
-/// Whether a part read from disk has the study's shape: one `h0`/`h1` list
-/// per Monte-Carlo test, run 0's indicators per channel, a location list
-/// for every (K, channel) slot a test reads and no more bound slots than
-/// (K, channel) pairs. The reduction indexes these lists by the study's
-/// tests, so a damaged or edited part is refused here, by name (and a run
-/// does not resume from, or reuse, one: [`sound`]).
-pub(crate) fn part_fits(study: &Study, part: &ScenarioAcc) -> std::result::Result<(), String> {
-    let nch = study.channels.len();
-    let tests = study.mc_tests();
-    let slots = tests
-        .iter()
-        .map(|t| t.passes_index * nch + t.channel_index + 1)
-        .max()
-        .unwrap_or(0);
-    let pairs = study.montecarlo.as_ref().map_or(0, |m| m.passes.len()) * nch;
-    if part.h1.len() != tests.len() {
-        return Err(format!(
-            "{} h1 lists for the study's {} Monte-Carlo tests",
-            part.h1.len(),
-            tests.len()
-        ));
-    }
-    if part.first.len() != nch {
-        return Err(format!(
-            "run-0 indicators of {} channels for the study's {nch}",
-            part.first.len()
-        ));
-    }
-    if part.loc.len() < slots {
-        return Err(format!(
-            "location lists of {} slots; the study's tests read {slots}",
-            part.loc.len()
-        ));
-    }
-    if part.features.len() > pairs {
-        return Err(format!(
-            "bound features of {} slots for the study's {pairs} (K, channel) pairs",
-            part.features.len()
-        ));
-    }
-    Ok(())
-}
-
-/// Whether a saved accumulator (part.json or partial.json) can be used as
-/// it is: the study's shape ([`part_fits`]) and every list of its run
-/// count ([`ScenarioAcc::check_lengths`]).
-pub(crate) fn sound(study: &Study, acc: &ScenarioAcc) -> bool {
-    part_fits(study, acc).is_ok() && acc.check_lengths().is_ok()
-}
-
 /// Merges the finished shards of `study`; see the module docs.
 pub fn merge(study: &Study, opts: &MergeOptions) -> Result<MergeReport> {
     let t0 = Instant::now();
@@ -256,7 +206,7 @@ pub fn merge(study: &Study, opts: &MergeOptions) -> Result<MergeReport> {
             if want.start == 0 {
                 sink::copy_maps(&sd, &sdir.join(&s.id))?;
             }
-            part_fits(study, &part)
+            part.fits(study)
                 .and_then(|()| part.check_lengths())
                 .map_err(|e| {
                     Error::Input(format!(

@@ -484,6 +484,57 @@ pub struct ScenarioAcc {
 }
 
 impl ScenarioAcc {
+    /// Whether a part read from disk has the study's shape: one `h0`/`h1` list
+    /// per Monte-Carlo test, run 0's indicators per channel, a location list
+    /// for every (K, channel) slot a test reads and no more bound slots than
+    /// (K, channel) pairs. The reduction indexes these lists by the study's
+    /// tests, so a damaged or edited part is refused here, by name (and a run
+    /// does not resume from, or reuse, one: [`ScenarioAcc::sound`]).
+    pub fn fits(&self, study: &Study) -> std::result::Result<(), String> {
+        let part = self;
+        let nch = study.channels.len();
+        let tests = study.mc_tests();
+        let slots = tests
+            .iter()
+            .map(|t| t.passes_index * nch + t.channel_index + 1)
+            .max()
+            .unwrap_or(0);
+        let pairs = study.montecarlo.as_ref().map_or(0, |m| m.passes.len()) * nch;
+        if part.h1.len() != tests.len() {
+            return Err(format!(
+                "{} h1 lists for the study's {} Monte-Carlo tests",
+                part.h1.len(),
+                tests.len()
+            ));
+        }
+        if part.first.len() != nch {
+            return Err(format!(
+                "run-0 indicators of {} channels for the study's {nch}",
+                part.first.len()
+            ));
+        }
+        if part.loc.len() < slots {
+            return Err(format!(
+                "location lists of {} slots; the study's tests read {slots}",
+                part.loc.len()
+            ));
+        }
+        if part.features.len() > pairs {
+            return Err(format!(
+                "bound features of {} slots for the study's {pairs} (K, channel) pairs",
+                part.features.len()
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether a saved accumulator (part.json or partial.json) can be used as
+    /// it is: the study's shape ([`ScenarioAcc::fits`]) and every list of its run
+    /// count ([`ScenarioAcc::check_lengths`]).
+    pub fn sound(&self, study: &Study) -> bool {
+        self.fits(study).is_ok() && self.check_lengths().is_ok()
+    }
+
     /// The runs this accumulator holds.
     pub fn runs(&self) -> std::ops::Range<usize> {
         self.start_run..self.start_run.saturating_add(self.done_jobs)

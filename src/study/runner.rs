@@ -282,9 +282,7 @@ impl Resume {
             .map(|i| {
                 let part = || {
                     sink::read_acc(&sdir.join(&study.scenarios[i].id), sink::PART, &hashes[i])
-                        .is_some_and(|a| {
-                            a.runs() == share.runs[i] && super::merge::sound(study, &a)
-                        })
+                        .is_some_and(|a| a.runs() == share.runs[i] && a.sound(study))
                 };
                 share.runs[i].is_empty()
                     || results[i].is_some()
@@ -308,10 +306,7 @@ impl Resume {
                     let r = &share.runs[i];
                     // A damaged or edited partial is no resume point: the
                     // scenario starts over.
-                    if acc.start_run == r.start
-                        && acc.runs().end < r.end
-                        && super::merge::sound(study, &acc)
-                    {
+                    if acc.start_run == r.start && acc.runs().end < r.end && acc.sound(study) {
                         accs.insert(i, acc);
                     }
                 }
