@@ -8,6 +8,70 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
+/// Most bytes of a study file.
+pub const MAX_STUDY_BYTES: u64 = 16 << 20;
+
+/// Reads an input file whole, after checking that it is a regular file (a
+/// FIFO would block forever — already at open —, a device such as
+/// `/dev/zero` never ends, a folder is not data) and at most `limit` bytes:
+/// on the path before opening, and again on the opened file (so a path
+/// swapped for another regular file in between is measured as opened); the
+/// read itself stops at `limit` + 1 bytes, so a file that grows meanwhile
+/// is refused too. `what`
+/// names the input in the one-line error (e.g. "road file"). Missing or
+/// unreadable files are I/O errors (exit 1); the rest are the user's input
+/// (exit 2).
+pub fn read_input(path: &Path, what: &str, limit: u64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let regular = |meta: &std::fs::Metadata| -> Result<()> {
+        if meta.is_file() {
+            return Ok(());
+        }
+        let kind = if meta.is_dir() {
+            "a folder"
+        } else {
+            "not a regular file (a FIFO, socket or device)"
+        };
+        Err(Error::Input(format!(
+            "{}: the {what} is {kind}: give a regular file",
+            path.display()
+        )))
+    };
+    regular(&std::fs::metadata(path).map_err(|e| Error::io(path, e))?)?;
+    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let meta = file.metadata().map_err(|e| Error::io(path, e))?;
+    regular(&meta)?;
+    let too_big = |n: u64| {
+        Error::Input(format!(
+            "{}: the {what} has {n} bytes, more than the {limit} bytes it may have",
+            path.display()
+        ))
+    };
+    if meta.len() > limit {
+        return Err(too_big(meta.len()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
+/// [`read_input`] of a text file: UTF-8, or a one-line error naming the
+/// first bad byte.
+pub fn read_input_text(path: &Path, what: &str, limit: u64) -> Result<String> {
+    String::from_utf8(read_input(path, what, limit)?).map_err(|e| {
+        Error::Input(format!(
+            "{}: the {what} is not UTF-8 text (invalid byte at offset {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
 /// Writes a file atomically: `fill` writes into a temporary file beside
 /// `path`, which is renamed over `path` only when `fill` succeeds.
 pub fn write_atomic(

@@ -205,7 +205,7 @@ pub fn run(args: Args) -> Result<()> {
         ],
     )?;
     let source = args.input.display().to_string();
-    let text = std::fs::read_to_string(&args.input).map_err(|e| Error::io(&args.input, e))?;
+    let text = crate::io::read_input_text(&args.input, "--input signal file", 1 << 30)?;
     let data = parse_csv(&text, &source, &args.columns)?;
     let normalize = !args.no_normalize;
     if normalize {

@@ -204,22 +204,12 @@ pub fn columns_of(layout: &Layout) -> Vec<String> {
 /// a CSV header against `layout.units`.
 fn read_columns(file: &Path, layout: &Layout) -> Result<Vec<Vec<f64>>> {
     let name = file.display().to_string();
-    let meta = std::fs::metadata(file)
-        .map_err(|e| Error::Input(format!("{name}: cannot read the record: {e}")))?;
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(Error::Input(format!(
-            "{name}: {} bytes is larger than the {} bytes a record may have",
-            meta.len(),
-            MAX_FILE_BYTES
-        )));
-    }
+    let bytes = crate::io::read_input(file, "record", MAX_FILE_BYTES)?;
     let want = columns_of(layout);
     let is_npy = file
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
     if is_npy {
-        let bytes = std::fs::read(file)
-            .map_err(|e| Error::Input(format!("{name}: cannot read the record: {e}")))?;
         let npy = npyz::NpyFile::new(&bytes[..])
             .map_err(|e| Error::Input(format!("{name}: not a .npy file: {e}")))?;
         let shape: Vec<u64> = npy.shape().to_vec();
@@ -268,8 +258,12 @@ fn read_columns(file: &Path, layout: &Layout) -> Result<Vec<Vec<f64>>> {
         }
         return Ok(cols);
     }
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| Error::Input(format!("{name}: cannot read the record: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        Error::Input(format!(
+            "{name}: a CSV record is UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })?;
     let header_line = text
         .trim_start_matches('\u{feff}')
         .lines()

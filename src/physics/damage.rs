@@ -94,15 +94,7 @@ impl std::fmt::Debug for EjProfile {
 impl EjProfile {
     /// Reads a CSV with columns `x_m, ej_nm2`.
     pub fn load(path: &Path) -> Result<Self> {
-        let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-        if meta.len() > 60 * MAX_TABLE_ROWS as u64 {
-            return Err(Error::Input(format!(
-                "{}: {} bytes is larger than an EJ table may be ({MAX_TABLE_ROWS} rows at most)",
-                path.display(),
-                meta.len()
-            )));
-        }
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_input_text(path, "EJ table", 60 * MAX_TABLE_ROWS as u64)?;
         let name = path.display().to_string();
         let t = crate::csv::parse_csv(&text, &name, &["x_m".into(), "ej_nm2".into()])?;
         let mut cols = t.columns.into_iter();

@@ -269,17 +269,8 @@ impl std::fmt::Debug for RoadFile {
 impl RoadFile {
     /// Reads a CSV with columns `x_m, r_m` (other columns ignored).
     pub fn load(path: &Path) -> Result<Self> {
-        let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
         // ~40 bytes a row at most for MAX_FILE_POINTS rows.
-        if meta.len() > 40 * MAX_FILE_POINTS as u64 {
-            return Err(Error::Input(format!(
-                "{}: {} bytes is larger than a road file may be ({} rows at most)",
-                path.display(),
-                meta.len(),
-                MAX_FILE_POINTS
-            )));
-        }
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_input_text(path, "road file", 40 * MAX_FILE_POINTS as u64)?;
         let name = path.display().to_string();
         let t = crate::csv::parse_csv(&text, &name, &["x_m".into(), "r_m".into()])?;
         let mut cols = t.columns.into_iter();

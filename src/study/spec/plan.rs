@@ -129,7 +129,7 @@ impl Study {
     /// file's text is rewritten, so the study hash, the scenario hashes and
     /// the manifest record the override.
     pub fn load_with_runs(path: &Path, runs: Option<i64>) -> Result<Study> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let bytes = crate::io::read_input(path, "study file", crate::io::MAX_STUDY_BYTES)?;
         // A study file is TOML, which is UTF-8: other bytes are the user's
         // mistake (exit 2), not an I/O failure.
         let mut text = String::from_utf8(bytes).map_err(|e| {

@@ -153,7 +153,7 @@ impl Calibration {
     /// Reads and checks `path` (format, constants); the adapter is checked
     /// when it is used ([`check_adapter`](Self::check_adapter)).
     pub fn load(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let bytes = crate::io::read_input(path, "calibration file", 1 << 20)?;
         let file: CalibrationFile = serde_json::from_slice(&bytes).map_err(|e| {
             Error::Input(format!(
                 "{}: not a driveby GPU calibration file: {e}",
