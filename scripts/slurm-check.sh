@@ -101,15 +101,27 @@ CONF
 started_munge=""
 cleanup() {
     local rc=$?
+    local pids=()
     for p in "$WORK/slurmd.pid" "$WORK/slurmctld.pid"; do
-        [[ -f "$p" ]] && kill "$(cat "$p")" 2>/dev/null || true
+        if [[ -f "$p" ]]; then
+            pids+=("$(cat "$p")")
+            kill "${pids[-1]}" 2>/dev/null || true
+        fi
+    done
+    # Wait (up to 10 s) for the daemons to exit: a slurmctld still saving its
+    # state would make the folder's removal fail ("Directory not empty").
+    for _ in $(seq 100); do
+        local alive=0
+        for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+        ((alive)) || break
+        sleep 0.1
     done
     [[ -n "$started_munge" ]] && kill "$started_munge" 2>/dev/null || true
     if ((rc != 0)); then
         say "logs kept in $WORK"
         tail -n 20 "$WORK"/slurmctld.log "$WORK"/slurmd.log "$WORK"/out/sharded/slurm/*.err 2>/dev/null >&2 || true
     else
-        rm -rf "$WORK"
+        rm -rf "$WORK" 2>/dev/null || { sleep 1; rm -rf "$WORK"; } || say "could not remove $WORK"
     fi
     exit $rc
 }
