@@ -452,3 +452,58 @@ fn merges_of_damaged_shard_records_are_refused_not_a_panic() {
     assert!(err.contains("1 computed"), "{err}");
     assert_eq!(std::fs::read_to_string(&part).unwrap(), good);
 }
+
+/// Issue 27 item 3 (part): `merge` applies `run`'s provenance rule (a
+/// folder holding another study file's results needs `--force`), and a
+/// damaged shard.json is named as damaged, not as a shard still running.
+#[test]
+fn merges_keep_the_provenance_rule_and_name_damaged_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let study = |desc: &str| {
+        format!(
+            "name = \"m\"\ndescription = \"{desc}\"\n[base]\nbridge = \"15\"\nspeed = 10.0\nseverity = 0.2\n[sweep]\ndamage-at = [\"L/2\", \"L/4\"]\n[transform]\nfrequencies = {{ min = 0.5, max = 10.0, count = 8 }}\n[output]\nchannels = [\"axle1\"]\npictures = false\n"
+        )
+    };
+    std::fs::write(d.join("s.toml"), study("this one")).unwrap();
+    std::fs::write(d.join("t.toml"), study("another")).unwrap();
+    let ok = |args: &[&str]| {
+        let (code, err) = driveby(args, d);
+        assert_eq!(code, 0, "{args:?}: {err}");
+    };
+    ok(&["run", "t.toml", "--out", "o", "--backend", "cpu"]);
+    ok(&[
+        "run",
+        "s.toml",
+        "--shard",
+        "0/1",
+        "--out",
+        "o",
+        "--backend",
+        "cpu",
+    ]);
+    let summary = std::fs::read(d.join("o/summary.csv")).unwrap();
+    let (code, err) = driveby(&["merge", "o", "--study", "s.toml"], d);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--force") && err.contains("holds results of study m"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert_eq!(
+        std::fs::read(d.join("o/summary.csv")).unwrap(),
+        summary,
+        "refused: nothing changed"
+    );
+    ok(&["merge", "o", "--study", "s.toml", "--force"]);
+    // A truncated record is damaged, not "still running".
+    let rec = d.join("o/shards/0-of-1/shard.json");
+    let text = std::fs::read_to_string(&rec).unwrap();
+    std::fs::write(&rec, &text[..text.len() / 2]).unwrap();
+    let (code, err) = driveby(&["merge", "o", "--study", "s.toml"], d);
+    assert_ne!(code, 0, "{err}");
+    assert!(
+        err.contains("damaged") && !err.contains("still running"),
+        "{err}"
+    );
+}

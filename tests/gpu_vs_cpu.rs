@@ -1313,6 +1313,7 @@ pictures = false
             out_dir: dir.path().join("sharded"),
             count: None,
             allow_mixed: false,
+            force: false,
         },
     )
     .unwrap();

@@ -77,6 +77,7 @@ fn merge_opts(dir: &Path) -> MergeOptions {
         out_dir: dir.to_path_buf(),
         count: None,
         allow_mixed: false,
+        force: false,
     }
 }
 

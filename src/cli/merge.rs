@@ -25,6 +25,10 @@ pub struct Args {
     /// (results then agree to rounding, not bit for bit).
     #[arg(long)]
     pub allow_mixed: bool,
+    /// Merge into a folder holding another study file's results (refused
+    /// without it, as `run` refuses).
+    #[arg(long)]
+    pub force: bool,
     /// The `--runs` the shards were run with (replaces the study's
     /// `montecarlo.runs`; the study hash must match the shards').
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
@@ -38,7 +42,7 @@ pub fn run(args: Args) -> Result<()> {
         None => recorded_study(&args.dir, args.shards)?,
     };
     let study = Study::load_with_runs(&study_path, args.runs)?;
-    super::run::merge_into(&study, &args.dir, args.shards, args.allow_mixed)
+    super::run::merge_into(&study, &args.dir, args.shards, args.allow_mixed, args.force)
 }
 
 /// The study file the shards in `dir` recorded.

@@ -108,7 +108,7 @@ pub fn run(args: Args) -> Result<()> {
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&study.name));
     if args.merge {
-        return merge_into(&study, &out, args.shards, args.allow_mixed);
+        return merge_into(&study, &out, args.shards, args.allow_mixed, args.force);
     }
     let opts = RunOptions {
         out_dir: out.clone(),
@@ -206,6 +206,7 @@ pub fn merge_into(
     out: &std::path::Path,
     count: Option<usize>,
     allow_mixed: bool,
+    force: bool,
 ) -> Result<()> {
     let r = merge::merge(
         study,
@@ -213,6 +214,7 @@ pub fn merge_into(
             out_dir: out.to_path_buf(),
             count,
             allow_mixed,
+            force,
         },
     )?;
     eprintln!(

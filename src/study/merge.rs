@@ -30,6 +30,9 @@ pub struct MergeOptions {
     pub count: Option<usize>,
     /// Accept shards computed on different CPU kernel paths or backends.
     pub allow_mixed: bool,
+    /// Merge into a folder that holds another study file's results (its
+    /// `manifest.json`), as `run --force` does; refused without it.
+    pub force: bool,
 }
 
 /// What a merge did.
@@ -66,12 +69,16 @@ pub fn unfinished(study: &Study, out: &Path, count: usize) -> Result<Vec<(Shard,
     for k in 0..count {
         let shard = Shard::new(k, count, "shard")?;
         let dir = out.join(SHARDS_DIR).join(shard.dir_name());
-        match ShardRecord::read(&dir) {
-            None if dir.exists() => {
+        match ShardRecord::read_checked(&dir) {
+            Err(why) => bad.push((
+                shard,
+                format!("shard.json is damaged ({why}): run the shard again"),
+            )),
+            Ok(None) if dir.exists() => {
                 bad.push((shard, "no shard.json: still running, or killed".into()))
             }
-            None => bad.push((shard, "missing: never ran".into())),
-            Some(r) if r.study_sha256 != study.hash => bad.push((
+            Ok(None) => bad.push((shard, "missing: never ran".into())),
+            Ok(Some(r)) if r.study_sha256 != study.hash => bad.push((
                 shard,
                 format!(
                     "computed from another study file (sha256 {}…, this one {}…)",
@@ -84,11 +91,11 @@ pub fn unfinished(study: &Study, out: &Path, count: usize) -> Result<Vec<(Shard,
                     &study.hash[..12]
                 ),
             )),
-            Some(r) if !r.finished => bad.push((
+            Ok(Some(r)) if !r.finished => bad.push((
                 shard,
                 "unfinished (still running, interrupted or killed)".into(),
             )),
-            Some(_) => {}
+            Ok(Some(_)) => {}
         }
     }
     Ok(bad)
@@ -96,6 +103,21 @@ pub fn unfinished(study: &Study, out: &Path, count: usize) -> Result<Vec<(Shard,
 
 /// Merges the finished shards of `study`; see the module docs.
 pub fn merge(study: &Study, opts: &MergeOptions) -> Result<MergeReport> {
+    // `run`'s provenance rule: another study file's results need --force.
+    if let Some(p) = super::prior::Prior::read(&opts.out_dir, output::MANIFEST_FILE) {
+        if p.study_sha256 != study.hash && !opts.force {
+            let short = |h: &str| h.chars().take(12).collect::<String>();
+            return Err(Error::Input(format!(
+                "{} holds results of study {} (study file sha256 {}…); this study file ({}) is sha256 {}…: \
+                 merge into another folder, or add --force to replace them",
+                opts.out_dir.display(),
+                p.study,
+                short(&p.study_sha256),
+                study.name,
+                short(&study.hash)
+            )));
+        }
+    }
     let t0 = Instant::now();
     let out = &opts.out_dir;
     let counts = shard_counts(out);

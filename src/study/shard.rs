@@ -289,6 +289,22 @@ impl ShardRecord {
         })
     }
 
+    /// The record in `dir`: `Ok(None)` where there is none, `Err` naming
+    /// why where one exists but is damaged (truncated, a field missing or
+    /// of the wrong type, not UTF-8), so that it is not taken for a shard
+    /// still running.
+    pub fn read_checked(dir: &Path) -> std::result::Result<Option<ShardRecord>, String> {
+        let p = dir.join(RECORD_FILE);
+        let bytes = match std::fs::read(&p) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(format!("cannot read it: {e}")),
+        };
+        serde_json::from_slice(&bytes)
+            .map(Some)
+            .map_err(|e| e.to_string())
+    }
+
     /// The record in `dir`, if there is a readable one.
     pub fn read(dir: &Path) -> Option<ShardRecord> {
         let text = std::fs::read_to_string(dir.join(RECORD_FILE)).ok()?;
