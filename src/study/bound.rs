@@ -269,7 +269,8 @@ pub fn bound(
     let sig = mean(&e1, p) - &m0;
     let x0 = centred(&e0, &m0);
     let (c, shrinkage) = ledoit_wolf(&x0);
-    let w = c.clone().cholesky()?.solve(&sig);
+    let k0 = c.cholesky()?;
+    let w = k0.solve(&sig);
     let t = |rows: &[&[f32]]| -> Vec<f64> {
         rows.iter()
             .map(|r| r.iter().zip(w.iter()).map(|(&x, &wj)| x as f64 * wj).sum())
@@ -277,7 +278,7 @@ pub fn bound(
     };
     let (t0, t1) = (t(&o0), t(&o1));
     let ([auc_lo, auc_hi], _) = stats::bootstrap(&t0, &t1, 0.05, resamples, seed);
-    let quadratic = quadratic(&m0, &c, &e1, &o0, &o1, resamples, seed);
+    let quadratic = quadratic(&m0, &k0, &e1, &o0, &o1, resamples, seed);
     let (n0, n1) = (e0.len() as f64, e1.len() as f64);
     let pf = p as f64;
     let (dprime_plugin, dprime) = if pf <= MAX_P_OVER_N * n0 {
@@ -310,12 +311,12 @@ pub fn bound(
     })
 }
 
-/// The quadratic bound: h0 ~ N(m0, c0) and h1 ~ N(m1, c1) with m1, c1
+/// The quadratic bound: h0 ~ N(m0, C0) (C0 given by its Cholesky factor `k0`) and h1 ~ N(m1, c1) with m1, c1
 /// (Ledoit–Wolf) from the training rows `e1`, the log-likelihood ratio on
 /// the held-out rows `o0`, `o1`: [AUC, low, high].
 fn quadratic(
     m0: &DVector<f64>,
-    c0: &DMatrix<f64>,
+    k0: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
     e1: &[&[f32]],
     o0: &[&[f32]],
     o1: &[&[f32]],
@@ -324,11 +325,11 @@ fn quadratic(
 ) -> Option<[f64; 3]> {
     let m1 = mean(e1, m0.len());
     let (c1, _) = ledoit_wolf(&centred(e1, &m1));
-    let (k0, k1) = (c0.clone().cholesky()?, c1.cholesky()?);
+    let k1 = c1.cholesky()?;
     let log_det = |k: &nalgebra::Cholesky<f64, nalgebra::Dyn>| -> f64 {
         2.0 * k.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>()
     };
-    let offset = log_det(&k0) - log_det(&k1);
+    let offset = log_det(k0) - log_det(&k1);
     let llr = |rows: &[&[f32]]| -> Vec<f64> {
         rows.iter()
             .map(|r| {

@@ -12,7 +12,8 @@ use super::results::{LiftInfo, RunReport, ScenarioResult};
 use super::spec::Study;
 use crate::error::{Error, Result};
 
-fn fmt(v: f64) -> String {
+/// A CSV number: the shortest round-trip text, empty for NaN or ±∞.
+pub(crate) fn fmt(v: f64) -> String {
     if v.is_finite() {
         format!("{v}")
     } else {
@@ -20,7 +21,8 @@ fn fmt(v: f64) -> String {
     }
 }
 
-fn csv_field(s: &str) -> String {
+/// A CSV field, quoted where it holds a comma, quote or newline.
+pub(crate) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

@@ -13,19 +13,10 @@ use crate::error::{Error, Result};
 use crate::study::plot::{self, PodLine};
 use crate::study::spec::Study;
 
-fn fmt(v: Option<f64>) -> String {
-    match v {
-        Some(x) if x.is_finite() => format!("{x}"),
-        _ => String::new(),
-    }
-}
+use crate::study::output::csv_field as field;
 
-fn field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
+fn fmt(v: Option<f64>) -> String {
+    v.map_or(String::new(), crate::study::output::fmt)
 }
 
 /// What the POD files are, in words (pod.json's `method`).
