@@ -93,6 +93,24 @@ pub fn parse_csv(text: &str, source: &str, select: &[String]) -> Result<CsvColum
     })
 }
 
+/// A CSV number: the shortest round-trip text, empty for NaN or ±∞.
+pub fn fmt(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        String::new()
+    }
+}
+
+/// A CSV field, quoted where it holds a comma, quote or newline.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,23 +12,7 @@ use super::results::{LiftInfo, RunReport, ScenarioResult};
 use super::spec::Study;
 use crate::error::{Error, Result};
 
-/// A CSV number: the shortest round-trip text, empty for NaN or ±∞.
-pub(crate) fn fmt(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v}")
-    } else {
-        String::new()
-    }
-}
-
-/// A CSV field, quoted where it holds a comma, quote or newline.
-pub(crate) fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
+use crate::csv::{csv_field, fmt};
 
 /// The summary columns of one scenario and channel, as (name, text) pairs.
 pub fn row(study: &Study, r: &ScenarioResult, channel: usize) -> Vec<(String, String)> {

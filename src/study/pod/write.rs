@@ -13,10 +13,10 @@ use crate::error::{Error, Result};
 use crate::study::plot::{self, PodLine};
 use crate::study::spec::Study;
 
-use crate::study::output::csv_field as field;
+use crate::csv::csv_field as field;
 
 fn fmt(v: Option<f64>) -> String {
-    v.map_or(String::new(), crate::study::output::fmt)
+    v.map_or(String::new(), crate::csv::fmt)
 }
 
 /// What the POD files are, in words (pod.json's `method`).
