@@ -18,7 +18,9 @@ it stays out of `.ci/run`. Usage:
     python3 scripts/mutations.py --list
     python3 scripts/mutations.py --check-sites  # every site still matches (no build)
 
-Environment: MUTANTS_DIR (scratch copy, default $TMPDIR/driveby-mutants).
+Environment: MUTANTS_DIR (scratch copy, default $TMPDIR/driveby-mutants);
+MUTANTS_TESTS (comma-separated test binaries instead of all of TESTS, for a
+targeted run: a mutation is then only known caught by those).
 """
 
 import os
@@ -55,6 +57,7 @@ TESTS = [
     "study_keys",
     "pod",
     "bound",
+    "variability",
 ]
 
 # name -> (what it breaks, [(file, old, new, count)])
@@ -429,6 +432,67 @@ MUTATIONS = {
             1,
         )],
     ),
+    # Issue 23: variability and the apparent profile.
+    "temperature-damping-fixed": (
+        "the EJ factor's shortcut keeps the Rayleigh alpha instead of scaling it by sqrt(f)",
+        [("src/physics/bridge.rs", "out.rayleigh = (self.rayleigh.0 * r, self.rayleigh.1 / r);", "out.rayleigh = (self.rayleigh.0, self.rayleigh.1 / r);", 1)],
+    ),
+    "temperature-omega-linear": (
+        "every omega scaled by f instead of sqrt(f)",
+        [("src/physics/bridge.rs", "out.omega.iter_mut().for_each(|w| *w *= r);", "out.omega.iter_mut().for_each(|w| *w *= factor);", 1)],
+    ),
+    "accel-rdot-entry-speed": (
+        "an accelerating axle's road rate uses the entry speed, not v(t)",
+        [("src/physics/crossing.rs", "let (xf, v) = (drive.x(t), drive.v(t));", "let (xf, v) = (drive.x(t), drive.speed);", 1)],
+    ),
+    "profile-no-b0": (
+        "the double integral drops the mean acceleration's b0 t^2/2",
+        [("src/physics/contact_point.rs", "*v += 0.5 * b0 * t * t;", "*v += 0.0 * b0 * t * t;", 1)],
+    ),
+    "profile-no-time-detrend": (
+        "the free line of the double integral left in time (removed in position only)",
+        [("src/study/simulate.rs", "z.iter_mut().for_each(|z| detrend(z));", "z.iter_mut().for_each(|_| ());", 1)],
+    ),
+    "sensor-density-fs": (
+        "the white noise rms by rho*sqrt(fs) instead of rho*sqrt(fs/2)",
+        [("src/study/sensor.rs", "self.density_ug * MICRO_G * (0.5 * fs).sqrt()", "self.density_ug * MICRO_G * fs.sqrt()", 1)],
+    ),
+    "adc-no-gravity": (
+        "the ADC quantises the acceleration without the 1 g the sensor sees",
+        [("src/study/sensor.rs", "let off = if self.gravity { G } else { 0.0 };", "let off = 0.0;", 1)],
+    ),
+    "load-static-fixed": (
+        "a loaded vehicle keeps its nominal axle loads",
+        [("src/physics/vehicle.rs", "a.static_load = wheel + (a.static_load - wheel) * mass_factor;", "a.static_load = wheel + (a.static_load - wheel);", 1)],
+    ),
+    "campaign-on-baseline": (
+        "the campaign offset added to the baseline groups too",
+        [("src/study/jobs.rs", "let monitoring = g == 1 || g == 3;", "let monitoring = true;", 1)],
+    ),
+    "locked-no-speed-squared": (
+        "the locked axles' contact accelerations c²·Z″ without c²",
+        [("src/physics/locked.rs", "o[b] = s * (c2 * w);", "o[b] = s * w;", 1)],
+    ),
+    "curvature-over-v": (
+        "the curvature divided by v instead of v²",
+        [("src/physics/locked.rs", "(a - sign * accel[m] * u / v) / (v * v)", "(a - sign * accel[m] * u / v) / v", 1)],
+    ),
+    "curvature-mirror-sign": (
+        "the mirror half's velocity not negated in the a·ż/v term",
+        [("src/physics/locked.rs", "(a - sign * accel[m] * u / v) / (v * v)", "(a - accel[m] * u / v) / (v * v)", 1)],
+    ),
+    "frame-mirror-not-reversed": (
+        "the mirror half carried to the grid but not reversed back",
+        [("src/physics/locked.rs", "out.extend(map(&back).into_iter().rev());", "out.extend(map(&back));", 1)],
+    ),
+    "compare-lead-off-grid": (
+        "a compare record's lead-in not put on a grid point",
+        [("src/compare/locked.rs", "(d.min(MAX_LEAD_M) / dx).floor().max(0.0) * dx", "d.min(MAX_LEAD_M).max(0.0)", 1)],
+    ),
+    "locked-no-approach": (
+        "the locked channels take the record from the entry (no approach)",
+        [("src/study/simulate.rs", "let lead = c.approach_axle_acc.first().map_or(0, |a| a.len());", "let lead = 0;", 1)],
+    ),
 }
 
 
@@ -460,9 +524,12 @@ def copy_tree(dst):
 
 
 def run_tests(dst):
-    """Builds and runs the physics tests; returns (build ok, failed test names, log)."""
+    """Builds and runs the physics tests (or those MUTANTS_TESTS names,
+    comma-separated, to narrow a run); returns (build ok, failed test
+    names, log)."""
     cmd = ["cargo", "test", "--no-fail-fast", "--quiet"]
-    for t in TESTS:
+    narrow = [t for t in os.environ.get("MUTANTS_TESTS", "").split(",") if t]
+    for t in narrow or TESTS:
         cmd += ["--test", t]
     p = subprocess.run(cmd, cwd=dst, capture_output=True, text=True)
     log = p.stdout + p.stderr

@@ -371,6 +371,7 @@ fn every_shipped_study_is_valid() {
     }
     names.sort();
     for want in [
+        "detection-variability",
         "fig03-span",
         "fig04-speed",
         "fig05-severity-location",

@@ -30,6 +30,7 @@
 //! output and commits them together.
 
 pub mod align;
+pub mod locked;
 pub mod maps;
 pub mod output;
 pub mod record;
@@ -238,6 +239,8 @@ pub struct MapChannel {
     pub band_hz: [f64; 2],
     /// Reconstructed with the vehicle's model (not a record's column).
     pub derived: bool,
+    /// Position-locked ([`locked`]): made and transformed on the grid.
+    pub locked: bool,
 }
 
 /// A record after reading and alignment, with its map on the grid.
@@ -354,6 +357,19 @@ pub fn window_std(s: &[f64], x_front: &[f64], length_m: f64) -> f64 {
     (on.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt()
 }
 
+/// A record read: its name, input rate (Hz), alignment to the window, and
+/// with a vehicle model its alignment from the lead-in on (the locked
+/// channels').
+type Read = (String, f64, Aligned, Option<Aligned>);
+
+/// A record's derived signals and every map channel's standard deviation
+/// over the bridge.
+struct Prepared {
+    contact: Vec<Vec<f64>>,
+    locked: Vec<Vec<f64>>,
+    std: Vec<f64>,
+}
+
 /// Reads, aligns, transforms and compares (no files written).
 pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
     spec.check()?;
@@ -377,12 +393,12 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
             })
             .collect()
     };
-    let base = read_all(&spec.baseline)?;
-    let cur = read_all(&spec.current)?;
-    let all = base.len() + cur.len();
-    let mean_speed = base
+    let base_read = read_all(&spec.baseline)?;
+    let cur_read = read_all(&spec.current)?;
+    let all = base_read.len() + cur_read.len();
+    let mean_speed = base_read
         .iter()
-        .chain(&cur)
+        .chain(&cur_read)
         .map(|(_, _, a)| a.mean_speed)
         .sum::<f64>()
         / all as f64;
@@ -398,7 +414,7 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
         )));
     }
     let nch = spec.layout.channels.len();
-    let values = (all + 2 * cur.len() + 4) * nch * rows * n;
+    let values = (all + 2 * cur_read.len() + 4) * nch * rows * n;
     if values > MAX_MAP_VALUES {
         return Err(Error::Unsupported(format!(
             "{all} records × {nch} channels × {rows} rows × {n} grid points is more than \
@@ -430,31 +446,65 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
             band: band.clone(),
             band_hz,
             derived: false,
+            locked: false,
         })
         .collect();
     if let Some(v) = &spec.vehicle {
+        // One derived channel per axle: `prefix1`, `prefix2`, ….
+        let per_axle = |prefix: &str, band: &Range<usize>, band_hz: [f64; 2], locked: bool| {
+            v.axles
+                .iter()
+                .enumerate()
+                .map(|(i, a)| MapChannel {
+                    name: format!("{prefix}{}", i + 1),
+                    axle_offset_m: a.offset,
+                    band: band.clone(),
+                    band_hz,
+                    derived: true,
+                    locked,
+                })
+                .collect::<Vec<_>>()
+        };
         let hz = spec
             .contact_band_hz
             .or_else(|| contact_band_rule(&v.frequencies_hz(), spec.bridge_hz));
-        let (band, band_hz) = band_rows(hz, "--contact-band-hz")?;
-        for (i, a) in v.axles.iter().enumerate() {
-            channels.push(MapChannel {
-                name: format!("contact{}", i + 1),
-                axle_offset_m: a.offset,
-                band: band.clone(),
-                band_hz,
-                derived: true,
-            });
-        }
+        let (contact_band, contact_hz) = band_rows(hz, "--contact-band-hz")?;
+        channels.extend(per_axle("contact", &contact_band, contact_hz, false));
+        // The position-locked axles, in the measured channels' band: they
+        // are weighted as the axles are.
+        channels.extend(per_axle("locked", &band, band_hz, true));
     }
     let nch = channels.len();
-    let values = (all + 2 * cur.len() + 4) * nch * rows * n;
+    let values = (all + 2 * cur_read.len() + 4) * nch * rows * n;
     if values > MAX_MAP_VALUES {
         return Err(Error::Unsupported(format!(
             "{all} records × {nch} channels × {rows} rows × {n} grid points is more than \
              the {MAX_MAP_VALUES} map values driveby compare holds: use fewer records or frequencies"
         )));
     }
+    // With a vehicle model: each record aligned over all of it (up to
+    // locked::MAX_LEAD_M before and after the window), its first sample on
+    // a grid point, for the locked channels. The file is read again rather
+    // than held since the first reading: a record may be up to 1 GiB.
+    let lead_align = |files: &[RecordFile], v: Vec<(String, f64, Aligned)>| -> Result<Vec<Read>> {
+        files
+            .iter()
+            .zip(v)
+            .map(|(f, (name, fs, a))| {
+                let lead = match spec.vehicle {
+                    Some(_) => {
+                        let rec = record::read(f, &spec.layout, f_max, spec.span_m)?;
+                        let w = locked::whole_window(&rec.x_front, &window, dx);
+                        Some(align::align(&rec, spec.rate_hz, &w, spec.offset)?)
+                    }
+                    None => None,
+                };
+                Ok((name, fs, a, lead))
+            })
+            .collect()
+    };
+    let base = lead_align(&spec.baseline, base_read)?;
+    let cur = lead_align(&spec.current, cur_read)?;
     let axes = Axes {
         x0_m: 0.0,
         dx_m: dx,
@@ -466,51 +516,56 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
     };
     let grid = axes.grid();
     // Every map channel's signal (m/s²) of every record: the measured ones,
-    // then the contact points reconstructed from them.
+    // then the contact points reconstructed from them (in time), then the
+    // locked axles (on the grid).
     let cutoff = spec.contact_cutoff_hz();
-    // Per record: the contact points reconstructed from its measured
-    // channels (none without a vehicle model), and every map channel's
-    // standard deviation over the bridge, each computed once.
-    let prepare = |name: &str, a: &Aligned| -> Result<(Vec<Vec<f64>>, Vec<f64>)> {
-        let contact = match &spec.vehicle {
-            Some(v) => {
+    // Per record: the contact points and locked axles reconstructed from
+    // its measured channels (none without a vehicle model), and every map
+    // channel's standard deviation over the bridge, each computed once.
+    let prepare = |(name, _, a, lead): &Read| -> Result<Prepared> {
+        let (contact, locked) = match (&spec.vehicle, lead) {
+            (Some(v), Some(lead)) => {
                 let slices: Vec<&[f64]> = a.signals.iter().map(|x| x.as_slice()).collect();
-                contact_point::contact_point_response(v, &slices, a.fs, cutoff)
-                    .map_err(|e| Error::Input(format!("{name}: contact points: {e}")))?
+                let contact = contact_point::contact_point_response(v, &slices, a.fs, cutoff)
+                    .map_err(|e| Error::Input(format!("{name}: contact points: {e}")))?;
+                let locked = locked::locked_on_grid(v, lead, cutoff, dx, n)
+                    .map_err(|e| Error::Input(format!("{name}: locked axles: {e}")))?;
+                (contact, locked)
             }
-            None => Vec::new(),
+            _ => (Vec::new(), Vec::new()),
         };
         let std = a
             .signals
             .iter()
             .chain(&contact)
             .map(|s| window_std(s, &a.x_front, window.length_m))
+            .chain(locked.iter().map(|s| window_std(s, &grid, window.length_m)))
             .collect();
-        Ok((contact, std))
+        Ok(Prepared {
+            contact,
+            locked,
+            std,
+        })
     };
-    let prepare_all = |v: &[(String, f64, Aligned)]| -> Result<Vec<_>> {
-        v.iter().map(|(name, _, a)| prepare(name, a)).collect()
-    };
+    let prepare_all = |v: &[Read]| -> Result<Vec<Prepared>> { v.iter().map(prepare).collect() };
     let base_prep = prepare_all(&base)?;
     let cur_prep = prepare_all(&cur)?;
     // Normalisation: a measured channel by its own standard deviation over
-    // the bridge (the studies' rule); a contact channel by the baseline's
+    // the bridge (the studies' rule); a derived channel by the baseline's
     // mean of it, one scale for every record (each by its own would carry
     // the change of its level into ΔW; the studies scale by the reference's).
     let common: Vec<f64> = (0..nch)
-        .map(|c| base_prep.iter().map(|(_, sd)| sd[c]).sum::<f64>() / base_prep.len() as f64)
+        .map(|c| base_prep.iter().map(|p| p.std[c]).sum::<f64>() / base_prep.len() as f64)
         .collect();
     let mut transformer = Transformer::new(spec.backend)?;
-    let mut to_maps = |v: Vec<(String, f64, Aligned)>,
-                       prep: Vec<(Vec<Vec<f64>>, Vec<f64>)>|
-     -> Result<Vec<Crossing>> {
+    let mut to_maps = |v: Vec<Read>, prep: Vec<Prepared>| -> Result<Vec<Crossing>> {
         v.into_iter()
             .zip(prep)
-            .map(|((name, fs_in, aligned), (contact, own))| {
-                let len = aligned.x_front.len();
+            .map(|((name, fs_in, aligned, _), p)| {
                 let mut maps = Vec::with_capacity(nch);
-                for (c, s) in aligned.signals.iter().chain(&contact).enumerate() {
-                    let sd = if channels[c].derived { common[c] } else { own[c] };
+                let in_time = aligned.signals.iter().chain(&p.contact);
+                for (c, s) in in_time.chain(&p.locked).enumerate() {
+                    let sd = if channels[c].derived { common[c] } else { p.std[c] };
                     if sd.is_nan() || sd <= 0.0 {
                         return Err(Error::Input(format!(
                             "{name}: channel '{}' is constant over the bridge: it cannot be normalised",
@@ -518,13 +573,20 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
                         )));
                     }
                     let x: Vec<f32> = s.iter().map(|&v| (v / sd) as f32).collect();
+                    let len = x.len();
                     let mut w = vec![0.0f32; rows * len];
                     transformer
                         .transform(spec.kernel, len, &axes.scales, &x, false, &mut w)
                         .map_err(|e| {
                             Error::Input(format!("{name}: channel '{}': {e}", channels[c].name))
                         })?;
-                    maps.push(align::map_to_grid(&w, rows, &aligned, &grid));
+                    // A locked channel is on the grid already: grid sample j
+                    // is time j/fs at the nominal speed dx·fs.
+                    maps.push(if channels[c].locked {
+                        w
+                    } else {
+                        align::map_to_grid(&w, rows, &aligned, &grid)
+                    });
                 }
                 Ok(Crossing {
                     name,
@@ -585,7 +647,9 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
                     n_avg,
                 ));
             }
-            two_wheel_location(&mut comparisons[first..], &channels, &axes, spec);
+            for locked in [false, true] {
+                two_wheel_location(&mut comparisons[first..], &channels, &axes, spec, locked);
+            }
         };
     for (i, cr) in current.iter().enumerate() {
         add(
@@ -615,8 +679,8 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
     })
 }
 
-/// With the contact points of a two-axle vehicle, sets both contact
-/// channels' location (of ΔW and of z) to the two-wheel estimate
+/// With the contact points (or, `locked`, the locked axles) of a two-axle
+/// vehicle, sets both channels' location (of ΔW and of z) to the two-wheel estimate
 /// [`indicators::joint_location`] on the grid: the front wheel's band row at
 /// grid point `j`, the rear wheel's at `j + wheelbase/dx` (the rear wheel at
 /// the same place), each the row of its own band peak, as in the studies.
@@ -625,12 +689,13 @@ fn two_wheel_location(
     channels: &[MapChannel],
     axes: &Axes,
     spec: &CompareSpec,
+    locked: bool,
 ) {
     let Some(v) = spec.vehicle.as_ref().filter(|v| v.axles.len() == 2) else {
         return;
     };
     let contact: Vec<usize> = (0..channels.len())
-        .filter(|&c| channels[c].derived)
+        .filter(|&c| channels[c].derived && channels[c].locked == locked)
         .collect();
     let [c1, c2] = contact[..] else {
         return;

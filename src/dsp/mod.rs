@@ -10,9 +10,12 @@
 //! * [`interp`]: piecewise-linear interpolation of monotone tables, used
 //!   for a record's position–time relation (and its inverse), which is
 //!   smooth and slowly varying.
+//! * [`mirror`]: spectra of mirror-extended records and their inverse,
+//!   for filters applied per FFT bin.
 //!
 //! Each function's doc comment states its accuracy; `tests/compare_dsp.rs`
 //! checks them against analytic signals.
 
 pub mod interp;
+pub mod mirror;
 pub mod sinc;

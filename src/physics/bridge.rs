@@ -9,6 +9,30 @@ use nalgebra::DMatrix;
 use super::beam::{self, AssembledBeam, BeamSpec};
 use crate::error::Result;
 
+/// Whether the beam's stiffness matrix (healthy and damaged) is linear in
+/// its EJ, so that a uniform EJ factor scales K: false with spring
+/// supports, or a damage that sets absolute stiffness values.
+pub fn stiffness_linear_in_ej(spec: &BeamSpec) -> bool {
+    let mut doubled = spec.clone();
+    doubled.ej *= 2.0;
+    [false, true].into_iter().all(|damaged| {
+        let a = beam::assemble(&doubled, damaged);
+        let b = beam::assemble(spec, damaged);
+        a.k.iter()
+            .zip(b.k.iter())
+            .all(|(a, b)| (a - 2.0 * b).abs() <= 1e-12 * a.abs())
+    })
+}
+
+/// The error of a temperature on a beam whose K is not linear in EJ.
+pub fn not_linear() -> crate::error::Error {
+    crate::error::Error::invalid(
+        "montecarlo.variability.temperature",
+        "a beam with spring supports or absolute stiffness values",
+        "a temperature (a uniform EJ factor) needs a beam whose stiffness is linear in EJ: no spring supports",
+    )
+}
+
 /// Modal form of a bridge. With M-orthonormal modes Φ, `Φᵀ M Φ = I`,
 /// `Φᵀ K Φ = Ω²` and `Φᵀ (αM + βK) Φ = αI + βΩ²`, so the beam is diagonal.
 #[derive(Debug, Clone)]
@@ -81,6 +105,42 @@ impl BridgeModel {
             stride,
             assembled,
         })
+    }
+
+    /// The same bridge with every bending stiffness scaled by `factor`
+    /// (EJ → factor·EJ, e.g. a temperature: [`crate::study::variability`]),
+    /// without an eigen-solve: K is linear in EJ while M is not touched, so
+    /// the M-orthonormal mode shapes stay and every ω_j scales by √factor;
+    /// the Rayleigh α, β are recomputed from the scaled healthy modes as a
+    /// fresh model would (α → √f·α, β → β/√f, so 2ξ_jω_j → √f·2ξ_jω_j).
+    /// Refused where K is not linear in EJ (spring supports, or damage that
+    /// adds them): those need a fresh model.
+    pub fn with_stiffness_factor(&self, factor: f64) -> Result<Self> {
+        if !(factor.is_finite() && factor > 0.0) {
+            return Err(crate::error::Error::invalid(
+                "stiffness factor",
+                factor,
+                "must be finite and > 0",
+            ));
+        }
+        if factor == 1.0 {
+            return Ok(self.clone());
+        }
+        if !stiffness_linear_in_ej(&self.spec) {
+            return Err(not_linear());
+        }
+        let r = factor.sqrt();
+        let mut out = self.clone();
+        out.spec.ej *= factor;
+        out.omega.iter_mut().for_each(|w| *w *= r);
+        out.rayleigh = (self.rayleigh.0 * r, self.rayleigh.1 / r);
+        out.modal_damping = out
+            .omega
+            .iter()
+            .map(|w| out.rayleigh.0 + out.rayleigh.1 * w * w)
+            .collect();
+        out.assembled.k *= factor;
+        Ok(out)
     }
 
     /// Number of modes (free DOFs).

@@ -50,9 +50,9 @@
 //! residual is 0 there.
 
 use nalgebra::{Complex, DMatrix};
-use realfft::RealFftPlanner;
 
 use super::vehicle::Vehicle;
+use crate::dsp::mirror::{self, inverse};
 use crate::error::{Error, Result};
 
 /// Default low-pass corner of the reconstruction relative to the highest
@@ -182,16 +182,10 @@ fn contact_spectra(
     let n = check(v, axle_acc, fs, cutoff_hz)?;
     let transfer = Transfer::new(v)?;
     let big = 2 * n;
-    let mut planner = RealFftPlanner::<f64>::new();
-    let fwd = planner.plan_fft_forward(big);
-    let mut spectra: Vec<Vec<Complex<f64>>> = Vec::with_capacity(axle_acc.len());
-    for a in axle_acc {
-        let mut buf: Vec<f64> = a.iter().chain(a.iter().rev()).copied().collect();
-        let mut out = fwd.make_output_vec();
-        fwd.process(&mut buf, &mut out)
-            .map_err(|e| Error::Input(format!("FFT: {e}")))?;
-        spectra.push(out);
-    }
+    let mut spectra: Vec<Vec<Complex<f64>>> = axle_acc
+        .iter()
+        .map(|a| mirror::spectrum(a))
+        .collect::<Result<_>>()?;
     let bins = spectra[0].len();
     let na = axle_acc.len();
     let df = fs / big as f64;
@@ -216,23 +210,19 @@ fn contact_spectra(
     Ok((n, spectra))
 }
 
-/// Back to the first `n` samples of a mirror-extended spectrum.
-fn inverse(mut spectrum: Vec<Complex<f64>>, n: usize) -> Result<Vec<f64>> {
-    let big = 2 * n;
-    let mut planner = RealFftPlanner::<f64>::new();
-    let inv = planner.plan_fft_inverse(big);
-    // A real signal's DC (and, for even lengths, Nyquist) bins are real.
-    let last = spectrum.len() - 1;
-    spectrum[0].im = 0.0;
-    spectrum[last].im = 0.0;
-    let mut out = inv.make_output_vec();
-    inv.process(&mut spectrum, &mut out)
-        .map_err(|e| Error::Input(format!("inverse FFT: {e}")))?;
-    out.truncate(n);
-    for x in out.iter_mut() {
-        *x /= big as f64;
+/// A spectrum (bins `df` Hz apart) with its DC bin set to 0 and every
+/// other bin `x` at circular frequency ω replaced by `f(x, ω)`: the
+/// integrations in the FFT (÷ iω once, ÷ −ω² twice).
+fn per_bin(
+    mut s: Vec<Complex<f64>>,
+    df: f64,
+    f: impl Fn(Complex<f64>, f64) -> Complex<f64>,
+) -> Vec<Complex<f64>> {
+    s[0] = Complex::new(0.0, 0.0);
+    for (b, x) in s.iter_mut().enumerate().skip(1) {
+        *x = f(*x, std::f64::consts::TAU * b as f64 * df);
     }
-    Ok(out)
+    s
 }
 
 /// Contact-point accelerations (m/s²), one per axle, from the measured
@@ -246,6 +236,71 @@ pub fn contact_point_response(
 ) -> Result<Vec<Vec<f64>>> {
     let (n, spectra) = contact_spectra(v, axle_acc, fs, cutoff_hz)?;
     spectra.into_iter().map(|s| inverse(s, n)).collect()
+}
+
+/// Per axle: contact-point accelerations (m/s²) and velocities (m/s) over
+/// a periodic frame ([`contact_point_motion`]).
+pub type ContactMotion = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+/// Contact-point accelerations (m/s²) and velocities (m/s, up to a
+/// constant), one pair per axle, over the whole periodic frame of the
+/// mirror-extended record (2n samples: the record, then the filtered
+/// mirror image, which is not the record reversed, the inverse filter not
+/// being zero-phase). The velocity is the acceleration integrated in the
+/// same FFT, V = A_c/(iω) at every bin but DC, and the mean acceleration
+/// b₀ is left out of it (in the periodic frame it is a line with a jump at
+/// the wrap); it enters the curvature only as a constant times a/v³. What
+/// the position-locked axles consume ([`super::locked`]): they apply a
+/// second filter in the same frame, so the first filter's start effect
+/// (module docs) cancels where the two are inverses.
+pub fn contact_point_motion(
+    v: &Vehicle,
+    axle_acc: &[&[f64]],
+    fs: f64,
+    cutoff_hz: f64,
+) -> Result<ContactMotion> {
+    let (n, spectra) = contact_spectra(v, axle_acc, fs, cutoff_hz)?;
+    let df = fs / (2 * n) as f64;
+    let mut acc = Vec::with_capacity(spectra.len());
+    let mut vel = Vec::with_capacity(spectra.len());
+    for s in spectra {
+        let u = per_bin(s.clone(), df, |x, w| x / Complex::new(0.0, w));
+        vel.push(mirror::inverse(u, 2 * n)?);
+        acc.push(mirror::inverse(s, 2 * n)?);
+    }
+    Ok((acc, vel))
+}
+
+/// Contact-point displacements (m, up to a constant and a slope, the
+/// integration constants), one per axle: the contact-point accelerations
+/// of [`contact_point_response`] integrated twice in the same FFT of the
+/// mirror-extended record, Z = −A_c/ω² at every bin but DC, and the
+/// record's mean acceleration b₀ integrated exactly as b₀t²/2 (the even
+/// extension of z has kinks at the ends; their periodic Green's function
+/// is that quadratic plus a line). Exact, then, up to a line: the apparent
+/// profile ([`super::apparent_profile`]) removes the least-squares line and
+/// high-passes in cycles per metre; a low cut here would leave periodic
+/// terms whose line the detrending would turn into leakage at the ends.
+pub fn contact_point_displacement(
+    v: &Vehicle,
+    axle_acc: &[&[f64]],
+    fs: f64,
+    cutoff_hz: f64,
+) -> Result<Vec<Vec<f64>>> {
+    let (n, spectra) = contact_spectra(v, axle_acc, fs, cutoff_hz)?;
+    let df = fs / (2 * n) as f64;
+    spectra
+        .into_iter()
+        .map(|s| {
+            let b0 = s[0].re / (2 * n) as f64;
+            let mut z = inverse(per_bin(s, df, |x, w| -x / (w * w)), n)?;
+            for (k, v) in z.iter_mut().enumerate() {
+                let t = k as f64 / fs;
+                *v += 0.5 * b0 * t * t;
+            }
+            Ok(z)
+        })
+        .collect()
 }
 
 /// The axle residual (m/s²): rear contact-point acceleration minus the

@@ -139,6 +139,12 @@ pub struct Crossing {
     pub mid_acc: Vec<f64>,
     /// Per axle: vertical acceleration of the vehicle above it, paper Eq. 2 (m/s²).
     pub axle_acc: Vec<Vec<f64>>,
+    /// Per axle: the same on the approach, at the output samples
+    /// t = −(n−1)/fs … −1/fs before the entry (n the approach's samples;
+    /// empty without an approach or by the fleet solver): what the sensor
+    /// recorded before the bridge, for filters whose start effect must fall
+    /// before it ([`super::locked`]).
+    pub approach_axle_acc: Vec<Vec<f64>>,
     /// Per axle: interaction force on the bridge (or ground), F_i − P_i (N, upwards).
     pub contact_force: Vec<Vec<f64>>,
     /// Per axle: road elevation r_i the solver consumed at each sample (m).
@@ -174,12 +180,125 @@ pub fn simulate(bridge: &BridgeModel, vehicle: &Vehicle, spec: &CrossingSpec) ->
     simulate_with(bridge, vehicle, spec, SolverKind::Modal)
 }
 
+/// How the vehicle moves in a crossing: `spec.speed` (m/s) on the
+/// approach, then, from the front axle's entry (t = 0), a constant
+/// acceleration `accel` (m/s², 0 for today's constant-speed crossing) until
+/// the rear axle leaves. The speed must stay inside [`SPEED_RANGE`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    /// Speed on the approach and at the entry (m/s).
+    pub speed: f64,
+    /// Acceleration from the entry on (m/s²).
+    pub accel: f64,
+}
+
+impl Drive {
+    /// Front-axle position (m) at time `t` (s, 0 at the entry).
+    #[inline]
+    pub fn x(&self, t: f64) -> f64 {
+        if t <= 0.0 {
+            self.speed * t
+        } else {
+            self.speed * t + 0.5 * self.accel * t * t
+        }
+    }
+
+    /// Speed (m/s) at time `t` (s).
+    #[inline]
+    pub fn v(&self, t: f64) -> f64 {
+        if t <= 0.0 {
+            self.speed
+        } else {
+            self.speed + self.accel * t
+        }
+    }
+
+    /// Time (s) at which the front axle reaches `x ≥ 0` (m), if it does.
+    pub fn time_at(&self, x: f64) -> Option<f64> {
+        Motion {
+            start: 0.0,
+            speed: self.speed,
+            accel: self.accel,
+        }
+        .time_at(x)
+    }
+}
+
+/// Simulates one crossing whose speed changes at a constant rate over the
+/// bridge ([`Drive`]) with the chosen solver; `accel = 0` is
+/// [`simulate_with`], bit for bit. Linear contact only. The general
+/// solver ([`SolverKind::Fleet`]) accelerates over the whole record, so it
+/// takes an accelerating crossing only without an approach.
+pub fn simulate_driven(
+    bridge: &BridgeModel,
+    vehicle: &Vehicle,
+    spec: &CrossingSpec,
+    accel: f64,
+    kind: SolverKind,
+) -> Result<Crossing> {
+    if accel == 0.0 {
+        return simulate_with(bridge, vehicle, spec, kind);
+    }
+    if kind == SolverKind::Fleet && spec.approach_length() > 0.0 {
+        return Err(Error::invalid(
+            "approach",
+            spec.approach_length(),
+            "an accelerating crossing by the general solver needs approach = 0 m",
+        ));
+    }
+    if !accel.is_finite() {
+        return Err(Error::invalid("acceleration", accel, "must be finite"));
+    }
+    if spec.contact != Contact::Linear {
+        return Err(Error::invalid(
+            "contact",
+            "unilateral",
+            "a crossing whose speed changes runs with linear contact only",
+        ));
+    }
+    let drive = Drive {
+        speed: spec.speed,
+        accel,
+    };
+    let end = bridge.span() + vehicle.wheelbase();
+    let v_end = drive.time_at(end).map(|t| drive.v(t));
+    match v_end {
+        Some(v) if v >= SPEED_RANGE.0 && v <= SPEED_RANGE.1 => {}
+        _ => {
+            return Err(Error::invalid(
+                "acceleration",
+                accel,
+                format!(
+                    "the speed from {} m/s at the entry must stay in [{}, {}] m/s until the rear axle leaves",
+                    spec.speed, SPEED_RANGE.0, SPEED_RANGE.1
+                ),
+            ))
+        }
+    }
+    simulate_motion(bridge, vehicle, spec, kind, drive)
+}
+
 /// Simulates one crossing with the chosen solver.
 pub fn simulate_with(
     bridge: &BridgeModel,
     vehicle: &Vehicle,
     spec: &CrossingSpec,
     kind: SolverKind,
+) -> Result<Crossing> {
+    let drive = Drive {
+        speed: spec.speed,
+        accel: 0.0,
+    };
+    simulate_motion(bridge, vehicle, spec, kind, drive)
+}
+
+/// The one crossing driver behind [`simulate_with`] and [`simulate_driven`].
+fn simulate_motion(
+    bridge: &BridgeModel,
+    vehicle: &Vehicle,
+    spec: &CrossingSpec,
+    kind: SolverKind,
+    drive: Drive,
 ) -> Result<Crossing> {
     spec.validate("--")?;
     if vehicle.axles.is_empty() || vehicle.axles.len() > MAX_AXLES {
@@ -190,7 +309,7 @@ pub fn simulate_with(
         ));
     }
     let c = spec.speed;
-    let steps = crossing_grid(bridge.span(), vehicle.wheelbase(), spec);
+    let steps = crossing_grid(bridge.span(), vehicle.wheelbase(), spec, drive.accel);
     let dt = steps.dt;
     if steps.n_out < MIN_SAMPLES {
         return Err(Error::invalid(
@@ -217,22 +336,30 @@ pub fn simulate_with(
     }
     check_work(steps.total(), bridge.n_modes(), "--dt", spec.dt)?;
     let road = RoadProfile::new(&spec.road);
-    let (lo, hi) = grid_travel(&steps, c, vehicle.wheelbase());
+    let (lo, hi) = grid_travel(&steps, &drive, vehicle.wheelbase());
     road.require(lo, hi)?;
     if spec.contact == Contact::Unilateral || kind == SolverKind::Fleet {
         check_contact(vehicle, spec.contact, "--contact")?;
-        return Ok(by_fleet(bridge, vehicle, &road, &steps, c, spec.contact));
+        return Ok(by_fleet(
+            bridge,
+            vehicle,
+            &road,
+            &steps,
+            &drive,
+            spec.contact,
+        ));
     }
     let na = vehicle.axles.len();
     let axle_at = |t: f64| -> [AxleInput; MAX_AXLES] {
         let mut out = [AxleInput::default(); MAX_AXLES];
+        let (xf, v) = (drive.x(t), drive.v(t));
         for (i, a) in vehicle.axles.iter().enumerate() {
-            let x = c * t - a.offset;
+            let x = xf - a.offset;
             let (r, slope) = road.eval(x);
             out[i] = AxleInput {
                 x,
                 r,
-                rdot: c * slope,
+                rdot: v * slope,
             };
         }
         out
@@ -246,22 +373,26 @@ pub fn simulate_with(
         SolverKind::Dense => Box::new(DenseSolver::new(bridge, vehicle, dt, v0, &start)),
         SolverKind::Fleet => unreachable!("handled above"),
     };
-    Ok(drive(solver, bridge, vehicle, spec, &steps, &axle_at))
+    Ok(run_steps(
+        solver, bridge, vehicle, spec, &steps, &drive, &axle_at,
+    ))
 }
 
-/// One vehicle at constant speed `c` by the general driver, recorded as a [`Crossing`].
+/// One vehicle by the general driver, recorded as a [`Crossing`]: at the
+/// drive's speed, accelerating over the whole record (callers give an
+/// accelerating drive no approach).
 fn by_fleet(
     bridge: &BridgeModel,
     vehicle: &Vehicle,
     road: &RoadProfile,
     steps: &Grid,
-    c: f64,
+    drive: &Drive,
     contact: Contact,
 ) -> Crossing {
     let motion = Motion {
         start: 0.0,
-        speed: c,
-        accel: 0.0,
+        speed: drive.speed,
+        accel: drive.accel,
     };
     let tr = traffic::run(bridge, &[vehicle], &[motion], road, steps, contact);
     let mut liftoff = Vec::new();
@@ -283,6 +414,7 @@ fn by_fleet(
         mid_acc: tr.mid_acc,
         min_wheel_load: tr.axles.iter().map(|a| a.min_wheel_load).collect(),
         axle_acc: tr.axles.iter().map(|a| a.acc.clone()).collect(),
+        approach_axle_acc: vec![Vec::new(); tr.axles.len()],
         contact_force: tr.axles.iter().map(|a| a.contact_force.clone()).collect(),
         road: tr.axles.iter().map(|a| a.road.clone()).collect(),
         road_rate: tr.axles.iter().map(|a| a.road_rate.clone()).collect(),
@@ -295,15 +427,19 @@ fn by_fleet(
 /// Positions (m, x = 0 at the bridge entry) the axles of `vehicle` travel
 /// over in a crossing of a span of `span` m: the road must cover them.
 pub fn travel(span: f64, vehicle: &Vehicle, spec: &CrossingSpec) -> (f64, f64) {
-    let g = crossing_grid(span, vehicle.wheelbase(), spec);
-    grid_travel(&g, spec.speed, vehicle.wheelbase())
+    let g = crossing_grid(span, vehicle.wheelbase(), spec, 0.0);
+    let drive = Drive {
+        speed: spec.speed,
+        accel: 0.0,
+    };
+    grid_travel(&g, &drive, vehicle.wheelbase())
 }
 
 /// Output samples and integration steps (approach included) of a crossing
 /// of a span of `span` m by `vehicle`: what [`simulate`] produces and takes,
 /// for size and time estimates before any work.
 pub fn size(span: f64, vehicle: &Vehicle, spec: &CrossingSpec) -> (usize, usize) {
-    let s = crossing_grid(span, vehicle.wheelbase(), spec);
+    let s = crossing_grid(span, vehicle.wheelbase(), spec, 0.0);
     (s.n_out, s.total())
 }
 
@@ -314,11 +450,22 @@ fn contact_force(vehicle: &Vehicle, o: &Observation, i: usize) -> f64 {
 }
 
 /// The time grid of a crossing of a span (m) by a vehicle of this
-/// wheelbase (m): the approach before t = 0, samples until the rear axle leaves.
-fn crossing_grid(span: f64, wheelbase: f64, spec: &CrossingSpec) -> Grid {
+/// wheelbase (m) accelerating at `accel` (m/s²) from the entry: the
+/// approach before t = 0, samples until the rear axle leaves.
+fn crossing_grid(span: f64, wheelbase: f64, spec: &CrossingSpec, accel: f64) -> Grid {
     let (m, dt) = spec.substeps();
     let c = spec.speed;
-    let t_end = (span + wheelbase) / c;
+    let t_end = if accel == 0.0 {
+        (span + wheelbase) / c
+    } else {
+        Motion {
+            start: 0.0,
+            speed: c,
+            accel,
+        }
+        .time_at(span + wheelbase)
+        .unwrap_or((span + wheelbase) / c)
+    };
     Grid {
         dt,
         fs: spec.fs,
@@ -330,16 +477,17 @@ fn crossing_grid(span: f64, wheelbase: f64, spec: &CrossingSpec) -> Grid {
 
 /// Positions (m) every axle covers, from the rear axle at the start of
 /// the approach to the front axle at the last sample.
-fn grid_travel(g: &Grid, speed: f64, wheelbase: f64) -> (f64, f64) {
-    (speed * g.time(0) - wheelbase, speed * g.time(g.total()))
+fn grid_travel(g: &Grid, drive: &Drive, wheelbase: f64) -> (f64, f64) {
+    (drive.x(g.time(0)) - wheelbase, drive.x(g.time(g.total())))
 }
 
-fn drive(
+fn run_steps(
     mut solver: Box<dyn CoupledSolver + '_>,
     bridge: &BridgeModel,
     vehicle: &Vehicle,
     spec: &CrossingSpec,
     grid: &Grid,
+    motion: &Drive,
     axle_at: &dyn Fn(f64) -> [AxleInput; MAX_AXLES],
 ) -> Crossing {
     let Grid {
@@ -360,6 +508,7 @@ fn drive(
         mid_disp: Vec::with_capacity(n_out),
         mid_acc: Vec::with_capacity(n_out),
         axle_acc: vec![Vec::with_capacity(n_out); na],
+        approach_axle_acc: vec![Vec::with_capacity(n_pre.saturating_sub(1)); na],
         contact_force: vec![Vec::with_capacity(n_out); na],
         road: vec![Vec::with_capacity(n_out); na],
         road_rate: vec![Vec::with_capacity(n_out); na],
@@ -373,12 +522,11 @@ fn drive(
         let o = solver.observe();
         let (d, a) = solver.bridge_response(mid);
         out.t.push(t);
-        out.x_front.push(spec.speed * t);
+        out.x_front.push(motion.x(t));
         out.mid_disp.push(d);
         out.mid_acc.push(a);
         for (i, ax) in vehicle.axles.iter().enumerate() {
-            let acc: f64 = (0..nv).map(|k| ax.e[k] * o.vdd[k]).sum();
-            out.axle_acc[i].push(acc);
+            out.axle_acc[i].push(ax.acceleration(&o.vdd[..nv]));
             out.contact_force[i].push(contact_force(vehicle, &o, i));
             out.road[i].push(at[i].r);
             out.road_rate[i].push(at[i].rdot);
@@ -409,6 +557,10 @@ fn drive(
         }
         if step.is_multiple_of(m) && step / m >= n_pre {
             record(&mut out, solver.as_ref(), t, &input.next);
+        } else if step.is_multiple_of(m) {
+            for (i, ax) in vehicle.axles.iter().enumerate() {
+                out.approach_axle_acc[i].push(ax.acceleration(&o.vdd[..nv]));
+            }
         }
     }
     for (i, fl) in first_lift.iter().enumerate().take(na) {

@@ -4,6 +4,7 @@
 // Index loops mirror the matrix notation of MODEL.md and keep the hot loops fused.
 #![allow(clippy::needless_range_loop)]
 
+pub mod apparent_profile;
 pub mod beam;
 pub mod bridge;
 pub mod contact;
@@ -13,6 +14,7 @@ pub mod damage;
 pub mod fleet;
 pub mod grid;
 pub mod limits;
+pub mod locked;
 pub mod position;
 pub mod road;
 pub mod supports;

@@ -405,7 +405,7 @@ pub fn run(
         let mut i = 0;
         for (k, v) in vehicles.iter().enumerate() {
             for (j, ax) in v.axles.iter().enumerate() {
-                let acc: f64 = (0..v.n_dof).map(|d| ax.e[d] * vdd[off + d]).sum();
+                let acc = ax.acceleration(&vdd[off..off + v.n_dof]);
                 let tr = &mut out.axles[i];
                 tr.acc.push(acc);
                 tr.contact_force

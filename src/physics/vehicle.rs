@@ -33,6 +33,15 @@ pub struct Axle {
     pub e: [f64; MAX_DOF],
 }
 
+impl Axle {
+    /// The acceleration (m/s²) of the suspension's top point from the
+    /// vehicle's DOF accelerations `vdd` (one per DOF): `e_i·v̈`, the axle
+    /// channel (paper Eq. 2).
+    pub fn acceleration(&self, vdd: &[f64]) -> f64 {
+        vdd.iter().zip(&self.e).map(|(a, e)| e * a).sum()
+    }
+}
+
 /// A vehicle in the common linear form.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vehicle {
@@ -349,6 +358,41 @@ pub fn with_wheels(v: Vehicle, m_u: f64, k_t: f64, c_t: f64) -> Vehicle {
         };
     }
     out
+}
+
+impl Vehicle {
+    /// The vehicle carrying another load: body mass × `mass_factor`, pitch
+    /// inertia × `inertia_factor` (half-cars), the axles' static loads
+    /// following the body's weight in the same shares; wheels, springs and
+    /// dampers unchanged. A moving force scales its force. Body DOFs are
+    /// the first: bounce (and pitch on a two-axle body), then one wheel per
+    /// axle where the vehicle has wheels (a quarter-car, a half-car given
+    /// unsprung masses).
+    pub fn with_load(&self, mass_factor: f64, inertia_factor: f64) -> Vehicle {
+        let mut v = self.clone();
+        if self.n_dof == 0 {
+            for a in v.axles.iter_mut() {
+                a.static_load *= mass_factor;
+            }
+            return v;
+        }
+        let na = self.axles.len();
+        let wheeled = (self.n_dof == 4 && na == 2) || (self.n_dof == 2 && na == 1);
+        let nb = if wheeled { self.n_dof - na } else { self.n_dof };
+        for (i, a) in v.axles.iter_mut().enumerate() {
+            let wheel = if wheeled {
+                self.mass[nb + i][nb + i] * G
+            } else {
+                0.0
+            };
+            a.static_load = wheel + (a.static_load - wheel) * mass_factor;
+        }
+        v.mass[0][0] *= mass_factor;
+        if nb == 2 {
+            v.mass[1][1] *= inertia_factor;
+        }
+        v
+    }
 }
 
 /// Pitch inertia (kg m²) that gives an uncoupled pitch frequency `f` (Hz):

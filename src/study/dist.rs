@@ -1,6 +1,7 @@
 //! The standard normal distribution: CDF, density, quantile, the log-CDF and
 //! inverse Mills ratio that censored and probit likelihoods need, and the χ²₁
-//! quantile of likelihood-ratio bounds. One implementation for the crate.
+//! quantile of likelihood-ratio bounds, and the one normal generator
+//! ([`normal_pair`]). One implementation for the crate.
 
 use std::f64::consts::SQRT_2;
 
@@ -161,6 +162,17 @@ mod as241 {
         1.421_511_758_316_445_888_7e-7,
         2.044_263_103_389_939_785_64e-15,
     ];
+}
+
+/// Two independent standard normals from two uniforms of `rng` (Box–Muller):
+/// the one normal generator of the project (noise, speed jitter).
+pub fn normal_pair(rng: &mut rand_chacha::ChaCha8Rng) -> (f64, f64) {
+    use rand::Rng;
+    let u1: f64 = 1.0 - rng.random::<f64>();
+    let u2: f64 = rng.random::<f64>();
+    let r = (-2.0 * u1.ln()).sqrt();
+    let th = std::f64::consts::TAU * u2;
+    (r * th.cos(), r * th.sin())
 }
 
 #[cfg(test)]

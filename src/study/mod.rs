@@ -29,6 +29,7 @@ pub mod prior;
 pub mod reduce;
 pub mod results;
 pub mod runner;
+pub mod sensor;
 pub mod shard;
 pub mod signals;
 pub mod simulate;

@@ -90,6 +90,45 @@ pub fn write_summary(study: &Study, results: &[&ScenarioResult], out: &Path) -> 
     write_rows(&out.join("summary.csv"), &rows)
 }
 
+/// Whether a Monte-Carlo scenario draws anything per pass besides white
+/// noise (speed jitter or a variability source), so that its
+/// `passes.csv` is written.
+pub fn draws_passes(study: &Study, s: &super::spec::Scenario) -> bool {
+    study.montecarlo.is_some() && s.variability.any()
+}
+
+/// Writes one scenario's per-pass draws (`scenarios/<id>/passes.csv`), long
+/// format: a row per (run, group, pass) with every drawn value, recomputed
+/// from the seed rule ([`super::jobs`]) for runs `0..runs`.
+pub fn write_passes_csv(path: &Path, study: &Study, scenario: usize, runs: usize) -> Result<()> {
+    crate::io::write_atomic(path, |w| {
+        writeln!(
+            w,
+            "run,group,pass,speed_mps,speed_change,accel_mps2,mass_factor,inertia_factor,temperature_c,ej_factor"
+        )?;
+        for run in 0..runs {
+            let job = super::jobs::Job { scenario, run };
+            for cj in super::jobs::crossing_jobs(study, job) {
+                let d = cj.draw;
+                writeln!(
+                    w,
+                    "{run},{},{},{},{},{},{},{},{},{}",
+                    d.group,
+                    d.pass,
+                    fmt(d.speed),
+                    fmt(d.speed_change),
+                    fmt(d.accel),
+                    fmt(d.mass_factor),
+                    fmt(d.inertia_factor),
+                    d.temperature.map(fmt).unwrap_or_default(),
+                    fmt(d.ej_factor)
+                )?;
+            }
+        }
+        Ok(())
+    })
+}
+
 /// Writes one scenario's Monte-Carlo runs.
 pub fn write_runs_csv(
     path: &Path,
@@ -493,7 +532,7 @@ pub fn write_manifest(
             "master_seed": m.seed,
             "runs": m.runs,
             "pairing": m.pairing,
-            "rule": "run r: reference road seed = derive_seed(master, r, 0); test road seed = the same (paired) or derive_seed(master, r, 1) (independent); noise of crossing k (0 reference, 1 damaged, 2 healthy test) = derive_seed(master, r, 10 + k), per channel c derive_seed(that, c, 7); derive_seed is SplitMix64 mixing (src/study/jobs.rs); every run's seeds are listed in scenarios/<id>/runs.csv",
+            "rule": "run r simulates 4 groups g (0 reference of h1, 1 damaged test, 2 reference of h0, 3 healthy test) of K passes p: reference road seed = derive_seed(master, r, 0); test road seed = the same (paired) or derive_seed(master, r, 1) (independent); noise of crossing (g, p) = derive_seed(master, r, 10 + g + 4p), per sensor c derive_seed(that, c, 7) (white noise) and derive_seed(that, c, 8) (sensor model); variability source i (0 speed, 1 speed change, 2 mass, 3 inertia, 4 temperature) draws derive_seed(master, r, (i + 1)*1000000 + g + 4p) per pass and derive_seed(master, r, 9000000 + i) per run for its campaign offset (groups 1 and 3); derive_seed is SplitMix64 mixing (src/study/jobs.rs); every run's road seeds are listed in scenarios/<id>/runs.csv, every pass's drawn values in scenarios/<id>/passes.csv",
         })
     });
     let rate = if report.wall_s > 0.0 {

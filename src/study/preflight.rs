@@ -111,17 +111,40 @@ fn check_study(study: &Study) -> Result<()> {
                     .map_err(|e| Error::Input(format!("scenario {} ({}): {e}", s.id, s.label())))?;
             }
         }
-        if let Some(m) = &study.montecarlo {
+        if study.montecarlo.is_some() {
             let c = s.test.crossing.speed.min(s.reference.crossing.speed);
-            if 3.0 * m.speed_jitter >= c {
+            let v = &s.variability;
+            let sigma = v.speed_jitter + v.speed_campaign;
+            if 3.0 * sigma >= c {
                 return Err(Error::invalid(
                     "montecarlo.speed-jitter",
-                    m.speed_jitter,
+                    v.speed_jitter,
                     format!(
-                        "3 sigma must stay below scenario {}'s speed {c} m/s (draws are clamped to 3 sigma)",
+                        "3 sigma (with speed-campaign: {sigma} m/s) must stay below scenario {}'s speed {c} m/s (draws are clamped to 3 sigma)",
                         s.id
                     ),
                 ));
+            }
+            if v.speed_change.on() {
+                for setup in [&s.test, &s.reference] {
+                    if setup.crossing.contact != crate::physics::contact::Contact::Linear {
+                        return Err(Error::invalid(
+                            "montecarlo.variability.speed-change",
+                            v.speed_change.pass.max(v.speed_change.campaign),
+                            format!(
+                                "needs linear contact: scenario {} has unilateral contact (a pass whose speed changes runs on the modal solver)",
+                                s.id
+                            ),
+                        ));
+                    }
+                }
+            }
+            if v.temperature.on() {
+                for setup in [&s.test, &s.reference] {
+                    if !crate::physics::bridge::stiffness_linear_in_ej(&setup.beam) {
+                        return Err(crate::physics::bridge::not_linear());
+                    }
+                }
             }
         }
         for ch in &study.channels {

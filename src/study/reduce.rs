@@ -61,9 +61,11 @@ pub fn contact_band_rule(vehicle_hz: &[f64], bridge_hz: Option<f64>) -> Option<[
 }
 
 /// The band (Hz) of channel `ch`: [`contact_band`] for the reconstructed
-/// channels, [`band_for`] for the measured ones.
+/// contact and profile channels, [`band_for`] for the measured ones and the
+/// position-locked axles (an axle signal at the nominal speed, weighted as
+/// the axle is: `driveby compare` gives them the measured channels' band).
 pub fn channel_band(study: &Study, ch: Channel, vehicle_hz: &[f64], beam: &BeamSpec) -> [f64; 2] {
-    if ch.derived() {
+    if ch.derived() && !ch.locked_axle() {
         contact_band(study, vehicle_hz, beam)
     } else {
         band_for(study, vehicle_hz)

@@ -8,9 +8,13 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 
 /// Signals a study can transform: three measured (the vehicle above each
-/// axle, the bridge at midspan) and three derived from the measured axle
-/// signals, noise included, with the vehicle's known parameters
-/// ([`crate::physics::contact_point`]).
+/// axle, the bridge at midspan) and six derived from the measured axle
+/// signals, noise included, with the vehicle's known (nominal) parameters
+/// ([`crate::physics::contact_point`], [`crate::physics::apparent_profile`]).
+/// Every channel is on the common position grid of the nominal pass
+/// (position-synchronous sampling, or sinc resampling for a pass whose
+/// speed changes); the three `profile` channels are displacements (m)
+/// locked to position, the others accelerations (m/s²).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Channel {
     /// Vehicle acceleration above the front axle.
@@ -26,18 +30,39 @@ pub enum Channel {
     /// Axle residual: rear contact point minus the front one delayed by
     /// wheelbase/speed (the road common to both wheel paths cancels).
     Residual,
+    /// Apparent profile under the front wheel (m): road plus deflection.
+    Profile1,
+    /// Apparent profile under the rear wheel (m).
+    Profile2,
+    /// Rear minus front apparent profile at the same position (m).
+    ProfileResidual,
+    /// Front-axle acceleration re-synthesised at the nominal speed from
+    /// the apparent profiles (m/s²): locked to position, weighted as the axle.
+    Locked1,
+    /// The same for the rear axle (m/s²).
+    Locked2,
 }
 
 impl Channel {
     /// Every channel, in the order of [`Channel::name`]'s table.
-    pub const ALL: [Channel; 6] = [
+    pub const ALL: [Channel; 11] = [
         Channel::Axle1,
         Channel::Axle2,
         Channel::Midspan,
         Channel::Contact1,
         Channel::Contact2,
         Channel::Residual,
+        Channel::Profile1,
+        Channel::Profile2,
+        Channel::ProfileResidual,
+        Channel::Locked1,
+        Channel::Locked2,
     ];
+
+    /// Whether it is a position-locked axle (`locked1`, `locked2`).
+    pub fn locked_axle(self) -> bool {
+        matches!(self, Channel::Locked1 | Channel::Locked2)
+    }
 
     /// Parses a channel name; `key` names it in errors.
     pub fn parse(s: &str, key: &str) -> Result<Self> {
@@ -48,7 +73,7 @@ impl Channel {
                 Error::invalid(
                     key,
                     s,
-                    "must be axle1, axle2, midspan, contact1, contact2 or residual",
+                    "must be axle1, axle2, midspan, contact1, contact2, residual, profile1, profile2, profile_residual, locked1 or locked2",
                 )
             })
     }
@@ -62,19 +87,48 @@ impl Channel {
             Channel::Contact1 => "contact1",
             Channel::Contact2 => "contact2",
             Channel::Residual => "residual",
+            Channel::Profile1 => "profile1",
+            Channel::Profile2 => "profile2",
+            Channel::ProfileResidual => "profile_residual",
+            Channel::Locked1 => "locked1",
+            Channel::Locked2 => "locked2",
         }
     }
 
     /// Whether the channel needs a two-axle vehicle.
     pub fn needs_two_axles(self) -> bool {
-        matches!(self, Channel::Axle2 | Channel::Contact2 | Channel::Residual)
+        matches!(
+            self,
+            Channel::Axle2
+                | Channel::Contact2
+                | Channel::Residual
+                | Channel::Profile2
+                | Channel::ProfileResidual
+                | Channel::Locked2
+        )
     }
 
     /// Whether the channel is reconstructed with the vehicle's dynamics.
     pub fn derived(self) -> bool {
         matches!(
             self,
-            Channel::Contact1 | Channel::Contact2 | Channel::Residual
+            Channel::Contact1
+                | Channel::Contact2
+                | Channel::Residual
+                | Channel::Profile1
+                | Channel::Profile2
+                | Channel::ProfileResidual
+                | Channel::Locked1
+                | Channel::Locked2
+        )
+    }
+
+    /// Whether the channel is an apparent profile (a displacement locked to
+    /// position, [`crate::physics::apparent_profile`]).
+    pub fn is_profile(self) -> bool {
+        matches!(
+            self,
+            Channel::Profile1 | Channel::Profile2 | Channel::ProfileResidual
         )
     }
 
@@ -82,7 +136,7 @@ impl Channel {
     /// channel's time axis follows: the rear axle for its channels and the
     /// residual (which is in the rear wheel's time), else the front axle.
     pub fn axle_offset(self, wheelbase: f64) -> f64 {
-        if matches!(self, Channel::Axle2 | Channel::Contact2 | Channel::Residual) {
+        if self.needs_two_axles() {
             wheelbase
         } else {
             0.0

@@ -10,16 +10,21 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::jobs::CrossingJob;
-use super::jobs::{channel_noise_seed, normal_pair};
+use super::jobs::{approach_noise_seeds, channel_noise_seed, normal_pair, sensor_noise_seed};
+use super::jobs::{CrossingJob, PassDraw};
 use super::results::LiftInfo;
 use super::signals::Channel;
 pub use super::signals::{Noise, SignalPlan};
+use crate::dsp::sinc::{ResamplePlan, Resampler};
 use crate::error::{Error, Result};
+use crate::physics::apparent_profile::{apparent_profile, detrend, profile_residual};
 use crate::physics::beam::BeamSpec;
 use crate::physics::bridge::BridgeModel;
-use crate::physics::contact_point::{axle_residual, contact_point_response};
-use crate::physics::crossing::{simulate, Crossing};
+use crate::physics::contact_point::{
+    axle_residual, contact_point_displacement, contact_point_motion, contact_point_response,
+};
+use crate::physics::crossing::{simulate_driven, Crossing, CrossingSpec, Drive, SolverKind};
+use crate::physics::locked::{curvature, frame_to_grid, locked_axles};
 
 /// Identity of a beam: every field of its [`BeamSpec`], floats by their bits.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -104,19 +109,42 @@ pub fn simulate_all(
 }
 
 /// Simulates one crossing job and extracts the study channels: the
-/// measured sensors first, each with its own noise (seeded per sensor),
-/// then the derived channels from the noisy axle signals.
+/// measured sensors first, each with its own noise (seeded per sensor) and
+/// through the study's sensor model, then the derived channels from the
+/// noisy axle signals with the *nominal* vehicle (a user never knows the
+/// exact one). The pass itself runs with its drawn load, bridge
+/// temperature and speed change ([`super::jobs::PassDraw`]). A pass whose
+/// speed changes is recorded in time and every channel is then resampled
+/// to the common position grid with the windowed sinc of
+/// [`crate::dsp::sinc`], so that passes still average sample by sample.
 pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) -> Result<Simulated> {
     let vehicle = j.setup.vehicle.build("")?;
+    let draw = &j.draw;
+    let driven = if draw.mass_factor != 1.0 || draw.inertia_factor != 1.0 {
+        vehicle.with_load(draw.mass_factor, draw.inertia_factor)
+    } else {
+        vehicle.clone()
+    };
+    let warm;
+    let bridge = if draw.ej_factor != 1.0 {
+        warm = bridge.with_stiffness_factor(draw.ej_factor)?;
+        &warm
+    } else {
+        bridge
+    };
     let mut spec = j.setup.crossing.clone();
     if let Some(s) = j.road_seed {
         spec.road.seed = s;
     }
-    let c: Crossing = simulate(bridge, &vehicle, &spec)?;
+    let c: Crossing = simulate_driven(bridge, &driven, &spec, draw.accel, SolverKind::Modal)?;
     let noisy = |sensor: usize, src: &[f64]| -> Vec<f64> {
         let mut x = src.to_vec();
-        if let (Some(noise), Some(seed)) = (plan.noise, j.noise_seed) {
-            add_noise(&mut x, noise, channel_noise_seed(seed, sensor));
+        if let Some(seed) = j.noise_seed {
+            let seeds = (
+                channel_noise_seed(seed, sensor),
+                sensor_noise_seed(seed, sensor),
+            );
+            through_sensor(j, plan, spec.fs, &mut x, seeds, None);
         }
         x
     };
@@ -138,16 +166,21 @@ pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) ->
     };
     let cutoff = j.cutoff_hz;
     let slices: Vec<&[f64]> = axles.iter().map(|a| a.as_slice()).collect();
+    // The common position grid: spacing c/fs of the nominal pass (m).
+    let dx = j.nominal.0 / j.nominal.1;
+    let to_grid = PositionGrid::new(&c, draw, &spec, dx, bridge.span() + vehicle.wheelbase());
     let mut contact: Option<Vec<Vec<f64>>> = None;
+    let mut disp: Option<Vec<Vec<f64>>> = None;
+    let mut locked: Option<Vec<Vec<f64>>> = None;
     let mut signals = Vec::with_capacity(plan.channels.len());
     for ch in &plan.channels {
         let x: Vec<f64> = match ch {
-            Channel::Axle1 => axles[0].clone(),
+            Channel::Axle1 => to_grid.map(&axles[0]),
             Channel::Axle2 => {
                 need_axle2("axle2")?;
-                axles[1].clone()
+                to_grid.map(&axles[1])
             }
-            Channel::Midspan => noisy(2, &c.mid_acc),
+            Channel::Midspan => to_grid.map(&noisy(2, &c.mid_acc)),
             Channel::Contact1 | Channel::Contact2 => {
                 if *ch == Channel::Contact2 {
                     need_axle2("contact2")?;
@@ -156,11 +189,42 @@ pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) ->
                     contact = Some(contact_point_response(&vehicle, &slices, spec.fs, cutoff)?);
                 }
                 let k = usize::from(*ch == Channel::Contact2);
-                contact.as_ref().expect("set above")[k].clone()
+                to_grid.map(&contact.as_ref().expect("set above")[k])
             }
             Channel::Residual => {
                 need_axle2("residual")?;
-                axle_residual(&vehicle, &slices, spec.fs, spec.speed, cutoff)?
+                to_grid.map(&axle_residual(
+                    &vehicle, &slices, spec.fs, spec.speed, cutoff,
+                )?)
+            }
+            Channel::Locked1 | Channel::Locked2 => {
+                if *ch == Channel::Locked2 {
+                    need_axle2("locked2")?;
+                }
+                if locked.is_none() {
+                    locked = Some(locked_channels(j, plan, &c, &vehicle, &to_grid, dx)?);
+                }
+                let k = usize::from(*ch == Channel::Locked2);
+                locked.as_ref().expect("set above")[k].clone()
+            }
+            Channel::Profile1 | Channel::Profile2 | Channel::ProfileResidual => {
+                if *ch != Channel::Profile1 {
+                    need_axle2(ch.name())?;
+                }
+                if disp.is_none() {
+                    // The double integral's free line is a line in time; for a
+                    // pass whose speed changes it is not one in position, so it
+                    // is removed here, before the record goes to the grid.
+                    let mut z = contact_point_displacement(&vehicle, &slices, spec.fs, cutoff)?;
+                    z.iter_mut().for_each(|z| detrend(z));
+                    disp = Some(z.iter().map(|z| to_grid.map(z)).collect());
+                }
+                let z = disp.as_ref().expect("set above");
+                match ch {
+                    Channel::Profile1 => apparent_profile(&z[0], dx, j.profile_cut)?,
+                    Channel::Profile2 => apparent_profile(&z[1], dx, j.profile_cut)?,
+                    _ => profile_residual(&z[0], &z[1], dx, j.profile_cut, vehicle.wheelbase())?,
+                }
             }
         };
         signals.push(x.iter().map(|&v| v as f32).collect());
@@ -180,18 +244,140 @@ pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) ->
     })
 }
 
+/// Records `x` (m/s², at `fs` Hz) through the pass's sensor: the study's
+/// white noise (seed `seeds.0`; at rms `level` m/s² where given, else at
+/// the study's level for this record) and the sensor model (seed
+/// `seeds.1`).
+fn through_sensor(
+    j: &CrossingJob,
+    plan: &SignalPlan,
+    fs: f64,
+    x: &mut [f64],
+    seeds: (u64, u64),
+    level: Option<f64>,
+) {
+    if let Some(noise) = plan.noise {
+        add_noise(x, level.map_or(noise, Noise::Rms), seeds.0);
+    }
+    if let Some(m) = &j.sensor {
+        m.record(x, fs, seeds.1);
+    }
+}
+
+/// The position-locked axle channels of one pass
+/// ([`crate::physics::locked`]): the sensor's record from the start of the
+/// approach (the approach's part with its own noise draw, an independent
+/// stretch of the same sensor process at the record's level, so the
+/// bridge part is the axle channel's sample for sample), reconstructed,
+/// carried to the grid, put back through the vehicle at the nominal speed
+/// and cut to the bridge.
+fn locked_channels(
+    j: &CrossingJob,
+    plan: &SignalPlan,
+    c: &Crossing,
+    vehicle: &crate::physics::vehicle::Vehicle,
+    to_grid: &PositionGrid,
+    dx: f64,
+) -> Result<Vec<Vec<f64>>> {
+    let spec = &j.setup.crossing;
+    let lead = c.approach_axle_acc.first().map_or(0, |a| a.len());
+    let records: Vec<Vec<f64>> = c
+        .axle_acc
+        .iter()
+        .zip(&c.approach_axle_acc)
+        .enumerate()
+        .map(|(i, (a, pre))| {
+            let mut bridge = a.clone();
+            let mut before = pre.clone();
+            if let Some(seed) = j.noise_seed {
+                let level = plan.noise.map(|n| noise_sigma(&bridge, n));
+                let seeds = (channel_noise_seed(seed, i), sensor_noise_seed(seed, i));
+                through_sensor(j, plan, spec.fs, &mut bridge, seeds, None);
+                let seeds = approach_noise_seeds(seed, i);
+                through_sensor(j, plan, spec.fs, &mut before, seeds, level);
+            }
+            before.extend(bridge);
+            before
+        })
+        .collect();
+    let slices: Vec<&[f64]> = records.iter().map(|a| a.as_slice()).collect();
+    let (acc, vel) = contact_point_motion(vehicle, &slices, spec.fs, j.cutoff_hz)?;
+    // Constant speed on the approach, then the pass's acceleration.
+    let drive = Drive {
+        speed: spec.speed,
+        accel: j.draw.accel,
+    };
+    let (speed, accel): (Vec<f64>, Vec<f64>) = (0..records[0].len())
+        .map(|k| {
+            let t = (k as f64 - lead as f64) / spec.fs;
+            (drive.v(t), if t > 0.0 { drive.accel } else { 0.0 })
+        })
+        .unzip();
+    let zpp: Vec<Vec<f64>> = acc
+        .iter()
+        .zip(&vel)
+        .map(|(a, u)| {
+            let zpp = curvature(a, u, &speed, &accel);
+            frame_to_grid(&zpp, |half| {
+                let mut g = half[..lead].to_vec();
+                g.extend(to_grid.map(&half[lead..]));
+                g
+            })
+        })
+        .collect();
+    // One band in cycles/m for every pass: the nominal pass's.
+    let lowpass = j.cutoff_hz / j.draw.speed;
+    let mut out = locked_axles(vehicle, &zpp, dx, j.nominal.0, lowpass)?;
+    out.iter_mut().for_each(|x| {
+        x.drain(..lead);
+    });
+    Ok(out)
+}
+
+/// Carries a pass's signals (sampled in time at the pass's fs) to the
+/// common position grid x_n = n·Δx of the nominal pass: the identity for a
+/// constant-speed pass (position-synchronous sampling already put sample n
+/// at x_n), sinc resampling at the times t(x_n) for one whose speed changes.
+struct PositionGrid {
+    plan: Option<ResamplePlan>,
+}
+
+impl PositionGrid {
+    fn new(c: &Crossing, draw: &PassDraw, spec: &CrossingSpec, dx: f64, travel: f64) -> Self {
+        if !draw.accelerates() {
+            return PositionGrid { plan: None };
+        }
+        let drive = Drive {
+            speed: spec.speed,
+            accel: draw.accel,
+        };
+        let v_exit = drive.time_at(travel).map_or(spec.speed, |t| drive.v(t));
+        let v_min = spec.speed.min(v_exit);
+        let n = (travel / dx + 1e-9).floor() as usize + 1;
+        let at: Vec<f64> = (0..n)
+            .map(|k| drive.time_at(k as f64 * dx).unwrap_or(0.0))
+            .collect();
+        // Output times come at v(t)/Δx per second: a decelerating pass is
+        // sampled more sparsely than it was recorded, so the kernel's cut
+        // follows the lower of the two rates (the anti-alias filter).
+        let kernel = Resampler::between(spec.fs, spec.fs * (v_min / spec.speed).min(1.0));
+        PositionGrid {
+            plan: Some(kernel.plan(&c.t, &at)),
+        }
+    }
+
+    fn map(&self, x: &[f64]) -> Vec<f64> {
+        match &self.plan {
+            None => x.to_vec(),
+            Some(p) => p.apply(x),
+        }
+    }
+}
+
 /// Adds white Gaussian noise: standard deviation `std(x)·10^(−snr/20)`
 /// ([`Noise::SnrDb`]) or the given rms ([`Noise::Rms`], m/s²).
 pub fn add_noise(x: &mut [f64], noise: Noise, seed: u64) {
-    let sigma = match noise {
-        Noise::SnrDb(snr_db) => {
-            let n = x.len() as f64;
-            let mean = x.iter().sum::<f64>() / n;
-            let sd = (x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt();
-            sd * 10f64.powf(-snr_db / 20.0)
-        }
-        Noise::Rms(r) => r,
-    };
+    let sigma = noise_sigma(x, noise);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut i = 0;
     while i < x.len() {
@@ -201,5 +387,18 @@ pub fn add_noise(x: &mut [f64], noise: Noise, seed: u64) {
             x[i + 1] += sigma * b;
         }
         i += 2;
+    }
+}
+
+/// The rms (m/s²) of the noise `noise` adds to the record `x`.
+pub fn noise_sigma(x: &[f64], noise: Noise) -> f64 {
+    match noise {
+        Noise::SnrDb(snr_db) => {
+            let n = x.len() as f64;
+            let mean = x.iter().sum::<f64>() / n;
+            let sd = (x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt();
+            sd * 10f64.powf(-snr_db / 20.0)
+        }
+        Noise::Rms(r) => r,
     }
 }

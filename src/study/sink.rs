@@ -252,6 +252,9 @@ pub fn write_scenario(
             &acc.h1,
             &acc.loc,
         )?;
+        if output::draws_passes(study, s) {
+            output::write_passes_csv(&dir.join("passes.csv"), study, s.index, acc.seeds.len())?;
+        }
     }
     if study.montecarlo.as_ref().is_some_and(|m| m.bound) {
         let doc = Bounds {

@@ -35,6 +35,7 @@ pub mod resolve;
 pub mod schema;
 pub mod sweep;
 pub mod transform;
+pub mod variability;
 
 pub use super::signals::Channel;
 pub use montecarlo::{MonteCarloPlan, Pairing, BOOTSTRAP_RANGE, MAX_PASSES, RUNS_RANGE};

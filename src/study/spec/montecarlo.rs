@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use super::schema::{MonteCarlo, OneOrMany};
+use super::variability::{self, VariabilityPlan};
 use crate::error::{Error, Result};
 use crate::study::indicators::Indicator;
 
@@ -41,13 +42,19 @@ pub struct MonteCarloPlan {
     pub bootstrap: usize,
     /// Whether the linear bound ([`crate::study::bound`]) is computed.
     pub bound: bool,
+    /// How passes differ ([`super::variability`]), study-wide; a
+    /// scenario's own is [`crate::study::spec::Scenario::variability`].
+    pub variability: VariabilityPlan,
+    /// The table as written, which a `[[case]]`'s table overlays.
+    #[serde(skip)]
+    pub variability_spec: super::variability::VariabilitySpec,
 }
 
 /// Most repeat passes per hypothesis.
 pub const MAX_PASSES: usize = 64;
 
 impl MonteCarloPlan {
-    /// Whether measurement noise is added.
+    /// Whether white measurement noise is added (by SNR or rms).
     pub fn has_noise(&self) -> bool {
         self.snr_db.is_some() || self.noise_rms.is_some()
     }
@@ -133,17 +140,8 @@ pub(super) fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
             "must be in [0, 5] m/s",
         ));
     }
-    if mc.snr_db.is_none()
-        && mc.noise_rms.is_none()
-        && pairing == Pairing::Paired
-        && mc.speed_jitter == 0.0
-    {
-        return Err(Error::invalid(
-            "montecarlo.snr-db",
-            "missing",
-            "a paired study needs noise (snr-db or noise-rms) or speed-jitter: without either the healthy-vs-healthy reference distribution is identically zero",
-        ));
-    }
+    let variability_spec = mc.variability.clone().unwrap_or_default();
+    let variability = variability::validate(&variability_spec, mc.speed_jitter)?;
     let passes: Vec<i64> = mc.passes.as_ref().map_or(vec![1], OneOrMany::to_vec);
     if passes.is_empty()
         || passes
@@ -212,5 +210,7 @@ pub(super) fn validate_mc(mc: &MonteCarlo) -> Result<MonteCarloPlan> {
         speed_jitter: mc.speed_jitter,
         bootstrap: bootstrap as usize,
         bound: mc.bound.unwrap_or(true),
+        variability,
+        variability_spec,
     })
 }

@@ -27,6 +27,15 @@ pub(super) fn channels(output: &OutputSpec, sweep: &toml::Table) -> Result<Vec<C
             "must name at least one of axle1, axle2, midspan",
         ));
     }
+    if let Some(c) = output.profile_highpass {
+        if !(c.is_finite() && c > 0.0 && c <= 100.0) {
+            return Err(Error::invalid(
+                "output.profile-highpass",
+                c,
+                "must be in (0, 100] cycles/m",
+            ));
+        }
+    }
     if !["time", "position"].contains(&output.x_axis.as_str()) {
         return Err(Error::invalid(
             "output.x-axis",

@@ -31,6 +31,9 @@ pub struct Scenario {
     pub test: CrossingSetup,
     /// The reference crossing.
     pub reference: CrossingSetup,
+    /// How the scenario's passes differ: `[montecarlo.variability]` with
+    /// its case's `variability` table over it (all off without Monte-Carlo).
+    pub variability: super::variability::VariabilityPlan,
 }
 
 impl Scenario {
@@ -209,7 +212,36 @@ impl Study {
         let mut scenarios = Vec::with_capacity(total);
         for point in sweep::points(&file.base, &cases, &axes) {
             let (label, case) = point.case;
-            let table = point.table;
+            let mut table = point.table;
+            let case_variability = table.remove("variability");
+            let variability = match (&montecarlo, &case_variability) {
+                (None, Some(_)) => {
+                    return Err(Error::invalid(
+                        format!("case {label:?}.variability"),
+                        "(table)",
+                        "needs a [montecarlo] block",
+                    ))
+                }
+                (None, None) => super::variability::VariabilityPlan::default(),
+                (Some(m), None) => m.variability.clone(),
+                (Some(m), Some(v)) => {
+                    let key = format!("case {label:?}.variability");
+                    let over = super::variability::case_spec(v, &key)?;
+                    let spec = m.variability_spec.overlay(&over)?;
+                    super::variability::validate(&spec, m.speed_jitter).map_err(|e| match e {
+                        Error::Invalid {
+                            name,
+                            value,
+                            allowed,
+                        } => Error::Invalid {
+                            name: format!("{name} (case {label:?})"),
+                            value,
+                            allowed,
+                        },
+                        other => other,
+                    })?
+                }
+            };
             let n = scenarios.len();
             let name_of = |k: &str| -> String {
                 if file.sweep.contains_key(k) {
@@ -237,7 +269,20 @@ impl Study {
             let reference = rparams.resolve(&ref_name_of, &roads)?;
             let varies = montecarlo
                 .as_ref()
-                .is_some_and(|m| m.has_noise() || m.speed_jitter > 0.0);
+                .is_some_and(|m| m.has_noise() || variability.any());
+            let paired = montecarlo
+                .as_ref()
+                .is_some_and(|m| m.pairing == super::Pairing::Paired);
+            if paired && !varies {
+                return Err(Error::invalid(
+                    "montecarlo.snr-db",
+                    "missing",
+                    format!(
+                        "a paired study needs noise (snr-db or noise-rms), speed-jitter or a variability source{}: without either the healthy-vs-healthy reference distribution is identically zero",
+                        if label.is_empty() { String::new() } else { format!(" (case {label:?})") }
+                    ),
+                ));
+            }
             if montecarlo.is_some() && !varies && test.crossing.road.class.is_none() {
                 let (key, value) = match &params.road_file {
                     Some(f) => ("road-file", f.clone()),
@@ -261,6 +306,7 @@ impl Study {
                 params,
                 test,
                 reference,
+                variability,
             });
         }
         Ok(Study {
@@ -307,6 +353,22 @@ impl Study {
     /// transform frequency, at most 0.45·fs.
     pub fn contact_cutoff_hz(&self, fs: f64) -> f64 {
         crate::physics::contact_point::cutoff_hz(self.max_frequency(fs), fs)
+    }
+
+    /// The apparent profiles' high-pass cut (cycles/m) for a scenario of
+    /// nominal speed `speed` (m/s) sampled at `fs` (Hz):
+    /// `output.profile-highpass`, or half the lowest transform frequency
+    /// at that speed (the transform runs over the position grid, where a
+    /// frequency f in Hz at the nominal speed c is the wavenumber f/c).
+    pub fn profile_cut(&self, speed: f64, fs: f64) -> f64 {
+        self.output.profile_highpass.unwrap_or_else(|| {
+            let f_min = self
+                .scales(fs)
+                .iter()
+                .map(|&s| self.kernel.scale_to_frequency(s, fs))
+                .fold(f64::INFINITY, f64::min);
+            0.5 * f_min / speed
+        })
     }
 
     /// The Monte-Carlo tests, passes-major, then channel, then indicator:

@@ -221,6 +221,8 @@ pub struct MonteCarlo {
     /// indicators (default true; it keeps up to 48 features per run, slot
     /// and hypothesis).
     pub bound: Option<bool>,
+    /// How passes differ (`[montecarlo.variability]`): every source off by default.
+    pub variability: Option<super::variability::VariabilitySpec>,
 }
 
 /// One value or a list of them, as a study file may write either.
@@ -305,6 +307,10 @@ pub struct OutputSpec {
     /// Sensitivity heatmaps (`[[output.heatmap]]`), any number.
     #[serde(default)]
     pub heatmap: Vec<HeatmapSpec>,
+    /// High-pass cut (cycles/m) of the apparent-profile channels; default
+    /// half the lowest transform frequency at each scenario's nominal speed.
+    #[serde(default)]
+    pub profile_highpass: Option<f64>,
 }
 
 fn default_channels() -> Vec<String> {
@@ -323,6 +329,7 @@ impl Default for OutputSpec {
             pictures: true,
             x_axis: default_x_axis(),
             heatmap: Vec::new(),
+            profile_highpass: None,
         }
     }
 }

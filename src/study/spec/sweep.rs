@@ -159,7 +159,11 @@ pub(super) fn cases(
             }
             None => format!("case{i}"),
         };
-        Params::from_table(&c, &format!("case[{i}] ({label})"))?;
+        let mut params = c.clone();
+        if let Some(v) = params.remove("variability") {
+            super::variability::case_spec(&v, &format!("case[{i}].variability"))?;
+        }
+        Params::from_table(&params, &format!("case[{i}] ({label})"))?;
         for k in c.keys() {
             if sweep.contains_key(k) {
                 return Err(Error::invalid(
