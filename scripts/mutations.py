@@ -58,6 +58,8 @@ TESTS = [
     "pod",
     "bound",
     "variability",
+    "wander",
+    "traffic_pass",
 ]
 
 # name -> (what it breaks, [(file, old, new, count)])
@@ -492,6 +494,40 @@ MUTATIONS = {
     "locked-no-approach": (
         "the locked channels take the record from the entry (no approach)",
         [("src/study/simulate.rs", "let lead = c.approach_axle_acc.first().map_or(0, |a| a.len());", "let lead = 0;", 1)],
+    ),
+    # Issue 23: wheel-path wander on an isotropic surface.
+    "wander-ratio-density": (
+        "the lateral wavenumber ratio u = s/(1 - s^2) instead of s/sqrt(1 - s^2) (another surface, not isotropic)",
+        [("src/physics/road.rs", "s / (1.0 - s * s).sqrt()", "s / (1.0 - s * s)", 1)],
+    ),
+    "wander-phase-half": (
+        "the plane wave's lateral phase pi*m*y instead of 2*pi*m*y",
+        [("src/physics/road.rs", "phase += std::f64::consts::TAU * m * spec.track;", "phase += std::f64::consts::PI * m * spec.track;", 1)],
+    ),
+    "wander-not-consumed": (
+        "a pass's drawn wander never reaches its road",
+        [("src/study/simulate.rs", "spec.road.track = draw.wander;", "", 1)],
+    ),
+    "wander-mass-stream": (
+        "the wander draw reuses the body mass's stream (not independent)",
+        [("src/study/jobs.rs", "wander: per(SRC_WANDER, v.wander.pass)", "wander: per(SRC_MASS, v.wander.pass)", 1)],
+    ),
+    # Issue 23: other traffic during a pass.
+    "traffic-start-zero": (
+        "the other vehicle starts at the entry whatever its drawn gap",
+        [("src/study/simulate.rs", "                start: o.start,", "                start: 0.0 * o.start,", 1)],
+    ),
+    "traffic-presence-inverted": (
+        "another vehicle present where the uniform is above the probability",
+        [("src/study/jobs.rs", "(pass_uniform(mc.seed, r, SRC_TRAFFIC, g, p) + 1.0) < t.probability", "(pass_uniform(mc.seed, r, SRC_TRAFFIC, g, p) + 1.0) > t.probability", 1)],
+    ),
+    "traffic-gap-range": (
+        "the gap drawn on [min, min + max] instead of [min, max]",
+        [("src/study/jobs.rs", "t.gap.0 + (t.gap.1 - t.gap.0) * u", "t.gap.0 + t.gap.1 * u", 1)],
+    ),
+    "traffic-others-unloaded": (
+        "the other vehicles' axles recorded but their load never reaching the bridge",
+        [("src/physics/crossing.rs", ".chain(others.iter().map(|o| &o.vehicle))", ".chain(others.iter().map(|_| vehicle))", 1)],
     ),
 }
 

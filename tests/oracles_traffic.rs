@@ -83,6 +83,11 @@ fn fleet_solver_equals_modal_solver_for_one_vehicle() {
         for i in 0..a.axle_acc.len() {
             sig.push((&a.axle_acc[i], &b.axle_acc[i]));
             sig.push((&a.contact_force[i], &b.contact_force[i]));
+            // The approach record too (what the position-locked channels
+            // take before the bridge), sample for sample.
+            assert_eq!(a.approach_axle_acc[i].len(), b.approach_axle_acc[i].len());
+            assert!(!a.approach_axle_acc[i].is_empty());
+            sig.push((&a.approach_axle_acc[i], &b.approach_axle_acc[i]));
         }
         for (k, (x, y)) in sig.iter().enumerate() {
             let e = max_diff(x, y) / max_abs(x).max(1e-300);

@@ -141,7 +141,7 @@ pub struct Crossing {
     pub axle_acc: Vec<Vec<f64>>,
     /// Per axle: the same on the approach, at the output samples
     /// t = −(n−1)/fs … −1/fs before the entry (n the approach's samples;
-    /// empty without an approach or by the fleet solver): what the sensor
+    /// empty without an approach): what the sensor
     /// recorded before the bridge, for filters whose start effect must fall
     /// before it ([`super::locked`]).
     pub approach_axle_acc: Vec<Vec<f64>>,
@@ -300,41 +300,8 @@ fn simulate_motion(
     kind: SolverKind,
     drive: Drive,
 ) -> Result<Crossing> {
-    spec.validate("--")?;
-    if vehicle.axles.is_empty() || vehicle.axles.len() > MAX_AXLES {
-        return Err(Error::invalid(
-            "vehicle axles",
-            vehicle.axles.len(),
-            "must be 1 or 2",
-        ));
-    }
-    let c = spec.speed;
-    let steps = crossing_grid(bridge.span(), vehicle.wheelbase(), spec, drive.accel);
+    let steps = checked_grid(bridge, vehicle, spec, drive.accel)?;
     let dt = steps.dt;
-    if steps.n_out < MIN_SAMPLES {
-        return Err(Error::invalid(
-            "--fs",
-            spec.fs,
-            format!(
-                "gives {} samples over the {:.3} s crossing at {c} m/s; at least {MIN_SAMPLES} are needed",
-                steps.n_out,
-                (bridge.span() + vehicle.wheelbase()) / c
-            ),
-        ));
-    }
-    if steps.total() > MAX_STEPS {
-        return Err(Error::invalid(
-            "--speed",
-            c,
-            format!(
-                "the crossing ({:.1} m of travel, approach included) would take {} steps of {dt:.2e} s; \
-                 at most {MAX_STEPS}: raise the speed, shorten the approach or the span, or raise --dt",
-                c * (steps.time(steps.total()) - steps.time(0)) + vehicle.wheelbase(),
-                steps.total()
-            ),
-        ));
-    }
-    check_work(steps.total(), bridge.n_modes(), "--dt", spec.dt)?;
     let road = RoadProfile::new(&spec.road);
     let (lo, hi) = grid_travel(&steps, &drive, vehicle.wheelbase());
     road.require(lo, hi)?;
@@ -347,6 +314,7 @@ fn simulate_motion(
             &steps,
             &drive,
             spec.contact,
+            &[],
         ));
     }
     let na = vehicle.axles.len();
@@ -378,6 +346,52 @@ fn simulate_motion(
     ))
 }
 
+/// The crossing's time grid ([`crossing_grid`]), checked with the spec
+/// and the vehicle: enough samples, not too many steps, not too much work.
+fn checked_grid(
+    bridge: &BridgeModel,
+    vehicle: &Vehicle,
+    spec: &CrossingSpec,
+    accel: f64,
+) -> Result<Grid> {
+    spec.validate("--")?;
+    if vehicle.axles.is_empty() || vehicle.axles.len() > MAX_AXLES {
+        return Err(Error::invalid(
+            "vehicle axles",
+            vehicle.axles.len(),
+            "must be 1 or 2",
+        ));
+    }
+    let c = spec.speed;
+    let steps = crossing_grid(bridge.span(), vehicle.wheelbase(), spec, accel);
+    let dt = steps.dt;
+    if steps.n_out < MIN_SAMPLES {
+        return Err(Error::invalid(
+            "--fs",
+            spec.fs,
+            format!(
+                "gives {} samples over the {:.3} s crossing at {c} m/s; at least {MIN_SAMPLES} are needed",
+                steps.n_out,
+                (bridge.span() + vehicle.wheelbase()) / c
+            ),
+        ));
+    }
+    if steps.total() > MAX_STEPS {
+        return Err(Error::invalid(
+            "--speed",
+            c,
+            format!(
+                "the crossing ({:.1} m of travel, approach included) would take {} steps of {dt:.2e} s; \
+                 at most {MAX_STEPS}: raise the speed, shorten the approach or the span, or raise --dt",
+                c * (steps.time(steps.total()) - steps.time(0)) + vehicle.wheelbase(),
+                steps.total()
+            ),
+        ));
+    }
+    check_work(steps.total(), bridge.n_modes(), "--dt", spec.dt)?;
+    Ok(steps)
+}
+
 /// One vehicle by the general driver, recorded as a [`Crossing`]: at the
 /// drive's speed, accelerating over the whole record (callers give an
 /// accelerating drive no approach).
@@ -388,16 +402,31 @@ fn by_fleet(
     steps: &Grid,
     drive: &Drive,
     contact: Contact,
+    others: &[Passing],
 ) -> Crossing {
     let motion = Motion {
         start: 0.0,
         speed: drive.speed,
         accel: drive.accel,
     };
-    let tr = traffic::run(bridge, &[vehicle], &[motion], road, steps, contact);
+    let vehicles: Vec<&Vehicle> = std::iter::once(vehicle)
+        .chain(others.iter().map(|o| &o.vehicle))
+        .collect();
+    let motions: Vec<Motion> = std::iter::once(motion)
+        .chain(others.iter().map(|o| o.motion))
+        .collect();
+    let tr = traffic::run(bridge, &vehicles, &motions, road, steps, contact);
+    // The crossing's vehicle is vehicle 0: its axles come first.
+    let axles: Vec<&traffic::AxleTrace> = tr.axles.iter().filter(|a| a.vehicle == 0).collect();
+    let flights: Vec<Flight> = tr
+        .flights
+        .iter()
+        .filter(|f| f.vehicle == 0)
+        .copied()
+        .collect();
     let mut liftoff = Vec::new();
-    for (i, a) in tr.axles.iter().enumerate() {
-        if let Some(f) = tr.flights.iter().find(|f| f.axle == i) {
+    for (i, a) in axles.iter().enumerate() {
+        if let Some(f) = flights.iter().find(|f| f.axle == i) {
             liftoff.push(LiftOff {
                 axle: i,
                 time: f.start,
@@ -412,16 +441,114 @@ fn by_fleet(
         t: tr.t,
         mid_disp: tr.mid_disp,
         mid_acc: tr.mid_acc,
-        min_wheel_load: tr.axles.iter().map(|a| a.min_wheel_load).collect(),
-        axle_acc: tr.axles.iter().map(|a| a.acc.clone()).collect(),
-        approach_axle_acc: vec![Vec::new(); tr.axles.len()],
-        contact_force: tr.axles.iter().map(|a| a.contact_force.clone()).collect(),
-        road: tr.axles.iter().map(|a| a.road.clone()).collect(),
-        road_rate: tr.axles.iter().map(|a| a.road_rate.clone()).collect(),
+        min_wheel_load: axles.iter().map(|a| a.min_wheel_load).collect(),
+        axle_acc: axles.iter().map(|a| a.acc.clone()).collect(),
+        approach_axle_acc: axles.iter().map(|a| a.approach_acc.clone()).collect(),
+        contact_force: axles.iter().map(|a| a.contact_force.clone()).collect(),
+        road: axles.iter().map(|a| a.road.clone()).collect(),
+        road_rate: axles.iter().map(|a| a.road_rate.clone()).collect(),
         dof_acc: tr.dof_acc.into_iter().next().unwrap_or_default(),
         liftoff,
-        flights: tr.flights,
+        flights,
     }
+}
+
+/// Another vehicle on the bridge during a crossing: its model and its
+/// motion, the front axle at `motion.start` (m, positive ahead of the
+/// bridge entry) when the crossing's front axle enters (t = 0).
+#[derive(Debug, Clone)]
+pub struct Passing {
+    /// The vehicle.
+    pub vehicle: Vehicle,
+    /// Its motion (constant speed: `accel` = 0).
+    pub motion: Motion,
+}
+
+/// One crossing with other vehicles on the bridge (issue 23's "other
+/// traffic"), by the general fleet solver on the crossing's own grid:
+/// the same approach, samples and end as [`simulate_with`], so the
+/// crossing's vehicle's record compares sample by sample with a crossing
+/// alone; the others load the bridge (its midspan responses carry them)
+/// and share the crossing's road. Constant speeds, each other vehicle at
+/// or before the entry when the record starts (the bridge starts at
+/// rest). With no others it is `simulate_with(.., SolverKind::Fleet)`.
+pub fn simulate_in_traffic(
+    bridge: &BridgeModel,
+    vehicle: &Vehicle,
+    spec: &CrossingSpec,
+    others: &[Passing],
+) -> Result<Crossing> {
+    if others.is_empty() {
+        return simulate_with(bridge, vehicle, spec, SolverKind::Fleet);
+    }
+    if others.len() + 1 > traffic::MAX_VEHICLES {
+        return Err(Error::invalid(
+            "traffic vehicles",
+            others.len(),
+            format!(
+                "at most {} besides the crossing's",
+                traffic::MAX_VEHICLES - 1
+            ),
+        ));
+    }
+    let axles = vehicle.axles.len() + others.iter().map(|o| o.vehicle.axles.len()).sum::<usize>();
+    if axles > traffic::MAX_TOTAL_AXLES {
+        return Err(Error::invalid(
+            "traffic axles",
+            axles,
+            format!("at most {} in all", traffic::MAX_TOTAL_AXLES),
+        ));
+    }
+    let steps = checked_grid(bridge, vehicle, spec, 0.0)?;
+    check_contact(vehicle, spec.contact, "--contact")?;
+    let (t0, t_last) = (steps.time(0), steps.time(steps.total()));
+    let drive = Drive {
+        speed: spec.speed,
+        accel: 0.0,
+    };
+    let (mut lo, mut hi) = grid_travel(&steps, &drive, vehicle.wheelbase());
+    for (k, o) in others.iter().enumerate() {
+        let field = |what: &str| format!("traffic vehicle {} {what}", k + 1);
+        in_range(
+            &field("speed"),
+            o.motion.speed,
+            SPEED_RANGE.0,
+            SPEED_RANGE.1,
+            "m/s",
+        )?;
+        if o.motion.accel != 0.0 {
+            return Err(Error::invalid(
+                field("acceleration"),
+                o.motion.accel,
+                "must be 0 (other traffic drives at constant speed)",
+            ));
+        }
+        let x0 = o.motion.x(t0);
+        if !(o.motion.start.is_finite() && x0 <= 0.0) {
+            return Err(Error::invalid(
+                field("start"),
+                o.motion.start,
+                format!(
+                    "m puts its front axle at x = {x0:.3} m when the record starts ({t0:.3} s): it must be at or before the entry then, start <= speed x approach time = {:.3} m",
+                    -o.motion.speed * t0
+                ),
+            ));
+        }
+        check_contact(&o.vehicle, spec.contact, "--contact")?;
+        lo = lo.min(x0 - o.vehicle.wheelbase());
+        hi = hi.max(o.motion.x(t_last));
+    }
+    let road = RoadProfile::new(&spec.road);
+    road.require(lo, hi)?;
+    Ok(by_fleet(
+        bridge,
+        vehicle,
+        &road,
+        &steps,
+        &drive,
+        spec.contact,
+        others,
+    ))
 }
 
 /// Positions (m, x = 0 at the bridge entry) the axles of `vehicle` travel

@@ -12,6 +12,23 @@
 //! Hermite interpolation. `A_k² / 2` is the integral of `G_d(n)` over the
 //! harmonic's band, so the profile's variance equals the closed form `∫ G_d dn`.
 //!
+//! The profile is one track of an isotropic road surface (Dodds & Robson
+//! 1973, J. Sound Vib. 31(2); Kamash & Robson 1978, J. Sound Vib. 57(1)):
+//! harmonic k is a plane wave `A_k cos(2π (n_k x + m_k y) + φ_k)` whose
+//! lateral wavenumber `m_k = n_k u_k` is drawn from the isotropic surface's
+//! conditional density `p(u) = (1 + u²)^{-3/2} / 2` (u = s/√(1 − s²), s
+//! uniform on (−1, 1)), from a ChaCha stream of its own. So the track at
+//! lateral offset y ([`RoadSpec::track`], m) has exactly the class PSD at
+//! every y, and two tracks Δy apart have, over the ensemble, the isotropic
+//! cross-spectrum of an n⁻² class, `G(n, Δy)/G(n) = ρ K₁(ρ)`, ρ = 2π n Δy.
+//! The surface's 2-D spectrum is the isotropic κ⁻³ one on the strip
+//! n_min ≤ |n_x| ≤ n_max with the lateral wavenumber unbounded: that strip
+//! is the low-n limit an n⁻² class needs in two dimensions (an annulus
+//! κ ≥ n_min would leak variance below n_min into every track). The track
+//! at y = 0 is the single-track road, bit for bit (no lateral draw is made).
+//! The tyre's width, which averages the surface across its contact patch,
+//! is not modelled.
+//!
 //! A road from file (`x_m, r_m`, any increasing spacing) is read by a C¹
 //! cubic Hermite interpolant; reading it outside its samples is an error
 //! ([`RoadProfile::require`]) and yields NaN, never a frozen value.
@@ -349,6 +366,9 @@ pub struct RoadSpec {
     pub file: Option<Arc<RoadFile>>,
     /// A deterministic shape instead of a class or a file.
     pub shape: Option<RoadShape>,
+    /// Lateral offset y (m) of the wheel path on the isotropic surface of a
+    /// synthetic class (module docs); 0 is the single-track road.
+    pub track: f64,
 }
 
 impl Default for RoadSpec {
@@ -360,8 +380,23 @@ impl Default for RoadSpec {
             n_max: DEFAULT_N_MAX,
             file: None,
             shape: None,
+            track: 0.0,
         }
     }
+}
+
+/// Largest lateral wheel-path offset |y| (m): a lane is about 3.5 m wide.
+pub const MAX_TRACK: f64 = 2.0;
+
+/// ChaCha stream of the lateral wavenumbers (the phases use stream 0).
+const LATERAL_STREAM: u64 = 1;
+
+/// The ratio u = m/n of a harmonic's lateral to its longitudinal
+/// wavenumber on an isotropic n⁻² surface, from a uniform `q` on [0, 1):
+/// the inverse of the CDF (1 + u/√(1 + u²))/2 of p(u) = (1 + u²)^{-3/2}/2.
+pub fn lateral_ratio(q: f64) -> f64 {
+    let s = (2.0 * q - 1.0).clamp(-1.0 + f64::EPSILON, 1.0 - f64::EPSILON);
+    s / (1.0 - s * s).sqrt()
 }
 
 impl RoadSpec {
@@ -394,6 +429,22 @@ impl RoadSpec {
                 format!("{prefix}road-file"),
                 &f.name,
                 format!("cannot be combined with road class {}", c.letter()),
+            ));
+        }
+        if !(self.track.is_finite() && self.track.abs() <= MAX_TRACK) {
+            return Err(Error::invalid(
+                format!("{prefix}track"),
+                self.track,
+                format!(
+                    "must be in [-{MAX_TRACK}, {MAX_TRACK}] m (the wheel path's lateral offset)"
+                ),
+            ));
+        }
+        if self.track != 0.0 && self.class.is_none() {
+            return Err(Error::invalid(
+                format!("{prefix}track"),
+                self.track,
+                "needs a synthetic road class (A-H): a smooth road, a road file or a shape is one track",
             ));
         }
         if let Some(sh) = &self.shape {
@@ -526,6 +577,11 @@ impl RoadProfile {
         let k_min = (spec.n_min / dn).round().max(1.0) as usize;
         let k_max = ((spec.n_max / dn).round() as usize).min(npts / 2 - 1);
         let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
+        let mut lateral = (spec.track != 0.0).then(|| {
+            let mut l = ChaCha8Rng::seed_from_u64(spec.seed);
+            l.set_stream(LATERAL_STREAM);
+            l
+        });
         thread_local! {
             // Plans are cached per size, so a study's crossings plan once per thread.
             static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> = std::cell::RefCell::new(RealFftPlanner::new());
@@ -539,7 +595,12 @@ impl RoadProfile {
             let lo = (n - dn / 2.0).max(spec.n_min);
             let hi = (n + dn / 2.0).min(spec.n_max);
             let amp = (2.0 * band_integral(g0, lo, hi)).sqrt();
-            let phase = rng.random::<f64>() * std::f64::consts::TAU;
+            let mut phase = rng.random::<f64>() * std::f64::consts::TAU;
+            if let Some(l) = lateral.as_mut() {
+                // The plane wave's phase at the track's offset: 2π m_k y.
+                let m = n * lateral_ratio(l.random::<f64>());
+                phase += std::f64::consts::TAU * m * spec.track;
+            }
             // c2r computes Σ X_k e^{+2πikm/N} with Hermitian symmetry: X_k = A/2 e^{iφ}.
             let z = realfft::num_complex::Complex::from_polar(amp / 2.0, phase);
             spec_r[k] = z;

@@ -85,6 +85,10 @@ pub struct AxleTrace {
     pub axle: usize,
     /// Acceleration of the DOF the contact spring holds, e_i·v̈ (m/s²).
     pub acc: Vec<f64>,
+    /// The same before t = 0 on a grid with an approach (`Grid::n_pre`
+    /// samples), at t = −(n_pre − 1)/fs … −1/fs, as a crossing's
+    /// `approach_axle_acc`; empty without one.
+    pub approach_acc: Vec<f64>,
     /// Interaction force on the bridge (or ground), F_i − P_i (N, upwards).
     pub contact_force: Vec<f64>,
     /// Road elevation under the axle (m).
@@ -375,6 +379,7 @@ pub fn run(
                 vehicle,
                 axle,
                 acc: Vec::with_capacity(n),
+                approach_acc: Vec::with_capacity(grid.n_pre.saturating_sub(1)),
                 contact_force: Vec::with_capacity(n),
                 road: Vec::with_capacity(n),
                 road_rate: Vec::with_capacity(n),
@@ -462,6 +467,19 @@ pub fn run(
         }
         if step.is_multiple_of(grid.m) && step / grid.m >= grid.n_pre {
             record(&mut out, &solver, t, &next);
+        } else if step.is_multiple_of(grid.m) {
+            let (_, _, vdd) = solver.vehicle_state();
+            let mut off = 0;
+            let mut i = 0;
+            for v in vehicles {
+                for ax in &v.axles {
+                    out.axles[i]
+                        .approach_acc
+                        .push(ax.acceleration(&vdd[off..off + v.n_dof]));
+                    i += 1;
+                }
+                off += v.n_dof;
+            }
         }
     }
     out

@@ -9,10 +9,12 @@
 //! the road never changes between passes. Crossing (g, p) has noise seed
 //! `derive_seed(master, r, 10 + g + 4p)` (its sensor s
 //! [`channel_noise_seed`]) and, per variability source i (0 speed, 1 speed
-//! change, 2 body mass, 3 pitch inertia, 4 temperature), one standard
+//! change, 2 body mass, 3 pitch inertia, 4 temperature, 5 wheel-path
+//! wander, 6 other traffic's presence, 7 its gap), one standard
 //! draw from `derive_seed(master, r, (i + 1)·1_000_000 + g + 4p)`: a normal
-//! clamped to ±3 (speed, speed change, mass, inertia) or, for the
-//! temperature, a uniform on [−1, 1] (2Φ(z) − 1 of that normal). The campaign
+//! clamped to ±3 (speed, speed change, mass, inertia, wander) or, for the
+//! temperature and the traffic, a uniform on [−1, 1] (2Φ(z) − 1 of that
+//! normal; another vehicle is present where (u + 1)/2 < its probability). The campaign
 //! offset of source i is one such draw per run, `derive_seed(master, r,
 //! 9_000_000 + i)`, added to the monitoring groups' passes (g = 1, 3) only.
 //! Seeds depend on the run only, never on how the work is split.
@@ -89,6 +91,19 @@ pub struct CrossingJob {
     pub profile_cut: f64,
     /// The sensor the pass is recorded with, if any.
     pub sensor: Option<crate::study::sensor::SensorModel>,
+    /// Another vehicle on the bridge during the pass, if one is.
+    pub other: Option<OtherVehicle>,
+}
+
+/// Another vehicle on the bridge during a pass ([`PassDraw::traffic`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OtherVehicle {
+    /// Its model (default parameters).
+    pub kind: crate::physics::vehicle::VehicleKind,
+    /// Its constant speed (m/s).
+    pub speed: f64,
+    /// Its front axle's position (m) when the pass's front axle enters.
+    pub start: f64,
 }
 
 /// The drawn values of one pass (nominal: [`PassDraw::default`]).
@@ -113,6 +128,11 @@ pub struct PassDraw {
     pub temperature: Option<f64>,
     /// EJ factor from the temperature (–).
     pub ej_factor: f64,
+    /// Lateral offset (m) of the wheel path on the run's road surface.
+    pub wander: f64,
+    /// Where another vehicle on the bridge is, if one is: its front axle's
+    /// position (m, positive ahead of the entry) when this pass's enters.
+    pub traffic: Option<f64>,
 }
 
 impl Default for PassDraw {
@@ -127,6 +147,8 @@ impl Default for PassDraw {
             inertia_factor: 1.0,
             temperature: None,
             ej_factor: 1.0,
+            wander: 0.0,
+            traffic: None,
         }
     }
 }
@@ -145,6 +167,9 @@ const SRC_SPEED_CHANGE: u64 = 1;
 const SRC_MASS: u64 = 2;
 const SRC_INERTIA: u64 = 3;
 const SRC_TEMPERATURE: u64 = 4;
+const SRC_WANDER: u64 = 5;
+const SRC_TRAFFIC: u64 = 6;
+const SRC_TRAFFIC_GAP: u64 = 7;
 
 /// The standard normal draw of source `src` for crossing (g, p) of run r, clamped to ±3.
 fn pass_normal(master: u64, r: u64, src: u64, g: u64, p: u64) -> f64 {
@@ -154,6 +179,15 @@ fn pass_normal(master: u64, r: u64, src: u64, g: u64, p: u64) -> f64 {
 /// The campaign draw of source `src` for run r, clamped to ±3.
 fn campaign_normal(master: u64, r: u64, src: u64) -> f64 {
     normal(derive_seed(master, r, 9_000_000 + src)).clamp(-3.0, 3.0)
+}
+
+/// The uniform on [−1, 1] of source `src` for crossing (g, p) of run r.
+fn pass_uniform(master: u64, r: u64, src: u64, g: u64, p: u64) -> f64 {
+    to_uniform(normal(derive_seed(
+        master,
+        r,
+        (src + 1) * 1_000_000 + g + 4 * p,
+    )))
 }
 
 /// A uniform on [−1, 1] from a standard normal.
@@ -201,12 +235,7 @@ pub fn pass_draw(
         1.0 + per(SRC_INERTIA, v.inertia.pass) + camp(SRC_INERTIA, v.inertia.campaign);
     let temperature = v.temperature.on().then(|| {
         let pass = if v.temperature.pass > 0.0 {
-            v.temperature.pass
-                * to_uniform(normal(derive_seed(
-                    mc.seed,
-                    r,
-                    (SRC_TEMPERATURE + 1) * 1_000_000 + g + 4 * p,
-                )))
+            v.temperature.pass * pass_uniform(mc.seed, r, SRC_TEMPERATURE, g, p)
         } else {
             0.0
         };
@@ -228,7 +257,26 @@ pub fn pass_draw(
         inertia_factor,
         temperature,
         ej_factor: temperature.map_or(1.0, |t| v.ej_factor(t)),
+        wander: per(SRC_WANDER, v.wander.pass) + camp(SRC_WANDER, v.wander.campaign),
+        traffic: v.traffic.as_ref().and_then(|t| {
+            let present = 0.5 * (pass_uniform(mc.seed, r, SRC_TRAFFIC, g, p) + 1.0) < t.probability;
+            present.then(|| {
+                let u = 0.5 * (pass_uniform(mc.seed, r, SRC_TRAFFIC_GAP, g, p) + 1.0);
+                t.gap.0 + (t.gap.1 - t.gap.0) * u
+            })
+        }),
     }
+}
+
+/// The other vehicle of a pass whose draw put one on the bridge; `c0` the
+/// scenario's nominal speed (m/s), the other's unless the study sets one.
+fn other_vehicle(v: &VariabilityPlan, draw: &PassDraw, c0: f64) -> Option<OtherVehicle> {
+    let (t, start) = (v.traffic.as_ref()?, draw.traffic?);
+    Some(OtherVehicle {
+        kind: crate::physics::vehicle::VehicleKind::parse(&t.vehicle, "traffic-vehicle").ok()?,
+        speed: t.speed.unwrap_or(c0),
+        start,
+    })
 }
 
 /// Crossings per job: reference and test, or 4 groups × K passes of a
@@ -282,6 +330,7 @@ pub fn crossing_jobs(study: &Study, job: Job) -> Vec<CrossingJob> {
                 nominal: (s.reference.crossing.speed, s.reference.crossing.fs),
                 profile_cut: study.profile_cut(s.reference.crossing.speed, s.reference.crossing.fs),
                 sensor: None,
+                other: None,
             },
             CrossingJob {
                 setup: s.test.clone(),
@@ -296,6 +345,7 @@ pub fn crossing_jobs(study: &Study, job: Job) -> Vec<CrossingJob> {
                 nominal: (s.test.crossing.speed, s.test.crossing.fs),
                 profile_cut: study.profile_cut(s.test.crossing.speed, s.test.crossing.fs),
                 sensor: None,
+                other: None,
             },
         ],
         Some(mc) => {
@@ -339,6 +389,7 @@ pub fn crossing_jobs(study: &Study, job: Job) -> Vec<CrossingJob> {
                         noise_seed: (mc.has_noise() || s.variability.sensor.is_some())
                             .then(|| derive_seed(mc.seed, r64, 10 + g + 4 * p)),
                         sensor: s.variability.sensor,
+                        other: other_vehicle(&s.variability, &draw, nominal.0),
                         cutoff_hz,
                         draw,
                         nominal,

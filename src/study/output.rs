@@ -104,7 +104,7 @@ pub fn write_passes_csv(path: &Path, study: &Study, scenario: usize, runs: usize
     crate::io::write_atomic(path, |w| {
         writeln!(
             w,
-            "run,group,pass,speed_mps,speed_change,accel_mps2,mass_factor,inertia_factor,temperature_c,ej_factor"
+            "run,group,pass,speed_mps,speed_change,accel_mps2,mass_factor,inertia_factor,temperature_c,ej_factor,wander_m,traffic_gap_m"
         )?;
         for run in 0..runs {
             let job = super::jobs::Job { scenario, run };
@@ -112,7 +112,7 @@ pub fn write_passes_csv(path: &Path, study: &Study, scenario: usize, runs: usize
                 let d = cj.draw;
                 writeln!(
                     w,
-                    "{run},{},{},{},{},{},{},{},{},{}",
+                    "{run},{},{},{},{},{},{},{},{},{},{},{}",
                     d.group,
                     d.pass,
                     fmt(d.speed),
@@ -121,7 +121,9 @@ pub fn write_passes_csv(path: &Path, study: &Study, scenario: usize, runs: usize
                     fmt(d.mass_factor),
                     fmt(d.inertia_factor),
                     d.temperature.map(fmt).unwrap_or_default(),
-                    fmt(d.ej_factor)
+                    fmt(d.ej_factor),
+                    fmt(d.wander),
+                    d.traffic.map(fmt).unwrap_or_default()
                 )?;
             }
         }
@@ -532,7 +534,7 @@ pub fn write_manifest(
             "master_seed": m.seed,
             "runs": m.runs,
             "pairing": m.pairing,
-            "rule": "run r simulates 4 groups g (0 reference of h1, 1 damaged test, 2 reference of h0, 3 healthy test) of K passes p: reference road seed = derive_seed(master, r, 0); test road seed = the same (paired) or derive_seed(master, r, 1) (independent); noise of crossing (g, p) = derive_seed(master, r, 10 + g + 4p), per sensor c derive_seed(that, c, 7) (white noise) and derive_seed(that, c, 8) (sensor model); variability source i (0 speed, 1 speed change, 2 mass, 3 inertia, 4 temperature) draws derive_seed(master, r, (i + 1)*1000000 + g + 4p) per pass and derive_seed(master, r, 9000000 + i) per run for its campaign offset (groups 1 and 3); derive_seed is SplitMix64 mixing (src/study/jobs.rs); every run's road seeds are listed in scenarios/<id>/runs.csv, every pass's drawn values in scenarios/<id>/passes.csv",
+            "rule": "run r simulates 4 groups g (0 reference of h1, 1 damaged test, 2 reference of h0, 3 healthy test) of K passes p: reference road seed = derive_seed(master, r, 0); test road seed = the same (paired) or derive_seed(master, r, 1) (independent); noise of crossing (g, p) = derive_seed(master, r, 10 + g + 4p), per sensor c derive_seed(that, c, 7) (white noise) and derive_seed(that, c, 8) (sensor model); variability source i (0 speed, 1 speed change, 2 mass, 3 inertia, 4 temperature, 5 wander, 6 traffic presence, 7 traffic gap) draws derive_seed(master, r, (i + 1)*1000000 + g + 4p) per pass and derive_seed(master, r, 9000000 + i) per run for its campaign offset (groups 1 and 3); derive_seed is SplitMix64 mixing (src/study/jobs.rs); every run's road seeds are listed in scenarios/<id>/runs.csv, every pass's drawn values in scenarios/<id>/passes.csv",
         })
     });
     let rate = if report.wall_s > 0.0 {

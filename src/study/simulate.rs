@@ -23,7 +23,9 @@ use crate::physics::bridge::BridgeModel;
 use crate::physics::contact_point::{
     axle_residual, contact_point_displacement, contact_point_motion, contact_point_response,
 };
-use crate::physics::crossing::{simulate_driven, Crossing, CrossingSpec, Drive, SolverKind};
+use crate::physics::crossing::{
+    simulate_driven, simulate_in_traffic, Crossing, CrossingSpec, Drive, Passing, SolverKind,
+};
 use crate::physics::locked::{curvature, frame_to_grid, locked_axles};
 
 /// Identity of a beam: every field of its [`BeamSpec`], floats by their bits.
@@ -116,7 +118,9 @@ pub fn simulate_all(
 /// temperature and speed change ([`super::jobs::PassDraw`]). A pass whose
 /// speed changes is recorded in time and every channel is then resampled
 /// to the common position grid with the windowed sinc of
-/// [`crate::dsp::sinc`], so that passes still average sample by sample.
+/// [`crate::dsp::sinc`], so that passes still average sample by sample. A
+/// pass with another vehicle on the bridge runs through the fleet solver on
+/// the same grid ([`simulate_in_traffic`]).
 pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) -> Result<Simulated> {
     let vehicle = j.setup.vehicle.build("")?;
     let draw = &j.draw;
@@ -136,7 +140,33 @@ pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) ->
     if let Some(s) = j.road_seed {
         spec.road.seed = s;
     }
-    let c: Crossing = simulate_driven(bridge, &driven, &spec, draw.accel, SolverKind::Modal)?;
+    spec.road.track = draw.wander;
+    let c: Crossing = match j.other {
+        // Another vehicle on the bridge: the fleet solver on the pass's own
+        // grid (constant speed: traffic with a speed change is refused).
+        Some(o) => {
+            let other = crate::physics::vehicle::VehicleSpec {
+                kind: Some(o.kind),
+                ..Default::default()
+            }
+            .build("montecarlo.variability.traffic-vehicle ")?;
+            let motion = crate::physics::grid::Motion {
+                start: o.start,
+                speed: o.speed,
+                accel: 0.0,
+            };
+            simulate_in_traffic(
+                bridge,
+                &driven,
+                &spec,
+                &[Passing {
+                    vehicle: other,
+                    motion,
+                }],
+            )?
+        }
+        None => simulate_driven(bridge, &driven, &spec, draw.accel, SolverKind::Modal)?,
+    };
     let noisy = |sensor: usize, src: &[f64]| -> Vec<f64> {
         let mut x = src.to_vec();
         if let Some(seed) = j.noise_seed {

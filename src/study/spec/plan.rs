@@ -283,6 +283,21 @@ impl Study {
                     ),
                 ));
             }
+            if variability.wander.on()
+                && (test.crossing.road.class.is_none() || reference.crossing.road.class.is_none())
+            {
+                return Err(Error::invalid(
+                    "montecarlo.variability.wander",
+                    variability.wander.pass.max(variability.wander.campaign),
+                    format!(
+                        "needs a synthetic road class A..H{}: a smooth road, a road file or a shape is one track with nothing beside it",
+                        if label.is_empty() { String::new() } else { format!(" (case {label:?})") }
+                    ),
+                ));
+            }
+            if let Some(t) = &variability.traffic {
+                check_traffic(t, &variability, &test, &reference, label)?;
+            }
             if montecarlo.is_some() && !varies && test.crossing.road.class.is_none() {
                 let (key, value) = match &params.road_file {
                     Some(f) => ("road-file", f.clone()),
@@ -420,4 +435,47 @@ impl Study {
             Some(mc) => 4 * mc.max_passes() * mc.runs,
         }
     }
+}
+
+/// Other traffic must fit the passes: constant speed (a pass whose speed
+/// changes runs on the modal solver alone), and every other vehicle at or
+/// before the entry when the record starts (the bridge starts at rest), for
+/// the fastest pass the speed draws allow (clamped at 3σ).
+fn check_traffic(
+    t: &super::variability::OtherTraffic,
+    v: &super::variability::VariabilityPlan,
+    test: &super::CrossingSetup,
+    reference: &super::CrossingSetup,
+    label: &str,
+) -> Result<()> {
+    let case = if label.is_empty() {
+        String::new()
+    } else {
+        format!(" (case {label:?})")
+    };
+    if v.speed_change.on() {
+        return Err(Error::invalid(
+            "montecarlo.variability.traffic",
+            t.probability,
+            format!("cannot be combined with speed-change{case}: a pass with other traffic runs at constant speed"),
+        ));
+    }
+    for setup in [test, reference] {
+        let c = setup.crossing.speed;
+        let fastest = c + 3.0 * (v.speed_jitter + v.speed_campaign);
+        let mut spec = setup.crossing.clone();
+        spec.speed = fastest;
+        let lead = t.speed.unwrap_or(c) * spec.approach_length() / fastest;
+        if t.gap.1 > lead {
+            return Err(Error::invalid(
+                "montecarlo.variability.traffic-gap",
+                format!("[{}, {}]", t.gap.0, t.gap.1),
+                format!(
+                    "max must be <= {lead:.3} m{case}: the other vehicle must be at or before the entry when the record starts (its speed x the approach time, {:.3} m of approach at up to {fastest} m/s); lengthen the approach or put it behind",
+                    spec.approach_length()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

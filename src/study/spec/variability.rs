@@ -34,6 +34,22 @@ pub struct VariabilitySpec {
     pub inertia: Option<f64>,
     /// Relative standard deviation of the campaign's pitch-inertia offset (–).
     pub inertia_campaign: Option<f64>,
+    /// Standard deviation (m) of each pass's lateral wheel-path offset on
+    /// the run's isotropic road surface ([`crate::physics::road`]).
+    pub wander: Option<f64>,
+    /// Standard deviation (m) of the campaign's lateral offset.
+    pub wander_campaign: Option<f64>,
+    /// Probability (–) that another vehicle is on the bridge during a pass
+    /// (in the adjacent lane, same direction: the beam takes every lane).
+    pub traffic: Option<f64>,
+    /// The other vehicle's model name (default `halfcar`, the paper's truck).
+    pub traffic_vehicle: Option<String>,
+    /// The other vehicle's speed (m/s; default the scenario's nominal).
+    pub traffic_speed: Option<f64>,
+    /// Range `[min, max]` (m) of the other vehicle's front axle relative to
+    /// the instrumented one's when it enters the bridge (positive ahead),
+    /// uniform.
+    pub traffic_gap: Option<Vec<f64>>,
     /// Half-range (°C) of each pass's bridge temperature, uniform about
     /// `temperature-ref`.
     pub temperature: Option<f64>,
@@ -80,8 +96,32 @@ impl Spread {
 /// for higher modes), κ = −0.004/°C.
 pub const DEFAULT_KAPPA: f64 = -0.004;
 
+/// Largest wheel-path wander σ (m). Ordinary traffic wanders with σ of
+/// about 0.25 m (the AASHTO Mechanistic-Empirical Pavement Design Guide's
+/// default traffic-wander standard deviation is 10 in = 0.254 m, NCHRP
+/// 1-37A 2004, from lateral-position measurements of trucks); a test driver
+/// holding a line wanders less (no measurement cited: 0.05–0.1 m assumed).
+pub const MAX_WANDER: f64 = 0.5;
+
 /// Default reference temperature T₀ (°C).
 pub const DEFAULT_T0: f64 = 10.0;
+
+/// Other traffic on the bridge during some passes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OtherTraffic {
+    /// Probability per pass (–), in (0, 1].
+    pub probability: f64,
+    /// The other vehicle's model.
+    pub vehicle: String,
+    /// Its speed (m/s), or the scenario's nominal.
+    pub speed: Option<f64>,
+    /// Range of its front axle's position (m) when the instrumented
+    /// vehicle's front axle enters, positive ahead.
+    pub gap: (f64, f64),
+}
+
+/// Largest |gap| (m) of other traffic.
+pub const MAX_TRAFFIC_GAP: f64 = 1000.0;
 
 /// Validated variability.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -96,8 +136,12 @@ pub struct VariabilityPlan {
     pub mass: Spread,
     /// Relative pitch inertia (–).
     pub inertia: Spread,
+    /// Lateral wheel-path offsets (m).
+    pub wander: Spread,
     /// Temperature half-ranges (°C).
     pub temperature: Spread,
+    /// Other traffic, if any.
+    pub traffic: Option<OtherTraffic>,
     /// T₀ (°C).
     pub temperature_ref: f64,
     /// κ (1/°C).
@@ -115,6 +159,8 @@ impl VariabilityPlan {
             || self.speed_change.on()
             || self.mass.on()
             || self.inertia.on()
+            || self.wander.on()
+            || self.traffic.is_some()
             || self.temperature.on()
             || self.sensor.is_some()
     }
@@ -184,6 +230,22 @@ pub fn validate(v: &VariabilitySpec, speed_jitter: f64) -> Result<VariabilityPla
         pass: rel("inertia", v.inertia)?,
         campaign: rel("inertia-campaign", v.inertia_campaign)?,
     };
+    let wander = Spread {
+        pass: spread("wander", v.wander, MAX_WANDER, "m")?,
+        campaign: spread("wander-campaign", v.wander_campaign, MAX_WANDER, "m")?,
+    };
+    if 3.0 * (wander.pass + wander.campaign) > crate::physics::road::MAX_TRACK {
+        return Err(Error::invalid(
+            "montecarlo.variability.wander",
+            wander.pass,
+            format!(
+                "3 × (wander + wander-campaign) = {} m must stay within {} m of the nominal wheel path (draws are clamped to 3 sigma)",
+                3.0 * (wander.pass + wander.campaign),
+                crate::physics::road::MAX_TRACK
+            ),
+        ));
+    }
+    let traffic = other_traffic(v)?;
     let temperature = Spread {
         pass: spread("temperature", v.temperature, 30.0, "°C")?,
         campaign: spread("temperature-campaign", v.temperature_campaign, 30.0, "°C")?,
@@ -250,11 +312,71 @@ pub fn validate(v: &VariabilitySpec, speed_jitter: f64) -> Result<VariabilityPla
         speed_change,
         mass,
         inertia,
+        wander,
         temperature,
+        traffic,
         temperature_ref: t0,
         kappa,
         sensor,
     })
+}
+
+/// The `traffic*` keys: none unless `traffic` > 0, which needs `traffic-gap`.
+fn other_traffic(v: &VariabilitySpec) -> Result<Option<OtherTraffic>> {
+    let key = |k: &str| format!("montecarlo.variability.{k}");
+    let p = spread("traffic", v.traffic, 1.0, "(a probability)")?;
+    if p == 0.0 {
+        for (k, set) in [
+            ("traffic-vehicle", v.traffic_vehicle.is_some()),
+            ("traffic-speed", v.traffic_speed.is_some()),
+            ("traffic-gap", v.traffic_gap.is_some()),
+        ] {
+            if set {
+                return Err(Error::invalid(
+                    key(k),
+                    "(set)",
+                    "applies only with traffic > 0 (the probability of another vehicle per pass)",
+                ));
+            }
+        }
+        return Ok(None);
+    }
+    let vehicle = v
+        .traffic_vehicle
+        .clone()
+        .unwrap_or_else(|| "halfcar".into());
+    crate::physics::vehicle::VehicleKind::parse(&vehicle, &key("traffic-vehicle"))?;
+    if let Some(c) = v.traffic_speed {
+        let (lo, hi) = crate::physics::crossing::SPEED_RANGE;
+        crate::error::in_range(&key("traffic-speed"), c, lo, hi, "m/s")?;
+    }
+    let gap = match v.traffic_gap.as_deref() {
+        Some(&[a, b])
+            if a.is_finite() && b.is_finite() && a <= b && a.abs().max(b.abs()) <= MAX_TRAFFIC_GAP =>
+        {
+            (a, b)
+        }
+        Some(g) => {
+            return Err(Error::invalid(
+                key("traffic-gap"),
+                format!("{g:?}"),
+                format!("must be [min, max] m with min <= max, both within ±{MAX_TRAFFIC_GAP} m (positive ahead)"),
+            ))
+        }
+        None => {
+            return Err(Error::invalid(
+                key("traffic-gap"),
+                "(missing)",
+                "required with traffic > 0: [min, max] m, the other vehicle's front axle relative to the instrumented one's at its entry (positive ahead)",
+            ))
+        }
+    };
+    Ok(Some(OtherTraffic {
+        probability: p,
+        vehicle,
+        speed: v.traffic_speed,
+        gap,
+    }))
 }
 
 /// A `[[case]]`'s `variability` table read as a [`VariabilitySpec`];
