@@ -529,6 +529,14 @@ MUTATIONS = {
         "the other vehicles' axles recorded but their load never reaching the bridge",
         [("src/physics/crossing.rs", ".chain(others.iter().map(|o| &o.vehicle))", ".chain(others.iter().map(|_| vehicle))", 1)],
     ),
+    "compare-profile-no-detrend": (
+        "compare's apparent profiles keep the double integral's free line",
+        [("src/compare/profile.rs", "z.iter_mut().for_each(|z| detrend(z));", "z.iter_mut().for_each(|_| ());", 1)],
+    ),
+    "compare-profile-not-to-position": (
+        "compare's apparent profiles taken sample by sample, not carried to the grid by x(t)",
+        [("src/compare/profile.rs", "z.iter().map(|z| plan.apply(z)).collect();", "z.iter().map(|z| { let mut v = z.clone(); v.resize(n, 0.0); v }).collect();", 1)],
+    ),
 }
 
 

@@ -400,8 +400,9 @@ fn a_crossing_compared_with_itself_gives_zero_and_npy_reads_as_csv() {
         );
         assert_eq!(c.indicators.peak_abs_diff, 0.0);
     }
-    // With the vehicle's model: the contact and locked channels are exactly
-    // zero too.
+    // With the vehicle's model: the contact, locked and profile channels
+    // are exactly zero too (2 measured + 2 contact + 2 locked + 2 profiles
+    // + the profile residual).
     let mut spec_v = spec_for(
         vec![csv.clone(), csv.clone()],
         vec![csv.clone()],
@@ -415,8 +416,8 @@ fn a_crossing_compared_with_itself_gives_zero_and_npy_reads_as_csv() {
             .unwrap(),
     );
     let rv = compare(&spec_v).unwrap();
-    assert_eq!(rv.channels.len(), 6);
-    assert_eq!(rv.comparisons.len(), 2 * 6);
+    assert_eq!(rv.channels.len(), 9);
+    assert_eq!(rv.comparisons.len(), 2 * 9);
     for c in &rv.comparisons {
         let ch = &rv.channels[c.channel].name;
         assert!(
@@ -775,7 +776,9 @@ fn logger_compare(severity: f64, seed: u64) -> (Vec<driveby::compare::Comparison
 /// are not locked to position, miss it on one draw or both (z location
 /// 5.7–6.5 m front axle, 10.5 and 7.2 m rear, 1.7–6.2 m contact points),
 /// and every ΔW (not z) location is the noise's (40 dB of each record's
-/// level, about a MEMS sensor's density).
+/// level, about a MEMS sensor's density). The apparent profiles: z
+/// location 8.72 and 6.34 m (`profile1`), max |z| 7.1 and 12.5 against
+/// 6.3 and 6.4 healthy; the residual 1.9 and 9.0 m.
 #[test]
 fn locked_channels_locate_the_damage_when_passes_differ() {
     for seed in [1u64, 2] {

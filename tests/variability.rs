@@ -714,3 +714,69 @@ fn the_curvature_on_the_grid_is_the_surface_s() {
         assert!((got - want).abs() < 1e-12, "sample {i}: {got} vs {want}");
     }
 }
+
+/// `driveby compare --vehicle`'s apparent profile of a measured record
+/// ([`driveby::compare::profile::profiles_on_grid`]): on a rigid bridge it
+/// is the road under the front wheel, through the same filters, for the
+/// nominal pass and for passes at other speeds whose speed changes within
+/// the crossing (the record's own x(t) carries it to the grid), as the
+/// studies' channel above. The record is the crossing's axle signals with
+/// their positions, as a logger would give them. Bound as above: rms error
+/// ≤ 1 % of the filtered road's rms over the record less 1 m at each end.
+#[test]
+fn compare_apparent_profile_on_a_rigid_bridge_is_the_road() {
+    let (_, mut jobs, nominal) = rigid_passes(&["profile1"]);
+    jobs.insert(0, nominal);
+    let mut cache = BridgeCache::default();
+    cache.prepare(&jobs[..5]).unwrap();
+    for j in jobs.iter().take(5) {
+        let bridge = cache.get(&j.setup.beam);
+        let v = j.setup.vehicle.build("").unwrap();
+        let mut spec = j.setup.crossing.clone();
+        spec.road.seed = j.road_seed.unwrap();
+        let c = simulate_driven(bridge, &v, &spec, j.draw.accel, SolverKind::Modal).unwrap();
+        let length = 15.0 + v.wheelbase();
+        let record = driveby::compare::align::Aligned {
+            fs: spec.fs,
+            x_front: c.x_front.clone(),
+            signals: c.axle_acc.clone(),
+            t0: 0.0,
+            entry_s: 0.0,
+            mean_speed: length / c.t[c.t.len() - 1],
+            speed_range: (j.draw.speed, j.draw.speed),
+        };
+        let dx = j.nominal.0 / j.nominal.1;
+        let n = (length / dx).floor() as usize + 1;
+        let got = driveby::compare::profile::profiles_on_grid(
+            &v,
+            &record,
+            j.cutoff_hz,
+            dx,
+            n,
+            j.profile_cut,
+        )
+        .unwrap();
+        assert_eq!(got.len(), 3, "profile1, profile2, profile_residual");
+        let r = RoadProfile::new(&spec.road);
+        let z: Vec<f64> = (0..n).map(|k| r.eval(k as f64 * dx).0).collect();
+        let (got, want) = if j.draw.accel == 0.0 {
+            (
+                got[0].clone(),
+                through_filters(&z, dx, j.cutoff_hz / j.draw.speed, j.profile_cut),
+            )
+        } else {
+            (
+                lowpass(&got[0], dx, 4.0),
+                through_filters(&z, dx, 4.0, j.profile_cut),
+            )
+        };
+        let m = (1.0 / dx).round() as usize;
+        let err: Vec<f64> = (m..n - m).map(|k| got[k] - want[k]).collect();
+        let rel = rms(&err) / rms(&want[m..n - m]);
+        eprintln!(
+            "compare: speed {:.4} m/s, change {:+.4}: rms error {:.3e} of the road's",
+            j.draw.speed, j.draw.speed_change, rel
+        );
+        assert!(rel < 0.01, "{rel}");
+    }
+}

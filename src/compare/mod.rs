@@ -33,6 +33,7 @@ pub mod align;
 pub mod locked;
 pub mod maps;
 pub mod output;
+pub mod profile;
 pub mod record;
 pub mod synth;
 
@@ -239,8 +240,11 @@ pub struct MapChannel {
     pub band_hz: [f64; 2],
     /// Reconstructed with the vehicle's model (not a record's column).
     pub derived: bool,
-    /// Position-locked ([`locked`]): made and transformed on the grid.
+    /// A position-locked axle ([`locked`]).
     pub locked: bool,
+    /// Made and transformed on the position grid: the locked axles and the
+    /// apparent profiles ([`profile`]).
+    pub on_grid: bool,
 }
 
 /// A record after reading and alignment, with its map on the grid.
@@ -367,6 +371,7 @@ type Read = (String, f64, Aligned, Option<Aligned>);
 struct Prepared {
     contact: Vec<Vec<f64>>,
     locked: Vec<Vec<f64>>,
+    profiles: Vec<Vec<f64>>,
     std: Vec<f64>,
 }
 
@@ -447,32 +452,55 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
             band_hz,
             derived: false,
             locked: false,
+            on_grid: false,
         })
         .collect();
     if let Some(v) = &spec.vehicle {
         // One derived channel per axle: `prefix1`, `prefix2`, ….
-        let per_axle = |prefix: &str, band: &Range<usize>, band_hz: [f64; 2], locked: bool| {
+        let derived = |name: String, axle_offset_m: f64, band: &Range<usize>, band_hz, kind| {
+            let (locked, on_grid) = kind;
+            MapChannel {
+                name,
+                axle_offset_m,
+                band: band.clone(),
+                band_hz,
+                derived: true,
+                locked,
+                on_grid,
+            }
+        };
+        let per_axle = |prefix: &str, band: &Range<usize>, band_hz: [f64; 2], kind| {
             v.axles
                 .iter()
                 .enumerate()
-                .map(|(i, a)| MapChannel {
-                    name: format!("{prefix}{}", i + 1),
-                    axle_offset_m: a.offset,
-                    band: band.clone(),
-                    band_hz,
-                    derived: true,
-                    locked,
-                })
+                .map(|(i, a)| derived(format!("{prefix}{}", i + 1), a.offset, band, band_hz, kind))
                 .collect::<Vec<_>>()
         };
         let hz = spec
             .contact_band_hz
             .or_else(|| contact_band_rule(&v.frequencies_hz(), spec.bridge_hz));
         let (contact_band, contact_hz) = band_rows(hz, "--contact-band-hz")?;
-        channels.extend(per_axle("contact", &contact_band, contact_hz, false));
+        channels.extend(per_axle(
+            "contact",
+            &contact_band,
+            contact_hz,
+            (false, false),
+        ));
         // The position-locked axles, in the measured channels' band: they
         // are weighted as the axles are.
-        channels.extend(per_axle("locked", &band, band_hz, true));
+        channels.extend(per_axle("locked", &band, band_hz, (true, true)));
+        // The apparent profiles and their residual (in the rear wheel's
+        // position, as the studies'), in the measured channels' band.
+        channels.extend(per_axle("profile", &band, band_hz, (false, true)));
+        if v.axles.len() == 2 {
+            channels.push(derived(
+                "profile_residual".into(),
+                v.wheelbase(),
+                &band,
+                band_hz,
+                (false, true),
+            ));
+        }
     }
     let nch = channels.len();
     let values = (all + 2 * cur_read.len() + 4) * nch * rows * n;
@@ -522,28 +550,45 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
     // Per record: the contact points and locked axles reconstructed from
     // its measured channels (none without a vehicle model), and every map
     // channel's standard deviation over the bridge, each computed once.
+    // The apparent profiles' high-pass (cycles/m), the studies' rule at the
+    // comparison's mean speed.
+    let profile_cut = crate::physics::apparent_profile::default_cut(
+        spec.frequencies_hz
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min),
+        mean_speed,
+    );
     let prepare = |(name, _, a, lead): &Read| -> Result<Prepared> {
-        let (contact, locked) = match (&spec.vehicle, lead) {
+        let (contact, locked, profiles) = match (&spec.vehicle, lead) {
             (Some(v), Some(lead)) => {
                 let slices: Vec<&[f64]> = a.signals.iter().map(|x| x.as_slice()).collect();
                 let contact = contact_point::contact_point_response(v, &slices, a.fs, cutoff)
                     .map_err(|e| Error::Input(format!("{name}: contact points: {e}")))?;
                 let locked = locked::locked_on_grid(v, lead, cutoff, dx, n)
                     .map_err(|e| Error::Input(format!("{name}: locked axles: {e}")))?;
-                (contact, locked)
+                let profiles = profile::profiles_on_grid(v, a, cutoff, dx, n, profile_cut)
+                    .map_err(|e| Error::Input(format!("{name}: apparent profiles: {e}")))?;
+                (contact, locked, profiles)
             }
-            _ => (Vec::new(), Vec::new()),
+            _ => (Vec::new(), Vec::new(), Vec::new()),
         };
         let std = a
             .signals
             .iter()
             .chain(&contact)
             .map(|s| window_std(s, &a.x_front, window.length_m))
-            .chain(locked.iter().map(|s| window_std(s, &grid, window.length_m)))
+            .chain(
+                locked
+                    .iter()
+                    .chain(&profiles)
+                    .map(|s| window_std(s, &grid, window.length_m)),
+            )
             .collect();
         Ok(Prepared {
             contact,
             locked,
+            profiles,
             std,
         })
     };
@@ -564,7 +609,7 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
             .map(|((name, fs_in, aligned, _), p)| {
                 let mut maps = Vec::with_capacity(nch);
                 let in_time = aligned.signals.iter().chain(&p.contact);
-                for (c, s) in in_time.chain(&p.locked).enumerate() {
+                for (c, s) in in_time.chain(&p.locked).chain(&p.profiles).enumerate() {
                     let sd = if channels[c].derived { common[c] } else { p.std[c] };
                     if sd.is_nan() || sd <= 0.0 {
                         return Err(Error::Input(format!(
@@ -580,9 +625,9 @@ pub fn compare(spec: &CompareSpec) -> Result<CompareResult> {
                         .map_err(|e| {
                             Error::Input(format!("{name}: channel '{}': {e}", channels[c].name))
                         })?;
-                    // A locked channel is on the grid already: grid sample j
-                    // is time j/fs at the nominal speed dx·fs.
-                    maps.push(if channels[c].locked {
+                    // A locked axle or a profile is on the grid already: grid
+                    // sample j is time j/fs at the nominal speed dx·fs.
+                    maps.push(if channels[c].on_grid {
                         w
                     } else {
                         align::map_to_grid(&w, rows, &aligned, &grid)
@@ -695,7 +740,10 @@ fn two_wheel_location(
         return;
     };
     let contact: Vec<usize> = (0..channels.len())
-        .filter(|&c| channels[c].derived && channels[c].locked == locked)
+        .filter(|&c| {
+            let ch = &channels[c];
+            ch.derived && ch.locked == locked && (locked || !ch.on_grid)
+        })
         .collect();
     let [c1, c2] = contact[..] else {
         return;

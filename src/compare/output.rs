@@ -222,6 +222,7 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
             "band_rows": [c.band.start, c.band.end], "band_hz": [Some(c.band_hz[0]), c.band_hz[1].is_finite().then_some(c.band_hz[1])],
             "derived": c.derived,
             "locked": c.locked,
+            "on_grid": c.on_grid,
         })).collect::<Vec<_>>(),
         "vehicle": spec.vehicle.as_ref().map(|v| serde_json::json!({
             "name": v.name,

@@ -43,6 +43,13 @@ use realfft::num_complex::Complex;
 use crate::dsp::mirror::{self, inverse as back};
 use crate::error::{Error, Result};
 
+/// The default high-pass cut (cycles/m) of the apparent profiles: half the
+/// lowest transformed frequency `f_min_hz` (Hz) at the nominal speed
+/// `speed` (m/s), so the profile keeps every scale the transform reads.
+pub fn default_cut(f_min_hz: f64, speed: f64) -> f64 {
+    0.5 * f_min_hz / speed
+}
+
 /// The high-pass window of the apparent profile at wavenumber `k`
 /// (cycles/m) for a cut `cut` (cycles/m).
 pub fn highpass_window(k: f64, cut: f64) -> f64 {

@@ -382,7 +382,7 @@ impl Study {
                 .iter()
                 .map(|&s| self.kernel.scale_to_frequency(s, fs))
                 .fold(f64::INFINITY, f64::min);
-            0.5 * f_min / speed
+            crate::physics::apparent_profile::default_cut(f_min, speed)
         })
     }
 
