@@ -720,7 +720,11 @@ fn contact_channels_locate_the_damage_at_5_percent_speed_variation() {
 /// 256 Hz in g with 40 dB of noise), the currents with `severity` at L/2
 /// (0: healthy); compared with the vehicle's model (`--vehicle halfcar`).
 /// Returns every current-mean comparison and the channel names.
-fn logger_compare(severity: f64, seed: u64) -> (Vec<driveby::compare::Comparison>, Vec<String>) {
+fn logger_compare(
+    severity: f64,
+    seed: u64,
+    counts: (usize, usize),
+) -> (Vec<driveby::compare::Comparison>, Vec<String>) {
     let dir = tempfile::tempdir().unwrap();
     let set = synth::LoggerSet {
         road: driveby::physics::road::RoadSpec {
@@ -736,7 +740,7 @@ fn logger_compare(severity: f64, seed: u64) -> (Vec<driveby::compare::Comparison
         snr_db: 40.0,
         severity,
         damage_at_m: 7.5,
-        counts: (10, 5),
+        counts,
         seed,
     };
     let wb = synth::logger_set(dir.path(), &set).unwrap();
@@ -749,7 +753,13 @@ fn logger_compare(severity: f64, seed: u64) -> (Vec<driveby::compare::Comparison
         .build("")
         .unwrap();
     let chans = [("axle1_acc", 0.0), ("axle2_acc", wb)];
-    let mut m = spec_for(files("baseline", 10), files("current", 5), &chans, 15.0, wb);
+    let mut m = spec_for(
+        files("baseline", counts.0),
+        files("current", counts.1),
+        &chans,
+        15.0,
+        wb,
+    );
     m.layout.units = Units::G;
     m.margin_before_m = 1.0;
     m.vehicle = Some(vehicle);
@@ -782,8 +792,8 @@ fn logger_compare(severity: f64, seed: u64) -> (Vec<driveby::compare::Comparison
 #[test]
 fn locked_channels_locate_the_damage_when_passes_differ() {
     for seed in [1u64, 2] {
-        let (d, names) = logger_compare(0.4, seed);
-        let (h, _) = logger_compare(0.0, seed);
+        let (d, names) = logger_compare(0.4, seed, (10, 5));
+        let (h, _) = logger_compare(0.0, seed, (10, 5));
         for (a, b) in d.iter().zip(&h) {
             eprintln!(
                 "seed {seed}: {:<10} location {:.3} m, z location {:.3} m, max|z| {:.2} (healthy {:.2})",
@@ -812,5 +822,50 @@ fn locked_channels_locate_the_damage_when_passes_differ() {
                 names[a.channel]
             );
         }
+    }
+}
+
+/// A measurement, not a check (run with `--ignored --nocapture`): the
+/// scatter of the two-wheel z location of `locked1` and `profile1` over
+/// eight draws of the logger set above (40 % at L/2, element 7.5–8.0 m),
+/// and how many draws fall within 0.5 m of the element and separate from
+/// the healthy comparison (max |z| above 3 and above the healthy one's).
+/// `LOGGER_COUNTS=40,20` takes 40 baseline and 20 current records instead
+/// of 10 and 5. Measured (seeds 1–8): with 10/5, `locked1` within 0.5 m on
+/// 2 of 8 draws, separated on 6; `profile1` 3 and 4; `contact1` 0 and 7.
+/// With 40/20 every channel separates on 8 of 8; within 0.5 m `contact1`
+/// 6, `locked1` 4 (its other locations 8.62–8.77 m and two near 12.5 m:
+/// the re-synthesised axle lags the wheel), `profile1` 3.
+#[test]
+#[ignore]
+fn locked_location_scatter_over_draws() {
+    let counts = match std::env::var("LOGGER_COUNTS").ok().as_deref() {
+        Some("40,20") => (40, 20),
+        _ => (10, 5),
+    };
+    eprintln!("baseline, current records: {counts:?}");
+    let mut hits = std::collections::BTreeMap::<String, (usize, usize, Vec<f64>)>::new();
+    for seed in 1u64..=8 {
+        let (d, names) = logger_compare(0.4, seed, counts);
+        let (h, _) = logger_compare(0.0, seed, counts);
+        for (a, b) in d.iter().zip(&h) {
+            let name = names[a.channel].clone();
+            let z = a.z_indicators.as_ref().unwrap().location_m;
+            let e = hits.entry(name).or_default();
+            e.2.push(z);
+            if (7.0..=8.5).contains(&z) {
+                e.0 += 1;
+            }
+            if a.max_abs_z > 3.0 && a.max_abs_z > b.max_abs_z {
+                e.1 += 1;
+            }
+        }
+    }
+    for (name, (near, sep, z)) in hits {
+        let m = z.iter().sum::<f64>() / z.len() as f64;
+        let sd = (z.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (z.len() - 1) as f64).sqrt();
+        eprintln!(
+            "{name:<16} within 0.5 m: {near}/8, separated: {sep}/8, z location mean {m:.2} m, sd {sd:.2} m: {z:.2?}"
+        );
     }
 }
