@@ -537,6 +537,11 @@ MUTATIONS = {
         "compare's apparent profiles taken sample by sample, not carried to the grid by x(t)",
         [("src/compare/profile.rs", "z.iter().map(|z| plan.apply(z)).collect();", "z.iter().map(|z| { let mut v = z.clone(); v.resize(n, 0.0); v }).collect();", 1)],
     ),
+    # Issue 29: cargo-mutants' survivors, pinned since.
+    "mc-moments-constant": (
+        "h0/h1 mean and sd replaced by a constant (cargo-mutants survivor in mean_std)",
+        [("src/study/stats.rs", "    (m, v.sqrt())\n}", "    (1.0, 1.0)\n}", 1)],
+    ),
 }
 
 

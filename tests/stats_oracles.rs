@@ -371,3 +371,23 @@ fn compare_z_is_the_difference_over_the_spread_of_a_difference_of_means() {
         }
     }
 }
+
+/// The moments beside every AUC (`h0_mean`, `h0_std`, `h1_mean`, `h1_std`
+/// of montecarlo.csv): the sample mean and the ddof = 1 standard deviation,
+/// hand-computed (cargo-mutants found them unpinned: `mean_std` replaced by
+/// a constant survived). h0 = 1, 2, 4, 9: mean 4, variance (9 + 4 + 0 +
+/// 25)/3 = 38/3; h1 = 10, 10: mean 10, sd 0; one run: sd 0.
+#[test]
+fn h0_and_h1_moments_are_the_sample_mean_and_ddof1_sd() {
+    let s = mc_stats(&[1.0, 2.0, 4.0, 9.0], &[10.0, 10.0], &[], PFA, None, 100, 1);
+    assert_eq!(s.h0_mean, 4.0);
+    assert!(
+        (s.h0_std - (38.0f64 / 3.0).sqrt()).abs() < 1e-15,
+        "{}",
+        s.h0_std
+    );
+    assert_eq!(s.h1_mean, 10.0);
+    assert_eq!(s.h1_std, 0.0);
+    let one = mc_stats(&[1.0, 2.0, 4.0, 9.0], &[-3.5], &[], PFA, None, 100, 1);
+    assert_eq!((one.h1_mean, one.h1_std), (-3.5, 0.0));
+}
