@@ -273,7 +273,7 @@ pub fn pass_draw(
 fn other_vehicle(v: &VariabilityPlan, draw: &PassDraw, c0: f64) -> Option<OtherVehicle> {
     let (t, start) = (v.traffic.as_ref()?, draw.traffic?);
     Some(OtherVehicle {
-        kind: crate::physics::vehicle::VehicleKind::parse(&t.vehicle, "traffic-vehicle").ok()?,
+        kind: t.vehicle,
         speed: t.speed.unwrap_or(c0),
         start,
     })

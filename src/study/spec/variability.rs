@@ -111,13 +111,22 @@ pub const DEFAULT_T0: f64 = 10.0;
 pub struct OtherTraffic {
     /// Probability per pass (–), in (0, 1].
     pub probability: f64,
-    /// The other vehicle's model.
-    pub vehicle: String,
+    /// The other vehicle's model (parsed once, here).
+    #[serde(serialize_with = "kind_name")]
+    pub vehicle: crate::physics::vehicle::VehicleKind,
     /// Its speed (m/s), or the scenario's nominal.
     pub speed: Option<f64>,
     /// Range of its front axle's position (m) when the instrumented
     /// vehicle's front axle enters, positive ahead.
     pub gap: (f64, f64),
+}
+
+/// Writes a vehicle model by its name, as study files give it.
+fn kind_name<S: serde::Serializer>(
+    k: &crate::physics::vehicle::VehicleKind,
+    s: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(k.name())
 }
 
 /// Largest |gap| (m) of other traffic.
@@ -341,11 +350,10 @@ fn other_traffic(v: &VariabilitySpec) -> Result<Option<OtherTraffic>> {
         }
         return Ok(None);
     }
-    let vehicle = v
-        .traffic_vehicle
-        .clone()
-        .unwrap_or_else(|| "halfcar".into());
-    crate::physics::vehicle::VehicleKind::parse(&vehicle, &key("traffic-vehicle"))?;
+    let vehicle = crate::physics::vehicle::VehicleKind::parse(
+        v.traffic_vehicle.as_deref().unwrap_or("halfcar"),
+        &key("traffic-vehicle"),
+    )?;
     if let Some(c) = v.traffic_speed {
         let (lo, hi) = crate::physics::crossing::SPEED_RANGE;
         crate::error::in_range(&key("traffic-speed"), c, lo, hi, "m/s")?;
