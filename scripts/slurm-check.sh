@@ -168,14 +168,15 @@ MERGE=$(sed -E 's/.*merge job ([0-9]+).*/\1/' <<<"$line")
 # --- 3. kill task 1 once it has saved some runs, before it finishes ------------
 S1=$OUT/shards/1-of-4
 t0=$SECONDS
-until compgen -G "$S1/scenarios/*/partial.json" >/dev/null || compgen -G "$S1/scenarios/*/part.json" >/dev/null; do
+# (a shard stages its work in .driveby-partial/ until it commits)
+until compgen -G "$S1/.driveby-partial/scenarios/*/partial.json" >/dev/null || compgen -G "$S1/.driveby-partial/scenarios/*/part.json" >/dev/null; do
     ((SECONDS - t0 < 120)) || { say "task 1 saved nothing in 120 s"; exit 1; }
     sleep 0.1
 done
 scancel "${ARRAY}_1"
 say "cancelled task ${ARRAY}_1 mid-run"
 wait_gone "$ARRAY" 240
-grep -q '"finished": true' "$S1/shard.json" && { say "task 1 finished before it could be killed: make scripts/slurm-check.toml bigger"; exit 1; }
+[[ -e "$S1/shard.json" ]] && { say "task 1 finished before it could be killed: make scripts/slurm-check.toml bigger"; exit 1; }
 for k in 0 2 3; do
     grep -q '"finished": true' "$OUT/shards/$k-of-4/shard.json" || { say "shard $k did not finish"; exit 1; }
 done
@@ -218,9 +219,10 @@ def results(p):
     m = json.load(open(os.path.join(p, "manifest.json")))
     for k in ("timings_s", "crossings_per_s", "threads", "device"):  # output::INVOCATION_FIELDS
         m.pop(k, None)
+    m["files"] = [f for f in m["files"] if f != "merge.json"]  # the merge's own record
     return m
 assert results(single) == results(merged), "manifests differ beyond timing and host fields"
-rec = json.load(open(os.path.join(merged, "shards", "1-of-4", "shard.json")))
+rec = json.load(open(os.path.join(merged, "shards", "1-of-4", "shard.json")))["content"]  # sealed
 share = 2 * 1200 * 4 // 4  # 4 crossings per Monte-Carlo run (K = 1)
 assert rec["invocations"] == 2 and 0 < rec["crossings"] < share, \
     f"the killed shard did not resume from its saved runs: {rec['crossings']} of {share} crossings"

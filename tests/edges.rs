@@ -6,6 +6,9 @@
 //! names the option, key or file the user gave and the value, and leave
 //! no output behind.
 
+#[path = "common/sealed.rs"]
+mod sealed;
+use sealed::edit_sealed;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -371,13 +374,6 @@ pictures = false
 "#;
 
 /// Edits the JSON file at `path` with `f`; returns the original text.
-fn edit_json(path: &Path, f: impl FnOnce(&mut serde_json::Value)) -> String {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    f(&mut v);
-    std::fs::write(path, serde_json::to_string(&v).unwrap()).unwrap();
-    text
-}
 
 #[test]
 fn merges_of_damaged_shard_records_are_refused_not_a_panic() {
@@ -404,20 +400,36 @@ fn merges_of_damaged_shard_records_are_refused_not_a_panic() {
     };
     // A shard.json whose digest holds non-ASCII text (sliced by bytes before).
     let rec = o.join("shards/0-of-2/shard.json");
-    let text = edit_json(&rec, |v| {
+    let text = edit_sealed(&rec, |v| {
         v["study_sha256"] = serde_json::Value::String("é".repeat(20));
     });
     merged(&["0/2 (computed from another study file", "éééééééééééé…"]);
-    std::fs::write(&rec, text).unwrap();
-    // A part whose per-run list is one short.
+    std::fs::write(&rec, &text).unwrap();
+    // An edit that keeps the old digest: damaged, named as such.
+    std::fs::write(&rec, text.replace("\"threads\": 2", "\"threads\": 3")).unwrap();
+    merged(&[
+        "0/2 (shard.json is damaged",
+        "does not match its content_sha256",
+    ]);
+    std::fs::write(&rec, &text).unwrap();
     let part = o.join("shards/0-of-2/scenarios/s0000/part.json");
-    let text = edit_json(&part, |v| {
+    let ptext = std::fs::read_to_string(&part).unwrap();
+    std::fs::write(&part, ptext.replacen("\"seeds\":[", "\"seeds\":[1,", 1)).unwrap();
+    merged(&[
+        "shard 0/2",
+        "s0000",
+        "part.json is damaged",
+        "does not match",
+    ]);
+    std::fs::write(&part, &ptext).unwrap();
+    // A part whose per-run list is one short.
+    let text = edit_sealed(&part, |v| {
         v["acc"]["h1"][0].as_array_mut().unwrap().pop();
     });
     merged(&["shard 0/2", "s0000", "h1 of test 0", "2 expected"]);
     std::fs::write(&part, &text).unwrap();
     // A part with fewer per-test lists than the next part (indexed past before).
-    let text = edit_json(&part, |v| {
+    let text = edit_sealed(&part, |v| {
         v["acc"]["h0"] = serde_json::json!([]);
         v["acc"]["h1"] = serde_json::json!([]);
     });
@@ -425,7 +437,7 @@ fn merges_of_damaged_shard_records_are_refused_not_a_panic() {
     std::fs::write(&part, &text).unwrap();
     // The next part's lists longer than its run count.
     let part1 = o.join("shards/1-of-2/scenarios/s0000/part.json");
-    let text1 = edit_json(&part1, |v| {
+    let text1 = edit_sealed(&part1, |v| {
         let l = v["acc"]["loc"][0].as_array_mut().unwrap();
         let x = l[0].clone();
         l.push(x);
@@ -439,7 +451,7 @@ fn merges_of_damaged_shard_records_are_refused_not_a_panic() {
     // A rerun of the shard does not reuse a damaged part: it computes it
     // again, the same as before.
     let good = std::fs::read_to_string(&part).unwrap();
-    edit_json(&part, |v| {
+    edit_sealed(&part, |v| {
         v["acc"]["seeds"].as_array_mut().unwrap().pop();
     });
     let (code, err) = driveby(

@@ -4,6 +4,9 @@
 //! unfinished and mixed shards, naming them; an interrupted shard resumes
 //! without redoing its finished parts; one writer per folder.
 
+#[path = "common/sealed.rs"]
+mod sealed;
+use sealed::edit_sealed;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -103,13 +106,18 @@ fn files(dir: &Path, skip: &[&str]) -> BTreeMap<PathBuf, Vec<u8>> {
     out
 }
 
-/// The manifest without the fields that describe the invocation, not the results.
+/// The manifest without the fields that describe the invocation, not the
+/// results, and without the merge's own record in its file list.
 fn manifest_results(dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
     for k in driveby::study::output::INVOCATION_FIELDS {
         v.as_object_mut().unwrap().remove(*k);
     }
+    v["files"]
+        .as_array_mut()
+        .unwrap()
+        .retain(|f| f != driveby::study::merge::MERGE_FILE);
     v
 }
 
@@ -173,18 +181,18 @@ fn an_interrupted_shard_resumes_and_keeps_its_finished_parts() {
         "{} crossings",
         r.crossings
     );
-    let rec: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(dir.join("shards/0-of-2/shard.json")).unwrap(),
-    )
-    .unwrap();
-    assert_eq!(rec["finished"], false);
-    assert!(dir
-        .join("shards/0-of-2/scenarios/s0000/partial.json")
-        .exists());
-    // A merge now names the unfinished and the missing shard.
+    // Nothing is committed: the record and the resume state are staged.
+    let staged = dir.join("shards/0-of-2/.driveby-partial");
+    assert!(!dir.join("shards/0-of-2/shard.json").exists());
+    let rec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(staged.join("shard.json")).unwrap()).unwrap();
+    assert_eq!(rec["content"]["finished"], false);
+    assert!(staged.join("scenarios/s0000/partial.json").exists());
+    assert!(!dir.join("shards/0-of-2/scenarios").exists());
+    // A merge now names the uncommitted and the missing shard.
     let e = merge(&study, &merge_opts(&dir)).unwrap_err().to_string();
     assert!(
-        e.contains("0/2 (unfinished") && e.contains("1/2 (missing"),
+        e.contains("0/2 (no committed shard.json") && e.contains("1/2 (missing"),
         "{e}"
     );
     // Resumed, shard 0 computes only runs 8..20.
@@ -194,6 +202,12 @@ fn an_interrupted_shard_resumes_and_keeps_its_finished_parts() {
     assert!(!dir
         .join("shards/0-of-2/scenarios/s0000/partial.json")
         .exists());
+    assert!(!staged.exists(), "the commit empties the staging area");
+    let rec: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("shards/0-of-2/shard.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(rec["content"]["invocations"], 2);
     let s1 = Shard::new(1, 2, "t").unwrap();
     run(&study, &one(&dir, Some(s1))).unwrap();
     // A finished shard run again computes nothing.
@@ -221,11 +235,10 @@ fn merges_refuse_foreign_mixed_and_ambiguous_shards() {
     );
     // Shards recorded on different kernel paths merge only with allow_mixed.
     let rec = dir.join("shards/1-of-2/shard.json");
-    let text = std::fs::read_to_string(&rec).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let path = v["simd"].as_str().unwrap().to_string();
-    v["simd"] = serde_json::Value::String(format!("not-{path}"));
-    std::fs::write(&rec, serde_json::to_string(&v).unwrap()).unwrap();
+    let text = edit_sealed(&rec, |v| {
+        let path = v["simd"].as_str().unwrap().to_string();
+        v["simd"] = serde_json::Value::String(format!("not-{path}"));
+    });
     let e = merge(&study, &merge_opts(&dir)).unwrap_err().to_string();
     assert!(
         e.contains("--allow-mixed") && e.contains("1/2: not-"),

@@ -131,13 +131,27 @@ fn resume_after_interruption_recomputes_nothing_finished() {
     let first = run(&study, &o).unwrap();
     assert!(first.interrupted);
     assert_eq!(first.computed, vec!["s0000".to_string()]);
+    // Interrupted: the finished scenario is staged, the visible folder
+    // holds nothing yet (no summary, no manifest).
+    let staged = dir.path().join(".driveby-partial");
+    let (t_res, t_npy) = (
+        std::fs::metadata(staged.join("scenarios/s0000/result.json"))
+            .unwrap()
+            .modified()
+            .unwrap(),
+        std::fs::metadata(staged.join("scenarios/s0000/dw-axle1.npy"))
+            .unwrap()
+            .modified()
+            .unwrap(),
+    );
+    assert!(!staged.join("scenarios/s0003/result.json").exists());
+    let visible: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(visible, vec![std::ffi::OsString::from(".driveby-partial")]);
     let done = dir.path().join("scenarios/s0000/result.json");
     let npy = dir.path().join("scenarios/s0000/dw-axle1.npy");
-    let (t_res, t_npy) = (
-        std::fs::metadata(&done).unwrap().modified().unwrap(),
-        std::fs::metadata(&npy).unwrap().modified().unwrap(),
-    );
-    assert!(!dir.path().join("scenarios/s0003/result.json").exists());
 
     std::thread::sleep(std::time::Duration::from_millis(20));
     let second = run(&study, &opts(dir.path())).unwrap();
@@ -426,8 +440,11 @@ pictures = false
     let first = run(&study, &o).unwrap();
     assert!(first.interrupted);
     assert_eq!(first.crossings, 16 * 4);
-    assert!(dir.path().join("scenarios/s0000/partial.json").exists());
-    assert!(!dir.path().join("scenarios/s0000/result.json").exists());
+    // The resume state is staged; nothing visible is written.
+    let staged = dir.path().join(".driveby-partial");
+    assert!(staged.join("scenarios/s0000/partial.json").exists());
+    assert!(!staged.join("scenarios/s0000/result.json").exists());
+    assert!(!dir.path().join("scenarios").exists());
     let second = run(&study, &opts(dir.path())).unwrap();
     assert_eq!(
         second.crossings,
@@ -435,6 +452,7 @@ pictures = false
         "resumed runs were recomputed"
     );
     assert!(!dir.path().join("scenarios/s0000/partial.json").exists());
+    assert!(!staged.exists());
     for f in [
         "summary.csv",
         "montecarlo.csv",
@@ -553,14 +571,17 @@ fn a_folder_of_another_study_or_backend_is_refused_unless_forced() {
     );
     let r = run(&b, &o).unwrap();
     assert_eq!((r.reused.len(), r.computed.len()), (0, 6));
-    // The manifest is written when a run starts: an interrupted run leaves it.
+    // The manifest is staged when a run starts: an interrupted run leaves
+    // it in the staging area, and commits nothing.
     let dir2 = tmp.path().join("out2");
     let mut o2 = opts(&dir2);
     o2.stop_after = Some(1);
     run(&a, &o2).unwrap();
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir2.join("manifest.json")).unwrap())
-            .unwrap();
+    assert!(!dir2.join("manifest.json").exists());
+    let v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir2.join(".driveby-partial/manifest.json")).unwrap(),
+    )
+    .unwrap();
     assert_eq!(v["interrupted"], true);
     assert_eq!(v["study_sha256"], a.hash.as_str());
 }

@@ -262,6 +262,7 @@ pub fn spec(args: &Args) -> Result<CompareSpec> {
 /// Runs `driveby compare`.
 pub fn run(args: Args) -> Result<()> {
     let spec = spec(&args)?;
+    output::refuse_inputs(&spec, &args.out)?;
     let r = compare(&spec)?;
     output::write(&spec, &r, &args.out)?;
     if r.baseline.len() < 2 {

@@ -216,8 +216,22 @@ fn inputs(args: &Args) -> Result<(BeamSpec, VehicleSpec, CrossingSpec)> {
         contact: Contact::parse(&args.contact, "--contact")?,
     };
     cs.validate("--")?;
-    if let (Some(out), Some(road)) = (&args.out, &args.road_file) {
-        crate::io::check_outputs_spare_inputs(&[("--road-file", road)], &[out])?;
+    if let Some(out) = &args.out {
+        // The road file and every EJ table of --damage are inputs.
+        let tables: Vec<std::path::PathBuf> = spec
+            .damages
+            .iter()
+            .filter_map(|d| match d {
+                crate::physics::damage::DamageItem::Profile(p) => Some(p.name.clone().into()),
+                _ => None,
+            })
+            .collect();
+        let mut inputs: Vec<(&str, &std::path::Path)> =
+            tables.iter().map(|t| ("--damage", t.as_path())).collect();
+        if let Some(road) = &args.road_file {
+            inputs.push(("--road-file", road));
+        }
+        crate::io::check_outputs_spare_inputs(&inputs, &[out])?;
     }
     Ok((spec, vspec, cs))
 }

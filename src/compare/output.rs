@@ -1,5 +1,5 @@
-//! The outputs of `driveby compare`, all staged in one [`OutputSet`] and
-//! committed together (nothing is written when anything fails):
+//! The outputs of `driveby compare`, staged and committed as one set
+//! ([`crate::io::commit`]; a failure leaves the folder as it was):
 //!
 //! * `summary.csv`: one row per comparison (`current_1` …, `current_mean`)
 //!   and channel: `comparison,channel,records`, then every map indicator of
@@ -21,9 +21,15 @@ use std::path::Path;
 
 use super::{CompareResult, CompareSpec, Crossing};
 use crate::error::{Error, Result};
+use crate::io::commit::{Commit, Staging};
 use crate::io::{stage_npy, OutputSet};
 use crate::study::indicators::Indicator;
+use crate::study::lock::{DirLock, LOCK_FILE};
 use crate::study::plot::{map_png_labelled, MapPicture};
+
+/// The format version of `compare.json`: raised when a field changes
+/// meaning or is removed.
+pub const FORMAT: u32 = 1;
 
 /// A channel name as a file-name part.
 fn file_part(s: &str) -> String {
@@ -84,31 +90,107 @@ fn record_json(role: &str, c: &Crossing) -> serde_json::Value {
     })
 }
 
-/// Writes every output of `r` into `dir` (created if missing).
-pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
-    let inputs: Vec<(&str, &Path)> = spec
-        .baseline
+/// The records, as (what, path): the inputs no output may replace.
+fn inputs(spec: &CompareSpec) -> Vec<(String, std::path::PathBuf)> {
+    spec.baseline
         .iter()
-        .map(|f| ("--baseline", f.path.as_path()))
-        .chain(spec.current.iter().map(|f| ("--current", f.path.as_path())))
-        .collect();
-    let maps_dir = dir.join("maps");
-    let pics = dir.join("pictures");
-    let mut outputs = vec![dir.join("summary.csv"), dir.join("compare.json")];
-    for c in &r.comparisons {
-        let ch = file_part(&r.channels[c.channel].name);
-        outputs.push(maps_dir.join(format!("{}_{ch}.npy", c.name)));
+        .map(|f| ("--baseline record".to_string(), f.path.clone()))
+        .chain(
+            spec.current
+                .iter()
+                .map(|f| ("--current record".to_string(), f.path.clone())),
+        )
+        .collect()
+}
+
+/// Refuses, before any record is read, a record inside `dir` at a name
+/// compare writes (`maps/`, `pictures/`, `summary.csv`, `compare.json`);
+/// [`write`] checks every target again at its commit, by inode too.
+pub fn refuse_inputs(spec: &CompareSpec, dir: &Path) -> Result<()> {
+    crate::io::commit::refuse_inputs_at(dir, &inputs(spec), &is_compare_output)
+}
+
+/// Whether `compare` writes a file at `rel` in its output folder.
+fn is_compare_output(rel: &Path) -> bool {
+    let mut parts = rel.components();
+    let first = parts.next().and_then(|c| c.as_os_str().to_str());
+    match (first, parts.next()) {
+        (Some(f), Some(_)) => ["maps", "pictures", crate::io::commit::STAGING_DIR].contains(&f),
+        (Some(f), None) => ["summary.csv", "compare.json", LOCK_FILE].contains(&f),
+        _ => false,
     }
-    let out_refs: Vec<&Path> = outputs.iter().map(|p| p.as_path()).collect();
-    crate::io::check_outputs_spare_inputs(&inputs, &out_refs)?;
-    for d in [dir, &maps_dir, &pics] {
+}
+
+/// Writes every output of `r` into `dir` (created if missing) as one set
+/// ([`crate::io::commit`]): staged, then committed with `compare.json` as
+/// its record, replacing the earlier comparison's files; a failure leaves
+/// `dir` as it was.
+pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
+    let inputs = inputs(spec);
+    // Two channels whose names differ only where a file name cannot hold
+    // them (`a.b`, `a_b`) would write the same maps.
+    for (i, a) in r.channels.iter().enumerate() {
+        if let Some(b) = r.channels[..i]
+            .iter()
+            .find(|b| file_part(&b.name) == file_part(&a.name))
+        {
+            return Err(Error::invalid(
+                "--channel",
+                &a.name,
+                format!(
+                    "writes the same map files as channel {} (maps/…_{}.npy): name channels with letters, digits, '-' and '_' so that they differ",
+                    b.name,
+                    file_part(&a.name)
+                ),
+            ));
+        }
+    }
+    crate::io::commit::refuse_inputs_at(dir, &inputs, &is_compare_output)?;
+    let created = !dir.exists();
+    let lock = DirLock::acquire(dir, &[])?;
+    let staging = Staging::open(dir)?;
+    let result = staging.clear().and_then(|()| {
+        let json = stage(spec, r, staging.root())?;
+        let commit = Commit {
+            record: "compare.json",
+            kept: Vec::new(),
+            earlier: crate::io::commit::listed(dir, "compare.json"),
+            inputs: inputs.clone(),
+            hidden: &[],
+        };
+        staging.commit(commit, |files| {
+            let mut json = json;
+            json["files"] = serde_json::json!(files);
+            let text = serde_json::to_string_pretty(&json).expect("json");
+            crate::io::write_atomic(&staging.root().join("compare.json"), |w| {
+                w.write_all(text.as_bytes())
+            })
+        })
+    });
+    if result.is_err() {
+        let _ = staging.clear();
+    }
+    drop(lock);
+    if result.is_err() && created {
+        let _ = std::fs::remove_dir(dir);
+    }
+    result
+}
+
+/// Writes every output but the record into the staging folder `root`;
+/// returns the record (`compare.json`) to write once the set's files are
+/// known.
+fn stage(spec: &CompareSpec, r: &CompareResult, root: &Path) -> Result<serde_json::Value> {
+    let maps_dir = root.join("maps");
+    let pics = root.join("pictures");
+    for d in [root, &maps_dir, &pics] {
         std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
     }
     let mut set = OutputSet::default();
     let a = &r.axes;
     let shape = [a.scales.len(), a.n];
     let summary = summary_csv(r);
-    set.stage(&dir.join("summary.csv"), |w| {
+    set.stage(&root.join("summary.csv"), |w| {
         w.write_all(summary.as_bytes())
     })?;
     for (c, st) in r.baseline_stats.iter().enumerate() {
@@ -128,7 +210,6 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
             &spread,
         )?;
     }
-    let tmp = tempfile::tempdir_in(dir).map_err(|e| Error::io(dir, e))?;
     for c in &r.comparisons {
         let chs = &r.channels[c.channel];
         let ch = file_part(&chs.name);
@@ -184,10 +265,7 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
                 element: None,
                 marker: Some((ind.location_m, ind.band_peak_position_m)),
             };
-            let png = tmp.path().join(format!("{file}.png"));
-            map_png_labelled(&png, &p, label)?;
-            let bytes = std::fs::read(&png).map_err(|e| Error::io(&png, e))?;
-            set.stage(&pics.join(format!("{file}.png")), |w| w.write_all(&bytes))?;
+            map_png_labelled(&pics.join(format!("{file}.png")), &p, label)?;
         }
     }
     let records: Vec<serde_json::Value> = r
@@ -197,6 +275,7 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
         .chain(r.current.iter().map(|c| record_json("current", c)))
         .collect();
     let json = serde_json::json!({
+        "format_version": FORMAT,
         "grid": {
             "quantity": "front-axle position (m from the left support)",
             "x0_m": a.x0_m, "dx_m": a.dx_m, "n": a.n,
@@ -240,7 +319,6 @@ pub fn write(spec: &CompareSpec, r: &CompareResult, dir: &Path) -> Result<()> {
         },
         "records": records,
     });
-    let text = serde_json::to_string_pretty(&json).expect("json");
-    set.stage(&dir.join("compare.json"), |w| w.write_all(text.as_bytes()))?;
-    set.commit()
+    set.commit()?;
+    Ok(json)
 }

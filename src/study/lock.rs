@@ -77,7 +77,7 @@ pub struct DirLock {
 
 impl DirLock {
     /// Locks `dir` (created if missing) for this process, then removes stale
-    /// temporaries (`.driveby-*.tmp`) in `dir` and below, except in the
+    /// temporaries (`.driveby-*` files) in `dir` and below, except in the
     /// subfolders named in `skip` (other writers' folders).
     pub fn acquire(dir: &Path, skip: &[&str]) -> Result<DirLock> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
@@ -164,8 +164,8 @@ impl Drop for DirLock {
     }
 }
 
-/// Removes `.driveby-*.tmp` files (left by [`crate::io::write_atomic`] in a
-/// killed writer) in `dir` and its subfolders, except the subfolders of `dir`
+/// Removes temporary files ([`crate::io::commit::is_temporary`]: left by
+/// [`crate::io::write_atomic`] or the picture writer in a killed writer) in `dir` and its subfolders, except the subfolders of `dir`
 /// named in `skip`. Returns how many were removed.
 fn remove_temporaries(dir: &Path, skip: &[&str]) -> Result<usize> {
     let mut removed = 0;
@@ -185,7 +185,7 @@ fn remove_temporaries(dir: &Path, skip: &[&str]) -> Result<usize> {
                 if !(top && skip.contains(&name.as_ref())) {
                     stack.push((entry.path(), false));
                 }
-            } else if ty.is_file() && name.starts_with(".driveby-") && name.ends_with(".tmp") {
+            } else if ty.is_file() && crate::io::commit::is_temporary(&name) {
                 std::fs::remove_file(entry.path()).map_err(|e| Error::io(entry.path(), e))?;
                 removed += 1;
             }
@@ -206,9 +206,10 @@ mod tests {
         std::fs::create_dir_all(d.join("shards/0-of-2")).unwrap();
         std::fs::write(d.join("a/.driveby-x.tmp"), "x").unwrap();
         std::fs::write(d.join("a/keep.tmp"), "x").unwrap();
+        std::fs::write(d.join("a/.driveby-p.png"), "x").unwrap();
         std::fs::write(d.join("shards/0-of-2/.driveby-y.tmp"), "y").unwrap();
         let lock = DirLock::acquire(d, &["shards"]).unwrap();
-        assert_eq!(lock.removed_temporaries, 1);
+        assert_eq!(lock.removed_temporaries, 2);
         assert!(d.join("a/keep.tmp").exists());
         assert!(
             d.join("shards/0-of-2/.driveby-y.tmp").exists(),

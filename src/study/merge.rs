@@ -17,9 +17,9 @@ use super::shard::{Shard, ShardRecord, SHARDS_DIR};
 use super::sink;
 use super::spec::Study;
 use crate::error::{Error, Result};
+use crate::io::commit::{Commit, Staging};
 
-/// The file a merge writes beside the manifest: which shards it merged.
-pub const MERGE_FILE: &str = "merge.json";
+pub use super::output::MERGE_FILE;
 
 /// How to merge.
 #[derive(Debug, Clone)]
@@ -66,6 +66,11 @@ pub fn shard_counts(out: &Path) -> Vec<usize> {
 /// all are finished.
 pub fn unfinished(study: &Study, out: &Path, count: usize) -> Result<Vec<(Shard, String)>> {
     let mut bad = Vec::new();
+    let total = study.scenarios.len() * study.montecarlo.as_ref().map_or(1, |m| m.runs);
+    let expected = |s: &Shard| {
+        let j = s.jobs(total);
+        [j.start, j.end]
+    };
     for k in 0..count {
         let shard = Shard::new(k, count, "shard")?;
         let dir = out.join(SHARDS_DIR).join(shard.dir_name());
@@ -74,9 +79,10 @@ pub fn unfinished(study: &Study, out: &Path, count: usize) -> Result<Vec<(Shard,
                 shard,
                 format!("shard.json is damaged ({why}): run the shard again"),
             )),
-            Ok(None) if dir.exists() => {
-                bad.push((shard, "no shard.json: still running, or killed".into()))
-            }
+            Ok(None) if dir.exists() => bad.push((
+                shard,
+                "no committed shard.json: still running, or interrupted or killed (its finished work is kept for a rerun)".into(),
+            )),
             Ok(None) => bad.push((shard, "missing: never ran".into())),
             Ok(Some(r)) if r.study_sha256 != study.hash => bad.push((
                 shard,
@@ -94,6 +100,17 @@ pub fn unfinished(study: &Study, out: &Path, count: usize) -> Result<Vec<(Shard,
             Ok(Some(r)) if !r.finished => bad.push((
                 shard,
                 "unfinished (still running, interrupted or killed)".into(),
+            )),
+            Ok(Some(r)) if r.shard != shard || r.jobs != expected(&shard) => bad.push((
+                shard,
+                format!(
+                    "shard.json is damaged: it records shard {} with jobs {}..{}, where shard {shard} of this study has jobs {}..{}: run the shard again",
+                    r.shard,
+                    r.jobs[0],
+                    r.jobs[1],
+                    expected(&shard)[0],
+                    expected(&shard)[1]
+                ),
             )),
             Ok(Some(_)) => {}
         }
@@ -197,7 +214,32 @@ pub fn merge(study: &Study, opts: &MergeOptions) -> Result<MergeReport> {
     }
 
     let lock = DirLock::acquire(out, &[SHARDS_DIR])?;
-    let sdir = out.join("scenarios");
+    // A merge stages its whole set and commits it: a refused or failed
+    // merge leaves the folder as it was.
+    let staging = Staging::open(out)?;
+    staging.clear()?;
+    let r = merge_staged(study, out, &staging, &shards, &working, count, mixed, t0);
+    if r.is_err() {
+        let _ = staging.clear();
+    }
+    drop(lock);
+    r
+}
+
+/// The merge proper, into `staging`, committed at its end.
+#[allow(clippy::too_many_arguments)]
+fn merge_staged(
+    study: &Study,
+    out: &Path,
+    staging: &Staging,
+    shards: &[(Shard, PathBuf, ShardRecord)],
+    working: &[&(Shard, PathBuf, ShardRecord)],
+    count: usize,
+    mixed: Option<String>,
+    t0: Instant,
+) -> Result<MergeReport> {
+    let root = staging.root();
+    let sdir = root.join("scenarios");
     let runs = study.montecarlo.as_ref().map_or(1, |m| m.runs);
     let n = study.scenarios.len();
     let hashes: Vec<String> = study
@@ -208,13 +250,21 @@ pub fn merge(study: &Study, opts: &MergeOptions) -> Result<MergeReport> {
     let mut results: Vec<ScenarioResult> = Vec::with_capacity(n);
     for (i, s) in study.scenarios.iter().enumerate() {
         let mut acc: Option<ScenarioAcc> = None;
-        for (shard, dir, _) in &shards {
+        for (shard, dir, _) in shards {
             let want = shard.scenario_runs(n, runs, i);
             if want.is_empty() {
                 continue;
             }
             let sd = dir.join("scenarios").join(&s.id);
+            let pfile = sd.join(sink::PART);
             let part = sink::read_acc(&sd, sink::PART, &hashes[i])
+                .map_err(|why| {
+                    Error::Input(format!(
+                        "shard {shard}: scenario {}: {} is damaged ({why}): run the shard again",
+                        s.id,
+                        pfile.display()
+                    ))
+                })?
                 .filter(|p| p.runs() == want)
                 .ok_or_else(|| {
                     Error::Input(format!(
@@ -222,21 +272,21 @@ pub fn merge(study: &Study, opts: &MergeOptions) -> Result<MergeReport> {
                         s.id,
                         want.start,
                         want.end,
-                        sd.join(sink::PART).display()
+                        pfile.display()
                     ))
                 })?;
-            if want.start == 0 {
-                sink::copy_maps(&sd, &sdir.join(&s.id))?;
-            }
             part.fits(study)
                 .and_then(|()| part.check_lengths())
                 .map_err(|e| {
                     Error::Input(format!(
                         "shard {shard}, scenario {}: {}: {e}",
                         s.id,
-                        sd.join(sink::PART).display()
+                        pfile.display()
                     ))
                 })?;
+            if want.start == 0 {
+                sink::copy_maps(&sd, &sdir.join(&s.id))?;
+            }
             match &mut acc {
                 None => acc = Some(part),
                 Some(a) => a
@@ -255,9 +305,9 @@ pub fn merge(study: &Study, opts: &MergeOptions) -> Result<MergeReport> {
         results.push(res);
     }
     let finished: Vec<&ScenarioResult> = results.iter().collect();
-    output::write_summary(study, &finished, out)?;
-    output::write_study_outputs(study, &finished, out)?;
-    let first = &working.first().unwrap_or(&&shards[0]).2;
+    output::write_summary(study, &finished, root)?;
+    output::write_study_outputs(study, &finished, root, &[root])?;
+    let first = &working.first().map_or(&shards[0], |w| *w).2;
     let report = RunReport {
         computed: study.scenarios.iter().map(|s| s.id.clone()).collect(),
         reused: Vec::new(),
@@ -277,7 +327,6 @@ pub fn merge(study: &Study, opts: &MergeOptions) -> Result<MergeReport> {
         interrupted: false,
         gpu_cost_model: first.gpu_cost_model.clone(),
     };
-    output::write_manifest(study, &report, &hashes, out)?;
     let record = serde_json::json!({
         "study": study.name,
         "study_sha256": study.hash,
@@ -289,11 +338,20 @@ pub fn merge(study: &Study, opts: &MergeOptions) -> Result<MergeReport> {
     });
     let text = serde_json::to_string_pretty(&record)
         .map_err(|e| Error::Input(format!("internal: {e}")))?;
-    crate::io::write_atomic(&out.join(MERGE_FILE), |w| {
+    crate::io::write_atomic(&root.join(MERGE_FILE), |w| {
         use std::io::Write;
         w.write_all(text.as_bytes())
     })?;
-    drop(lock);
+    let commit = Commit {
+        record: output::MANIFEST_FILE,
+        kept: Vec::new(),
+        earlier: crate::io::commit::listed(out, output::MANIFEST_FILE),
+        inputs: study.inputs.clone(),
+        hidden: &[],
+    };
+    staging.commit(commit, |files| {
+        output::write_manifest(study, &report, &hashes, files, root)
+    })?;
     Ok(MergeReport {
         shards: count,
         scenarios: n,

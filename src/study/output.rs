@@ -179,8 +179,15 @@ pub fn write_runs_csv(
     })
 }
 
-/// Heatmaps and Monte-Carlo tables, once every scenario is finished.
-pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Path) -> Result<()> {
+/// Heatmaps and Monte-Carlo tables, once every scenario is finished,
+/// written into `out`; the scenarios' files are read from the first of
+/// `sources` that holds each (see [`super::pod::analysis::pod`]).
+pub fn write_study_outputs(
+    study: &Study,
+    results: &[&ScenarioResult],
+    out: &Path,
+    sources: &[&Path],
+) -> Result<()> {
     for h in &study.output.heatmap {
         let ch_name = h
             .channel
@@ -313,7 +320,7 @@ pub fn write_study_outputs(study: &Study, results: &[&ScenarioResult], out: &Pat
         });
         write_json(&out.join("montecarlo.json"), &doc)?;
         write_passes(study, results, out)?;
-        let groups = super::pod::analysis::pod(study, results, out)?;
+        let groups = super::pod::analysis::pod(study, results, sources)?;
         super::pod::write::write_pod(study, &groups, out)?;
     }
     Ok(())
@@ -504,11 +511,56 @@ pub const MANIFEST_FILE: &str = "manifest.json";
 /// computed). Everything else in a merged manifest equals a one-machine run's.
 pub const INVOCATION_FIELDS: &[&str] = &["timings_s", "crossings_per_s", "threads", "device"];
 
-/// Writes `manifest.json`: study hash, program version, backend, seeds, timings.
+/// The file a merge writes beside the manifest: which shards it merged.
+pub const MERGE_FILE: &str = "merge.json";
+
+/// The format version of `manifest.json`: raised when a field changes
+/// meaning or is removed.
+pub const MANIFEST_FORMAT: u32 = 1;
+
+/// Whether a study's output folder holds a file driveby writes at `rel`
+/// (relative to the folder): the study tables and pictures at the top,
+/// everything under `scenarios/`, `shards/` and the staging area. Inputs
+/// may sit in the folder under any other name.
+pub fn is_study_output(rel: &Path) -> bool {
+    let mut parts = rel.components();
+    let Some(first) = parts.next().and_then(|c| c.as_os_str().to_str()) else {
+        return false;
+    };
+    if parts.next().is_some() {
+        return [
+            "scenarios",
+            super::shard::SHARDS_DIR,
+            crate::io::commit::STAGING_DIR,
+        ]
+        .contains(&first);
+    }
+    const FIXED: &[&str] = &[
+        "summary.csv",
+        MANIFEST_FILE,
+        "montecarlo.csv",
+        "montecarlo.json",
+        "passes.csv",
+        "pod.csv",
+        "pod.json",
+        MERGE_FILE,
+        super::lock::LOCK_FILE,
+    ];
+    FIXED.contains(&first)
+        || (["heatmap-", "detection-", "pod-"]
+            .iter()
+            .any(|p| first.starts_with(p))
+            && (first.ends_with(".csv") || first.ends_with(".png")))
+}
+
+/// Writes `manifest.json`: study hash, program version, backend, seeds,
+/// timings, and `files`, the set's files relative to the folder (empty in
+/// the manifest a run stages when it starts; [`crate::io::commit`]).
 pub fn write_manifest(
     study: &Study,
     report: &RunReport,
     hashes: &[String],
+    files: &[String],
     out: &Path,
 ) -> Result<()> {
     let scenarios: Vec<serde_json::Value> = study
@@ -543,6 +595,7 @@ pub fn write_manifest(
         0.0
     };
     let doc = serde_json::json!({
+        "format_version": MANIFEST_FORMAT,
         "study": study.name,
         "description": study.description,
         "study_sha256": study.hash,
@@ -570,6 +623,7 @@ pub fn write_manifest(
         "montecarlo": seeds,
         "reference_distribution": reference_text(study),
         "scenarios": scenarios,
+        "files": files,
     });
     write_json(&out.join(MANIFEST_FILE), &doc)
 }

@@ -26,7 +26,9 @@ impl Prior {
     /// The provenance recorded in `file` (a manifest or a shard record) in `dir`.
     pub fn read(dir: &Path, file: &str) -> Option<Prior> {
         let text = std::fs::read_to_string(dir.join(file)).ok()?;
-        let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+        let doc: serde_json::Value = serde_json::from_str(&text).ok()?;
+        // A sealed record (shard.json) holds its fields under `content`.
+        let v = doc.get("content").unwrap_or(&doc);
         let s = |k: &str| v.get(k).and_then(|x| x.as_str()).map(str::to_string);
         Some(Prior {
             study: s("study")?,

@@ -787,6 +787,7 @@ pub fn finish(study: &Study, s: &Scenario, hash: &str, acc: &ScenarioAcc) -> Sce
         _ => Vec::new(),
     };
     ScenarioResult {
+        format_version: super::results::RESULT_FORMAT,
         id: s.id.clone(),
         label: s.label(),
         hash: hash.to_string(),

@@ -91,9 +91,17 @@ pub struct LiftInfo {
     pub liftoff: Vec<(usize, f64)>,
 }
 
+/// The format version of `result.json`: raised when a field changes meaning
+/// or is removed (readers may rely on the fields of their version).
+pub const RESULT_FORMAT: u32 = 1;
+
 /// The finished result of one scenario, as stored in `result.json`.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct ScenarioResult {
+    /// The format of `result.json` ([`RESULT_FORMAT`]); 0 in files written
+    /// before it was recorded.
+    #[serde(default)]
+    pub format_version: u32,
     /// Scenario id (`s0000`).
     pub id: String,
     /// Human label.

@@ -34,6 +34,7 @@ use super::sink;
 use super::spec::{Scenario, Study};
 use super::transform::{BackendChoice, Transformer};
 use crate::error::{Error, Result};
+use crate::io::commit::{Commit, Staging};
 
 /// How to run a study.
 #[derive(Debug, Clone)]
@@ -221,7 +222,8 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunReport> {
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Backend(format!("thread pool: {e}")))?;
-    // A failed run leaves no empty folders behind that it created.
+    // A failed run leaves no empty folders behind that it created (its
+    // staging area is cleared or kept by `run_inner`).
     let dir = Share::of(study, opts).dir;
     let mut created = None;
     for a in dir.ancestors().filter(|a| !a.as_os_str().is_empty()) {
@@ -234,7 +236,6 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunReport> {
     // must not occupy a pool worker while it waits for the simulate stage.
     let r = run_inner(study, opts, threads, &pool);
     if let (Err(_), Some(top)) = (&r, created) {
-        let _ = std::fs::remove_dir(dir.join("scenarios"));
         for a in dir.ancestors() {
             if std::fs::remove_dir(a).is_err() || a == top {
                 break;
@@ -255,6 +256,9 @@ struct Resume {
     done: Vec<bool>,
     /// Scenarios finished by an earlier invocation and reused.
     reused: Vec<String>,
+    /// Whether each scenario's reused result is the visible (committed)
+    /// one, which stays in place; otherwise it is staged or computed now.
+    visible: Vec<bool>,
     /// Unfinished Monte-Carlo scenarios, resumed after their last saved run.
     accs: HashMap<usize, ScenarioAcc>,
     /// The jobs still to compute, in order.
@@ -262,31 +266,58 @@ struct Resume {
 }
 
 impl Resume {
-    /// Reads what `share`'s folder holds of this study (nothing when
-    /// `recompute`, a shard's whole-run results never, a VBI-only run none).
-    fn load(study: &Study, opts: &RunOptions, share: &Share, recompute: bool) -> Resume {
-        let sdir = share.dir.join("scenarios");
+    /// Reads what `share`'s folder holds of this study: its committed
+    /// results (visible) and its staging area's resume state (nothing when
+    /// `recompute`, a shard's whole-run results never, a VBI-only run none),
+    /// and prunes the staging area to what is reused.
+    fn load(
+        study: &Study,
+        opts: &RunOptions,
+        share: &Share,
+        recompute: bool,
+        staging: Option<&Staging>,
+    ) -> Result<Resume> {
+        let n = study.scenarios.len();
+        let vis = share.dir.join("scenarios");
+        let stg = staging.map(|s| s.root().join("scenarios"));
         let hashes: Vec<String> = study
             .scenarios
             .iter()
             .map(|s| scenario_hash(study, s))
             .collect();
-        let results: Vec<Option<ScenarioResult>> =
-            if opts.vbi_only || opts.shard.is_some() || recompute {
-                vec![None; study.scenarios.len()]
-            } else {
-                sink::finished(study, &sdir, &hashes)
-            };
+        let reading = !opts.vbi_only && !recompute;
+        let (mut results, mut visible) = (vec![None; n], vec![false; n]);
+        if reading && opts.shard.is_none() {
+            let v = sink::finished(study, &vis, &hashes);
+            let s = stg.as_ref().map(|d| sink::finished(study, d, &hashes));
+            for (i, r) in v.into_iter().enumerate() {
+                visible[i] = r.is_some();
+                results[i] = r.or_else(|| s.as_ref().and_then(|s| s[i].clone()));
+            }
+        }
         // A shard's scenario is finished when its part holds exactly its runs.
-        let done: Vec<bool> = (0..study.scenarios.len())
+        let part_in = |d: &std::path::Path, i: usize| {
+            sink::read_acc(&d.join(&study.scenarios[i].id), sink::PART, &hashes[i])
+                .ok()
+                .flatten()
+                .is_some_and(|a| a.runs() == share.runs[i] && a.sound(study))
+        };
+        let mut staged_done = vec![false; n];
+        let done: Vec<bool> = (0..n)
             .map(|i| {
-                let part = || {
-                    sink::read_acc(&sdir.join(&study.scenarios[i].id), sink::PART, &hashes[i])
-                        .is_some_and(|a| a.runs() == share.runs[i] && a.sound(study))
-                };
-                share.runs[i].is_empty()
-                    || results[i].is_some()
-                    || (opts.shard.is_some() && !opts.vbi_only && !recompute && part())
+                if share.runs[i].is_empty() || results[i].is_some() {
+                    staged_done[i] = results[i].is_some() && !visible[i];
+                    return true;
+                }
+                if opts.shard.is_none() || !reading {
+                    return false;
+                }
+                if part_in(&vis, i) {
+                    visible[i] = true;
+                    return true;
+                }
+                staged_done[i] = stg.as_ref().is_some_and(|d| part_in(d, i));
+                staged_done[i]
             })
             .collect();
         let reused: Vec<String> = study
@@ -296,13 +327,14 @@ impl Resume {
             .filter(|&(i, _)| done[i] && !share.runs[i].is_empty())
             .map(|(_, s)| s.id.clone())
             .collect();
-        let pending: Vec<usize> = (0..study.scenarios.len()).filter(|&i| !done[i]).collect();
+        let pending: Vec<usize> = (0..n).filter(|&i| !done[i]).collect();
         // Unfinished Monte-Carlo scenarios resume after their last saved run.
         let mut accs: HashMap<usize, ScenarioAcc> = HashMap::new();
-        if !opts.vbi_only && !recompute && study.montecarlo.is_some() {
+        if let (true, Some(d), Some(_)) = (reading, &stg, &study.montecarlo) {
             for &i in &pending {
                 let s = &study.scenarios[i];
-                if let Some(acc) = sink::read_acc(&sdir.join(&s.id), sink::PARTIAL, &hashes[i]) {
+                let saved = sink::read_acc(&d.join(&s.id), sink::PARTIAL, &hashes[i]);
+                if let Ok(Some(acc)) = saved {
                     let r = &share.runs[i];
                     // A damaged or edited partial is no resume point: the
                     // scenario starts over.
@@ -312,19 +344,30 @@ impl Resume {
                 }
             }
         }
+        // The staging area keeps what is reused, and the record it staged
+        // (whose counters a shard continues); the rest is stale.
+        if let Some(st) = staging {
+            let mut keep: Vec<String> = (0..n)
+                .filter(|&i| staged_done[i] || accs.contains_key(&i))
+                .map(|i| format!("scenarios/{}", study.scenarios[i].id))
+                .collect();
+            keep.push(record_file(opts).to_string());
+            st.keep_only(&keep)?;
+        }
         let jobs: Vec<jobs::Job> = jobs::pending_jobs(study, &pending)
             .into_iter()
             .filter(|j| share.runs[j.scenario].contains(&j.run))
             .filter(|j| accs.get(&j.scenario).is_none_or(|a| j.run >= a.runs().end))
             .collect();
-        Resume {
+        Ok(Resume {
             hashes,
             results,
             done,
             reused,
+            visible,
             accs,
             jobs,
-        }
+        })
     }
 }
 
@@ -352,35 +395,85 @@ fn run_inner(
     let t_start = Instant::now();
     let share = Share::of(study, opts);
     preflight::check(study, threads, share.jobs(), opts.memory_budget)?;
+    if opts.vbi_only {
+        return run_stages(study, opts, threads, pool, &share, None, t_start);
+    }
+    crate::io::commit::refuse_inputs_at(&share.dir, &study.inputs, &output::is_study_output)?;
     // One writer per folder; a whole run leaves the shards' folders to them.
-    let lock = if opts.vbi_only {
-        None
+    let lock = DirLock::acquire(&share.dir, &[SHARDS_DIR])?;
+    let staging = Staging::open(&share.dir)?;
+    let r = run_stages(study, opts, threads, pool, &share, Some(&staging), t_start);
+    if r.is_err() {
+        // The visible folder is as it was; finished work stays staged for a rerun.
+        if staging.holds(&["result.json", sink::PARTIAL, sink::PART]) {
+            eprintln!(
+                "driveby: {}: nothing visible changed; the work this run finished is kept in {} for a rerun",
+                share.dir.display(),
+                staging.root().display()
+            );
+        } else {
+            let _ = staging.clear();
+        }
+    }
+    drop(lock);
+    r
+}
+
+/// The record file of a run's folder: the manifest, or a shard's record.
+fn record_file(opts: &RunOptions) -> &'static str {
+    if opts.shard.is_some() {
+        super::shard::RECORD_FILE
     } else {
-        Some(DirLock::acquire(&share.dir, &[SHARDS_DIR])?)
-    };
+        output::MANIFEST_FILE
+    }
+}
+
+/// The stages of a run whose folder is locked (`staging`: its staging
+/// area; `None` for a VBI-only run, which writes nothing).
+fn run_stages(
+    study: &Study,
+    opts: &RunOptions,
+    threads: usize,
+    pool: &rayon::ThreadPool,
+    share: &Share,
+    staging: Option<&Staging>,
+    t_start: Instant,
+) -> Result<RunReport> {
     let mut transformer = make_transformer(opts, pool)?;
-    let recompute = !opts.vbi_only && check_prior(study, opts, &share, &transformer)?;
-    let mut resume = Resume::load(study, opts, &share, recompute);
-    // The provenance first, so that a run killed at any point leaves it.
-    if !opts.vbi_only {
-        write_provenance(study, opts, &share, &transformer, &resume, threads)?;
+    let recompute = staging.is_some() && check_prior(study, opts, share, &transformer)?;
+    if let Some(st) = staging {
+        // Staged work of another study or backend is not this run's to resume.
+        let staged = Prior::read(st.root(), record_file(opts));
+        if recompute
+            || staged
+                .is_some_and(|p| p.study_sha256 != study.hash || p.backend != transformer.name())
+        {
+            st.clear()?;
+        }
+    }
+    let mut resume = Resume::load(study, opts, share, recompute, staging)?;
+    // The provenance first (staged), so that a run killed at any point leaves it.
+    if let Some(st) = staging {
+        write_provenance(study, opts, st, &transformer, &resume, threads)?;
     }
     let total_crossings = resume.jobs.len() * jobs::crossings_per_job(study);
     let bar = progress_bar(study, opts, total_crossings);
+    let stage_dir = staging.map_or(share.dir.as_path(), |s| s.root());
     let progress = run_chunks(
         study,
         opts,
         threads,
         pool,
-        &share,
+        share,
+        stage_dir,
         &mut transformer,
         &mut resume,
         &bar,
     )?;
     bar.finish_and_clear();
-    if opts.vbi_only {
+    let Some(staging) = staging else {
         return Ok(vbi_only_report(&progress, &resume, threads, t_start));
-    }
+    };
     let report = RunReport {
         computed: progress.computed,
         reused: resume.reused.clone(),
@@ -400,8 +493,7 @@ fn run_inner(
         interrupted: progress.interrupted,
         gpu_cost_model: transformer.gpu_cost_model(),
     };
-    finish(study, opts, &share, &resume, &report)?;
-    drop(lock);
+    finish(study, opts, share, staging, &resume, &report)?;
     Ok(report)
 }
 
@@ -425,13 +517,8 @@ fn check_prior(
     share: &Share,
     transformer: &Transformer,
 ) -> Result<bool> {
-    let record_file = if opts.shard.is_some() {
-        super::shard::RECORD_FILE
-    } else {
-        output::MANIFEST_FILE
-    };
     prior::check(
-        Prior::read(&share.dir, record_file).as_ref(),
+        Prior::read(&share.dir, record_file(opts)).as_ref(),
         study,
         &transformer.name(),
         opts.force,
@@ -439,12 +526,12 @@ fn check_prior(
     )
 }
 
-/// Writes the provenance of a run that has started: the manifest, or the
-/// shard's record.
+/// Stages the provenance of a run that has started: the manifest, or the
+/// shard's record (counters continued from the staged or committed one).
 fn write_provenance(
     study: &Study,
     opts: &RunOptions,
-    share: &Share,
+    staging: &Staging,
     transformer: &Transformer,
     resume: &Resume,
     threads: usize,
@@ -456,6 +543,8 @@ fn write_provenance(
         resume.reused.clone(),
     );
     start.gpu_cost_model = transformer.gpu_cost_model();
+    let root = staging.root();
+    std::fs::create_dir_all(root).map_err(|e| Error::io(root, e))?;
     match opts.shard {
         Some(shard) => ShardRecord::new(
             study,
@@ -464,10 +553,10 @@ fn write_provenance(
             false,
             true,
             opts.study_path.as_deref(),
-            &share.dir,
+            &[root, staging.out()],
         )
-        .write(&share.dir),
-        None => output::write_manifest(study, &start, &resume.hashes, &opts.out_dir),
+        .write(root),
+        None => output::write_manifest(study, &start, &resume.hashes, &[], root),
     }
 }
 
@@ -502,12 +591,12 @@ fn run_chunks(
     threads: usize,
     pool: &rayon::ThreadPool,
     share: &Share,
+    stage_dir: &std::path::Path,
     transformer: &mut Transformer,
     resume: &mut Resume,
     bar: &indicatif::ProgressBar,
 ) -> Result<Progress> {
-    let out = &opts.out_dir;
-    let sdir = share.dir.join("scenarios");
+    let sdir = stage_dir.join("scenarios");
     let per_job = jobs::crossings_per_job(study);
     let mut p = Progress::default();
     let mut runs_done = 0usize;
@@ -603,11 +692,11 @@ fn run_chunks(
                 let dir = sdir.join(&study.scenarios[si].id);
                 sink::write_acc(&dir, sink::PARTIAL, &resume.hashes[si], acc)?;
             }
-            // Keep summary.csv current on long runs (at most every 5 s), so an
-            // interrupted run leaves a summary of what it finished.
+            // Keep the staged summary.csv current on long runs (at most every
+            // 5 s): what the run has finished, readable while it runs.
             if opts.shard.is_none() && last_summary.elapsed().as_secs_f64() > 5.0 {
                 let finished: Vec<&ScenarioResult> = resume.results.iter().flatten().collect();
-                output::write_summary(study, &finished, out)?;
+                output::write_summary(study, &finished, stage_dir)?;
                 last_summary = Instant::now();
             }
             p.reduce_s += t2.elapsed().as_secs_f64();
@@ -646,33 +735,66 @@ fn vbi_only_report(p: &Progress, resume: &Resume, threads: usize, t_start: Insta
     }
 }
 
-/// Writes what a finished (or interrupted) run leaves: the shard's record,
-/// or the summary, the study tables (complete runs) and the manifest.
+/// Writes what a finished (or interrupted) run leaves into the staging
+/// area — the shard's record, or the summary, the study tables (complete
+/// runs) and the manifest — and commits a complete run's set. An
+/// interrupted run commits nothing: its state stays staged for the rerun.
 fn finish(
     study: &Study,
     opts: &RunOptions,
     share: &Share,
+    staging: &Staging,
     resume: &Resume,
     report: &RunReport,
 ) -> Result<()> {
-    let out = &opts.out_dir;
+    let root = staging.root();
+    let record = record_file(opts);
+    let earlier = crate::io::commit::listed(&share.dir, record);
+    // The committed files of the scenarios reused in place stay in the set.
+    let kept: Vec<String> =
+        earlier
+            .iter()
+            .filter(|f| {
+                study.scenarios.iter().enumerate().any(|(i, s)| {
+                    resume.visible[i] && f.starts_with(&format!("scenarios/{}/", s.id))
+                })
+            })
+            .cloned()
+            .collect();
+    let commit = Commit {
+        record,
+        kept,
+        earlier,
+        inputs: study.inputs.clone(),
+        hidden: &[sink::PARTIAL],
+    };
+    let complete = !report.interrupted && resume.done.iter().all(|&d| d);
     if let Some(shard) = opts.shard {
-        let record = ShardRecord::new(
+        let mut rec = ShardRecord::new(
             study,
             shard,
             report,
-            resume.done.iter().all(|&d| d),
+            complete,
             false,
             opts.study_path.as_deref(),
-            &share.dir,
+            &[root, &share.dir],
         );
-        record.write(&share.dir)
+        if !complete {
+            return rec.write(root);
+        }
+        staging.commit(commit, |files| {
+            rec.files = files.to_vec();
+            rec.write(root)
+        })
     } else {
         let finished: Vec<&ScenarioResult> = resume.results.iter().flatten().collect();
-        output::write_summary(study, &finished, out)?;
-        if !report.interrupted {
-            output::write_study_outputs(study, &finished, out)?;
+        output::write_summary(study, &finished, root)?;
+        if !complete {
+            return output::write_manifest(study, report, &resume.hashes, &[], root);
         }
-        output::write_manifest(study, report, &resume.hashes, out)
+        output::write_study_outputs(study, &finished, root, &[root, &share.dir])?;
+        staging.commit(commit, |files| {
+            output::write_manifest(study, report, &resume.hashes, files, root)
+        })
     }
 }

@@ -220,13 +220,22 @@ pub struct ShardRecord {
     pub computed: Vec<String>,
     /// Scenarios whose part was found finished and kept.
     pub reused: Vec<String>,
+    /// The files of the shard's committed set, relative to its folder
+    /// ([`crate::io::commit`]); empty in the record a shard stages when it
+    /// starts.
+    #[serde(default)]
+    pub files: Vec<String>,
 }
+
+/// The format version of `shard.json` (a sealed record, [`crate::io::sealed`]).
+pub const RECORD_FORMAT: u32 = 1;
 
 impl ShardRecord {
     /// The record of an invocation of `shard` that did `report`; counters
-    /// continue those of an earlier record of the same study in `dir`. An
-    /// invocation writes one when it starts (`starting`: counted as an
-    /// invocation, unfinished) and one when it ends.
+    /// continue those of an earlier record of the same study in the first
+    /// of `dirs` that holds one (the staging area, then the shard's folder).
+    /// An invocation stages one when it starts (`starting`: counted as an
+    /// invocation, unfinished) and commits one when it ends.
     pub fn new(
         study: &Study,
         shard: Shard,
@@ -234,12 +243,14 @@ impl ShardRecord {
         finished: bool,
         starting: bool,
         study_path: Option<&Path>,
-        dir: &Path,
+        dirs: &[&Path],
     ) -> ShardRecord {
         let runs = study.montecarlo.as_ref().map_or(1, |m| m.runs);
         let jobs = shard.jobs(study.scenarios.len() * runs);
-        let before =
-            ShardRecord::read(dir).filter(|r| r.study_sha256 == study.hash && r.shard == shard);
+        let before = dirs
+            .iter()
+            .find_map(|d| ShardRecord::read(d))
+            .filter(|r| r.study_sha256 == study.hash && r.shard == shard);
         let (inv, cr, cb, rb) = before.map_or((0, 0, 0, 0), |r| {
             (
                 r.invocations,
@@ -276,39 +287,26 @@ impl ShardRecord {
             wall_s: report.wall_s,
             computed: report.computed.clone(),
             reused: report.reused.clone(),
+            files: Vec::new(),
         }
     }
 
-    /// Writes the record into `dir/shard.json` (atomically).
+    /// Writes the record into `dir/shard.json`, sealed, atomically.
     pub fn write(&self, dir: &Path) -> Result<()> {
-        let json = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::Input(format!("internal: {e}")))?;
-        crate::io::write_atomic(&dir.join(RECORD_FILE), |w| {
-            use std::io::Write;
-            w.write_all(json.as_bytes())
-        })
+        crate::io::sealed::write(&dir.join(RECORD_FILE), RECORD_FORMAT, self, true)
     }
 
     /// The record in `dir`: `Ok(None)` where there is none, `Err` naming
-    /// why where one exists but is damaged (truncated, a field missing or
-    /// of the wrong type, not UTF-8), so that it is not taken for a shard
-    /// still running.
+    /// why where one exists but is damaged (truncated, edited, a field
+    /// missing, another format; [`crate::io::sealed::read`]), so that it is
+    /// not taken for a shard still running.
     pub fn read_checked(dir: &Path) -> std::result::Result<Option<ShardRecord>, String> {
-        let p = dir.join(RECORD_FILE);
-        let bytes = match std::fs::read(&p) {
-            Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(format!("cannot read it: {e}")),
-        };
-        serde_json::from_slice(&bytes)
-            .map(Some)
-            .map_err(|e| e.to_string())
+        crate::io::sealed::read(&dir.join(RECORD_FILE), RECORD_FORMAT)
     }
 
-    /// The record in `dir`, if there is a readable one.
+    /// The record in `dir`, if there is a sound one.
     pub fn read(dir: &Path) -> Option<ShardRecord> {
-        let text = std::fs::read_to_string(dir.join(RECORD_FILE)).ok()?;
-        serde_json::from_str(&text).ok()
+        Self::read_checked(dir).ok().flatten()
     }
 }
 

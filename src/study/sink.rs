@@ -68,25 +68,35 @@ struct Saved {
     acc: ScenarioAcc,
 }
 
-/// Saves a scenario's accumulator into `dir/file` ([`PARTIAL`] or [`PART`]).
+/// The format version of `partial.json` and `part.json` (sealed records,
+/// [`crate::io::sealed`]).
+pub const ACC_FORMAT: u32 = 1;
+
+/// Saves a scenario's accumulator into `dir/file` ([`PARTIAL`] or [`PART`]),
+/// sealed with its format version and content digest.
 pub fn write_acc(dir: &Path, file: &str, hash: &str, acc: &ScenarioAcc) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let json = serde_json::to_string(&Saved {
-        hash: hash.to_string(),
-        acc: acc.clone(),
-    })
-    .map_err(|e| Error::Input(format!("internal: {e}")))?;
-    crate::io::write_atomic(&dir.join(file), |w| {
-        use std::io::Write;
-        w.write_all(json.as_bytes())
-    })
+    crate::io::sealed::write(
+        &dir.join(file),
+        ACC_FORMAT,
+        &Saved {
+            hash: hash.to_string(),
+            acc: acc.clone(),
+        },
+        false,
+    )
 }
 
-/// The accumulator saved in `dir/file`, when its hash matches.
-pub fn read_acc(dir: &Path, file: &str, hash: &str) -> Option<ScenarioAcc> {
-    let text = std::fs::read_to_string(dir.join(file)).ok()?;
-    let p: Saved = serde_json::from_str(&text).ok()?;
-    (p.hash == hash).then_some(p.acc)
+/// The accumulator saved in `dir/file`: `Ok(None)` where there is none or
+/// it is of another scenario hash (stale), `Err` saying why where it is
+/// damaged ([`crate::io::sealed::read`]).
+pub fn read_acc(
+    dir: &Path,
+    file: &str,
+    hash: &str,
+) -> std::result::Result<Option<ScenarioAcc>, String> {
+    let saved: Option<Saved> = crate::io::sealed::read(&dir.join(file), ACC_FORMAT)?;
+    Ok(saved.filter(|p| p.hash == hash).map(|p| p.acc))
 }
 
 /// Removes `dir/file` if it exists.

@@ -117,8 +117,10 @@ fn severity_of(r: &ScenarioResult) -> Option<f64> {
         .and_then(|(_, v)| v.parse().ok())
 }
 
-/// Every POD group of a finished Monte-Carlo study in `out`.
-pub fn pod(study: &Study, results: &[&ScenarioResult], out: &Path) -> Result<Vec<PodGroup>> {
+/// Every POD group of a finished Monte-Carlo study whose scenarios'
+/// `runs.csv` are in the first of `sources` that holds each (the folders
+/// holding `scenarios/`: a run's staging area, then its committed folder).
+pub fn pod(study: &Study, results: &[&ScenarioResult], sources: &[&Path]) -> Result<Vec<PodGroup>> {
     let Some(plan) = &study.montecarlo else {
         return Ok(Vec::new());
     };
@@ -156,7 +158,12 @@ pub fn pod(study: &Study, results: &[&ScenarioResult], out: &Path) -> Result<Vec
             let Some(a) = severity_of(r).filter(|&a| a > 0.0) else {
                 continue;
             };
-            let path = out.join("scenarios").join(&r.id).join("runs.csv");
+            let rel = Path::new("scenarios").join(&r.id).join("runs.csv");
+            let path = sources
+                .iter()
+                .map(|d| d.join(&rel))
+                .find(|p| p.is_file())
+                .unwrap_or_else(|| sources.last().map_or(rel.clone(), |d| d.join(&rel)));
             let text =
                 std::fs::read_to_string(&path).map_err(|e| crate::error::Error::io(&path, e))?;
             let names = [format!("{stem}_h0"), format!("{stem}_h1")];

@@ -2,7 +2,7 @@
 //! once from the file by [`Study::parse_in`] (schema → sweep expansion →
 //! resolved crossings), and read, never rebuilt, by the stages.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::montecarlo::{check_runs, validate_mc, MonteCarloPlan};
 use super::resolve::{input_err, CrossingSetup, RoadFiles};
@@ -86,6 +86,10 @@ pub struct Study {
     pub channels: Vec<Channel>,
     /// Output options.
     pub output: OutputSpec,
+    /// The files the study reads, (what, path): the study file itself (when
+    /// loaded from one), its road files and EJ tables. No output may
+    /// replace one ([`crate::io::commit`]).
+    pub inputs: Vec<(String, PathBuf)>,
 }
 
 /// Longest study name (characters): it names the default output folder
@@ -168,7 +172,11 @@ impl Study {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
         };
-        Study::parse_in(&text, &stem, dir)
+        let mut study = Study::parse_in(&text, &stem, dir)?;
+        study
+            .inputs
+            .insert(0, ("the study file".to_string(), path.to_path_buf()));
+        Ok(study)
     }
 
     /// Parses and validates study text; `default_name` is used when the file
@@ -340,6 +348,11 @@ impl Study {
             band_hz: t.band_hz,
             channels,
             output,
+            inputs: roads
+                .read()
+                .into_iter()
+                .map(|p| ("a road file or EJ table of the study".to_string(), p))
+                .collect(),
         })
     }
 

@@ -29,6 +29,8 @@ pub struct CrossingSetup {
 pub struct RoadFiles {
     base: PathBuf,
     cache: std::cell::RefCell<BTreeMap<PathBuf, Arc<RoadFile>>>,
+    /// Every file read (road files and EJ tables): the study's inputs.
+    read: std::cell::RefCell<std::collections::BTreeSet<PathBuf>>,
 }
 
 impl RoadFiles {
@@ -37,12 +39,20 @@ impl RoadFiles {
         RoadFiles {
             base: base.to_path_buf(),
             cache: Default::default(),
+            read: Default::default(),
         }
     }
 
     /// The EJ(x) table `name`, relative to the study's folder; errors name the study key.
     fn ej_profile(&self, name: &str, key: &str) -> Result<Arc<crate::physics::damage::EjProfile>> {
-        crate::physics::damage::EjProfile::load_for(&self.base.join(name), key)
+        let path = self.base.join(name);
+        self.read.borrow_mut().insert(path.clone());
+        crate::physics::damage::EjProfile::load_for(&path, key)
+    }
+
+    /// The files read so far (road files and EJ tables), in path order.
+    pub fn read(&self) -> Vec<PathBuf> {
+        self.read.borrow().iter().cloned().collect()
     }
 
     /// The file `name` (read on first use); errors name the study key.
@@ -55,6 +65,7 @@ impl RoadFiles {
             ));
         }
         let path = self.base.join(name);
+        self.read.borrow_mut().insert(path.clone());
         if let Some(f) = self.cache.borrow().get(&path) {
             return Ok(f.clone());
         }

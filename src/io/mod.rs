@@ -8,6 +8,9 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
+pub mod commit;
+pub mod sealed;
+
 /// Most bytes of a study file.
 pub const MAX_STUDY_BYTES: u64 = 16 << 20;
 
@@ -151,9 +154,28 @@ pub fn make_readable(file: &File, path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Whether two paths name the same file: equal after resolving links and
-/// `..` (a path that does not exist yet is resolved through its folder).
+/// A file's (device, inode), which names it whatever path, link or hard
+/// link reaches it (`None` where it does not exist, or off Unix).
+pub fn file_id(p: &Path) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        std::fs::metadata(p).ok().map(|m| (m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = p;
+        None
+    }
+}
+
+/// Whether two paths name the same file: the same (device, inode) — hard
+/// links included —, or equal after resolving links and `..` (a path that
+/// does not exist yet is resolved through its folder).
 pub fn same_file(a: &Path, b: &Path) -> bool {
+    if let (Some(x), Some(y)) = (file_id(a), file_id(b)) {
+        return x == y;
+    }
     fn resolve(p: &Path) -> Option<std::path::PathBuf> {
         if let Ok(c) = p.canonicalize() {
             return Some(c);
