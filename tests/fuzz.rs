@@ -1,4 +1,5 @@
-//! A seeded fuzz test of the edge: random option sets for `modes`,
+//! A seeded fuzz test of the edge: random option sets for `modes`, `slurm`,
+//! `compare`, damaged shard records for `merge`,
 //! `simulate`, `cwt` and `bench cwt`, and random values for study-file keys
 //! checked with `run --check`, each run through the real binary. Every case
 //! must exit 0 or 2 (never a panic, an abort or a hang), an exit 2 must
@@ -660,4 +661,146 @@ fn slurm_and_compare_never_panic_and_name_what_they_refuse() {
         counts[0] > 5 && counts[1] > 5,
         "the cases are not mixed: {counts:?}"
     );
+}
+
+/// Every array inside `v`, by JSON pointer, for the structural edits below.
+fn arrays(v: &serde_json::Value, at: String, out: &mut Vec<String>) {
+    match v {
+        serde_json::Value::Array(a) => {
+            if !a.is_empty() {
+                out.push(at.clone());
+            }
+            for (i, x) in a.iter().enumerate() {
+                arrays(x, format!("{at}/{i}"), out);
+            }
+        }
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                arrays(x, format!("{at}/{k}"), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// `merge` of randomly damaged shard records (issue 27): truncations, flipped
+/// bytes and edits that keep the old digest are named as damaged; edits
+/// resealed with a new digest that change a record's shape (an element
+/// dropped from a list, another run range or job range) are caught by the
+/// cross-checks behind it. Every case exits 0 or 2 with one line, never
+/// panics, and a refused merge leaves the study folder as it was.
+#[test]
+fn merges_of_randomly_damaged_shards_never_panic_nor_change_the_folder() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2727);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    std::fs::write(
+        dir.join("s.toml"),
+        "name = \"fm\"\n[base]\nbridge = \"15\"\nroad = \"A\"\nspeed = 20.0\nseverity = 0.3\n[sweep]\ndamage-at = [\"L/2\", \"L/4\", \"3L/4\"]\n\
+         [montecarlo]\nruns = 3\nseed = 1\nsnr-db = 40.0\n\
+         [transform]\nfrequencies = { min = 0.5, max = 10.0, count = 8 }\n[output]\nchannels = [\"axle1\"]\npictures = false\n",
+    )
+    .unwrap();
+    for k in ["0/2", "1/2"] {
+        let args: Vec<String> = ["run", "s.toml", "--shard", k, "--out", "o", "--jobs", "1"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let (code, err) = run(&args, dir);
+        assert_eq!(code, 0, "{err}");
+    }
+    let records: Vec<std::path::PathBuf> = [
+        "o/shards/0-of-2/shard.json",
+        "o/shards/1-of-2/shard.json",
+        "o/shards/0-of-2/scenarios/s0000/part.json",
+        "o/shards/0-of-2/scenarios/s0001/part.json",
+        "o/shards/1-of-2/scenarios/s0001/part.json",
+        "o/shards/1-of-2/scenarios/s0002/part.json",
+    ]
+    .iter()
+    .map(|p| dir.join(p))
+    .collect();
+    let pristine: Vec<String> = records
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect();
+    let merge: Vec<String> = vec!["merge".into(), "o".into()];
+    let (code, err) = run(&merge, dir);
+    assert_eq!(code, 0, "{err}");
+    let good = std::fs::read(dir.join("o/summary.csv")).unwrap();
+    let mut counts = [0usize; 2];
+    for case in 0..40 {
+        let i = rng.gen_range(0..records.len());
+        let text = &pristine[i];
+        let damaged = match case % 4 {
+            0 => text[..rng.gen_range(1..text.len())].to_string(),
+            1 => {
+                let mut b = text.clone().into_bytes();
+                let at = rng.gen_range(0..b.len());
+                b[at] = if b[at] == b'7' { b'3' } else { b'7' };
+                String::from_utf8_lossy(&b).into_owned()
+            }
+            2 => {
+                // A digit changed, the old digest kept.
+                let digits: Vec<usize> = text
+                    .char_indices()
+                    .filter(|(_, c)| c.is_ascii_digit())
+                    .map(|(k, _)| k)
+                    .collect();
+                let at = digits[rng.gen_range(0..digits.len())];
+                let c = if &text[at..at + 1] == "9" { "1" } else { "9" };
+                format!("{}{c}{}", &text[..at], &text[at + 1..])
+            }
+            _ => {
+                // A list shortened or a range moved, resealed with a new digest.
+                let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+                let c = &mut v["content"];
+                if c.get("acc").is_some() && rng.gen_bool(0.7) {
+                    let mut paths = Vec::new();
+                    arrays(&c["acc"], String::new(), &mut paths);
+                    paths.retain(|p| !p.starts_with("/band_hz") && !p.starts_with("/vehicle_hz"));
+                    let p = &paths[rng.gen_range(0..paths.len())];
+                    c["acc"]
+                        .pointer_mut(p)
+                        .unwrap()
+                        .as_array_mut()
+                        .unwrap()
+                        .pop();
+                } else if c.get("acc").is_some() {
+                    c["acc"]["start_run"] = (c["acc"]["start_run"].as_u64().unwrap() + 1).into();
+                } else {
+                    c["jobs"][1] = (c["jobs"][1].as_u64().unwrap() + 1).into();
+                }
+                v["content_sha256"] = driveby::io::sealed::content_sha256(&v["content"]).into();
+                serde_json::to_string(&v).unwrap()
+            }
+        };
+        std::fs::write(&records[i], &damaged).unwrap();
+        let before = listing(&dir.join("o"));
+        let summary = std::fs::read(dir.join("o/summary.csv")).unwrap();
+        let (code, err) = run(&merge, dir);
+        judge(&merge, code, &err, &["shard", "scenario"]);
+        counts[usize::from(code == 2)] += 1;
+        if code == 2 {
+            assert_eq!(listing(&dir.join("o")), before, "case {case}: {err}");
+            assert_eq!(
+                std::fs::read(dir.join("o/summary.csv")).unwrap(),
+                summary,
+                "case {case}: a refused merge changed the results"
+            );
+        } else {
+            // Accepted only where the damage left the content as it was
+            // (e.g. a byte flipped in the digest's neighbourhood that the
+            // JSON reads the same): the results are the pristine ones.
+            assert_eq!(
+                std::fs::read(dir.join("o/summary.csv")).unwrap(),
+                good,
+                "case {case}: damage merged into other results: {}",
+                records[i].display()
+            );
+        }
+        std::fs::write(&records[i], text).unwrap();
+    }
+    eprintln!("fuzz: 40 damaged shard records, {counts:?} (accepted, refused)");
+    assert!(counts[1] >= 36, "most damage must be refused: {counts:?}");
 }

@@ -92,9 +92,11 @@ impl DirLock {
                 .open(&path)
             {
                 Ok(mut f) => {
-                    f.write_all(text.as_bytes())
-                        .and_then(|_| f.sync_all())
-                        .map_err(|e| Error::io(&path, e))?;
+                    // A lock that could not be written (a full disk) is no lock.
+                    if let Err(e) = f.write_all(text.as_bytes()).and_then(|_| f.sync_all()) {
+                        let _ = std::fs::remove_file(&path);
+                        return Err(Error::io(&path, e));
+                    }
                     let removed_temporaries = remove_temporaries(dir, skip)?;
                     if removed_temporaries > 0 {
                         eprintln!(
