@@ -730,13 +730,13 @@ fn merges_of_randomly_damaged_shards_never_panic_nor_change_the_folder() {
     let good = std::fs::read(dir.join("o/summary.csv")).unwrap();
     let mut counts = [0usize; 2];
     for case in 0..40 {
-        let i = rng.gen_range(0..records.len());
+        let i = rng.random_range(0..records.len());
         let text = &pristine[i];
         let damaged = match case % 4 {
-            0 => text[..rng.gen_range(1..text.len())].to_string(),
+            0 => text[..rng.random_range(1..text.len())].to_string(),
             1 => {
                 let mut b = text.clone().into_bytes();
-                let at = rng.gen_range(0..b.len());
+                let at = rng.random_range(0..b.len());
                 b[at] = if b[at] == b'7' { b'3' } else { b'7' };
                 String::from_utf8_lossy(&b).into_owned()
             }
@@ -747,7 +747,7 @@ fn merges_of_randomly_damaged_shards_never_panic_nor_change_the_folder() {
                     .filter(|(_, c)| c.is_ascii_digit())
                     .map(|(k, _)| k)
                     .collect();
-                let at = digits[rng.gen_range(0..digits.len())];
+                let at = digits[rng.random_range(0..digits.len())];
                 let c = if &text[at..at + 1] == "9" { "1" } else { "9" };
                 format!("{}{c}{}", &text[..at], &text[at + 1..])
             }
@@ -755,11 +755,11 @@ fn merges_of_randomly_damaged_shards_never_panic_nor_change_the_folder() {
                 // A list shortened or a range moved, resealed with a new digest.
                 let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
                 let c = &mut v["content"];
-                if c.get("acc").is_some() && rng.gen_bool(0.7) {
+                if c.get("acc").is_some() && rng.random_bool(0.7) {
                     let mut paths = Vec::new();
                     arrays(&c["acc"], String::new(), &mut paths);
                     paths.retain(|p| !p.starts_with("/band_hz") && !p.starts_with("/vehicle_hz"));
-                    let p = &paths[rng.gen_range(0..paths.len())];
+                    let p = &paths[rng.random_range(0..paths.len())];
                     c["acc"]
                         .pointer_mut(p)
                         .unwrap()
