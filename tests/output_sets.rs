@@ -322,9 +322,16 @@ fn compare_sets_replace_the_earlier_one_whole() {
     assert_eq!(now, was);
     std::fs::remove_dir(d.join("c/compare.json")).unwrap();
     std::fs::write(d.join("c/compare.json"), &first[Path::new("compare.json")]).unwrap();
-    // A rerun with fewer current records: the second record's maps go.
+    // A rerun with fewer current records: the second record's maps go; the
+    // temporaries a killed compare left (its PNG writer's too) are swept.
+    std::fs::write(d.join("c/.driveby-k.tmp"), "half").unwrap();
+    std::fs::write(d.join("c/pictures/.driveby-k.png"), "half").unwrap();
     let (code, err) = compare(d, "c", &["c1.csv"]);
     assert_eq!(code, 0, "{err}");
+    assert!(err.contains("removed 2 temporary file(s)"), "{err}");
+    assert!(!tree(&d.join("c"))
+        .keys()
+        .any(|k| k.to_string_lossy().contains(".driveby-")));
     assert!(!d.join("c/maps/current_2_a.npy").exists());
     assert!(d.join("c/maps/current_1_a.npy").exists());
     // A failed compare into a new folder leaves no folder behind.
