@@ -224,3 +224,66 @@ fn contact_force_stays_rough_to_the_end_of_the_record() {
         );
     }
 }
+
+/// Issue 25: the per-thread road cache. A shared profile is the new one bit
+/// for bit (rough classes, on and off the centre track), it is reused for
+/// an equal spec and not for another seed or track, and a crossing run
+/// where the cache is warm equals one run on a fresh thread.
+#[test]
+fn a_shared_road_is_the_new_one_bit_for_bit() {
+    for (class, track) in [
+        (RoadClass::A, 0.0),
+        (RoadClass::B, 0.3),
+        (RoadClass::C, -1.2),
+    ] {
+        let spec = RoadSpec {
+            track,
+            ..rough(class, 77)
+        };
+        let (a, b) = (RoadProfile::shared(&spec), RoadProfile::new(&spec));
+        for i in 0..20_000 {
+            let x = -300.0 + i as f64 * 0.0317;
+            let (ra, sa) = a.eval(x);
+            let (rb, sb) = b.eval(x);
+            assert_eq!(
+                (ra.to_bits(), sa.to_bits()),
+                (rb.to_bits(), sb.to_bits()),
+                "x = {x}"
+            );
+        }
+        assert!(std::sync::Arc::ptr_eq(&a, &RoadProfile::shared(&spec)));
+        let other_seed = RoadSpec {
+            seed: 78,
+            ..spec.clone()
+        };
+        assert!(!std::sync::Arc::ptr_eq(
+            &a,
+            &RoadProfile::shared(&other_seed)
+        ));
+        let other_track = RoadSpec {
+            track: track + 0.1,
+            ..spec.clone()
+        };
+        assert!(!std::sync::Arc::ptr_eq(
+            &a,
+            &RoadProfile::shared(&other_track)
+        ));
+    }
+    let bridge = BridgeModel::new(&BeamSpec::preset(Preset::Span15).unwrap());
+    let v = vehicle(VehicleKind::HalfCar);
+    let spec = CrossingSpec {
+        road: rough(RoadClass::A, 5),
+        ..CrossingSpec::default()
+    };
+    let warm = {
+        simulate(&bridge, &v, &spec).unwrap();
+        simulate(&bridge, &v, &spec).unwrap()
+    };
+    let cold = std::thread::scope(|s| {
+        s.spawn(|| simulate(&bridge, &v, &spec).unwrap())
+            .join()
+            .unwrap()
+    });
+    assert_eq!(warm.axle_acc, cold.axle_acc);
+    assert_eq!(warm.mid_acc, cold.mid_acc);
+}

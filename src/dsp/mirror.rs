@@ -5,7 +5,6 @@
 //! profiles and the position-locked axles.
 
 use realfft::num_complex::Complex;
-use realfft::RealFftPlanner;
 
 use crate::error::{Error, Result};
 
@@ -32,8 +31,7 @@ pub fn frame_spectrum(x: &[f64]) -> Result<Vec<Complex<f64>>> {
 
 /// The real FFT of `buf` (which it overwrites).
 fn forward(mut buf: Vec<f64>) -> Result<Vec<Complex<f64>>> {
-    let mut planner = RealFftPlanner::<f64>::new();
-    let fwd = planner.plan_fft_forward(buf.len());
+    let fwd = super::plans::forward(buf.len());
     let mut out = fwd.make_output_vec();
     fwd.process(&mut buf, &mut out)
         .map_err(|e| Error::Input(format!("FFT: {e}")))?;
@@ -45,8 +43,7 @@ fn forward(mut buf: Vec<f64>) -> Result<Vec<Complex<f64>>> {
 /// `inverse(spectrum(x), x.len()) == x`.
 pub fn inverse(mut s: Vec<Complex<f64>>, n: usize) -> Result<Vec<f64>> {
     let big = 2 * (s.len() - 1);
-    let mut planner = RealFftPlanner::<f64>::new();
-    let inv = planner.plan_fft_inverse(big);
+    let inv = super::plans::inverse(big);
     // A real signal's DC and Nyquist bins are real.
     let last = s.len() - 1;
     s[0].im = 0.0;

@@ -18,4 +18,5 @@
 
 pub mod interp;
 pub mod mirror;
+pub mod plans;
 pub mod sinc;

@@ -302,7 +302,7 @@ fn simulate_motion(
 ) -> Result<Crossing> {
     let steps = checked_grid(bridge, vehicle, spec, drive.accel)?;
     let dt = steps.dt;
-    let road = RoadProfile::new(&spec.road);
+    let road = RoadProfile::shared(&spec.road);
     let (lo, hi) = grid_travel(&steps, &drive, vehicle.wheelbase());
     road.require(lo, hi)?;
     if spec.contact == Contact::Unilateral || kind == SolverKind::Fleet {
@@ -538,7 +538,7 @@ pub fn simulate_in_traffic(
         lo = lo.min(x0 - o.vehicle.wheelbase());
         hi = hi.max(o.motion.x(t_last));
     }
-    let road = RoadProfile::new(&spec.road);
+    let road = RoadProfile::shared(&spec.road);
     road.require(lo, hi)?;
     Ok(by_fleet(
         bridge,

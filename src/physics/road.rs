@@ -38,7 +38,6 @@ use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use realfft::RealFftPlanner;
 
 use crate::error::{positive, Error, Result};
 
@@ -545,7 +544,43 @@ pub struct RoadProfile {
     shape: Shape,
 }
 
+/// Synthesised profiles each thread keeps ([`RoadProfile::shared`]).
+const CACHED_ROADS: usize = 4;
+/// Largest synthesised grid kept (cells of 40 B: ~10 MB per profile), so
+/// the cache holds at most ~40 MB per thread.
+const CACHED_GRID: usize = 1 << 18;
+
 impl RoadProfile {
+    /// [`RoadProfile::new`], shared between the crossings one thread runs:
+    /// a synthesised profile made for an equal spec (class, seed, band,
+    /// track) is reused. The passes of a Monte-Carlo run share one road, and
+    /// its synthesis was 5 % of a `detection-roughness` crossing (perf, issue
+    /// 25); the synthesis is deterministic in the spec, so a reused profile
+    /// has the bits of a new one. Smooth roads, shapes and road files are
+    /// not cached (they cost nothing to make, or are shared already).
+    pub fn shared(spec: &RoadSpec) -> Arc<RoadProfile> {
+        type Cache = std::collections::VecDeque<(RoadSpec, Arc<RoadProfile>)>;
+        thread_local! {
+            static CACHE: std::cell::RefCell<Cache> = const { std::cell::RefCell::new(Cache::new()) };
+        }
+        let synthetic = spec.class.is_some() && spec.file.is_none() && spec.shape.is_none();
+        if !synthetic || grid_points(spec.period(), spec.n_max) > CACHED_GRID {
+            return Arc::new(Self::new(spec));
+        }
+        CACHE.with(|c| {
+            if let Some((_, p)) = c.borrow().iter().find(|(k, _)| k == spec) {
+                return p.clone();
+            }
+            let p = Arc::new(Self::new(spec));
+            let mut c = c.borrow_mut();
+            if c.len() == CACHED_ROADS {
+                c.pop_front();
+            }
+            c.push_back((spec.clone(), p.clone()));
+            p
+        })
+    }
+
     /// A smooth road: r = 0 everywhere.
     pub fn smooth() -> Self {
         RoadProfile {
@@ -582,11 +617,8 @@ impl RoadProfile {
             l.set_stream(LATERAL_STREAM);
             l
         });
-        thread_local! {
-            // Plans are cached per size, so a study's crossings plan once per thread.
-            static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> = std::cell::RefCell::new(RealFftPlanner::new());
-        }
-        let c2r = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(npts));
+        // Plans are cached per size, so a study's crossings plan once per thread.
+        let c2r = crate::dsp::plans::inverse(npts);
         let mut spec_r = c2r.make_input_vec();
         let mut spec_d = c2r.make_input_vec();
         let g0 = class.gd_n0();

@@ -282,7 +282,7 @@ pub fn simulate_traffic(
 ) -> Result<Traffic> {
     let grid = spec.grid(vehicles, bridge.span())?;
     check_work(grid.total(), bridge.n_modes(), "--dt", spec.dt)?;
-    let road = RoadProfile::new(&spec.road);
+    let road = RoadProfile::shared(&spec.road);
     let t_last = grid.time(grid.total());
     let lo = spec
         .motions

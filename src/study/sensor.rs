@@ -7,7 +7,6 @@
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use realfft::RealFftPlanner;
 use serde::Serialize;
 
 use super::dist::normal_pair;
@@ -221,9 +220,8 @@ fn add_density_noise(x: &mut [f64], sigma: f64, corner_hz: f64, fs: f64, seed: u
         return;
     }
     let mut c = white(n);
-    let mut planner = RealFftPlanner::<f64>::new();
-    let fwd = planner.plan_fft_forward(n);
-    let inv = planner.plan_fft_inverse(n);
+    let fwd = crate::dsp::plans::forward(n);
+    let inv = crate::dsp::plans::inverse(n);
     let mut spec = fwd.make_output_vec();
     if fwd.process(&mut c, &mut spec).is_err() {
         return;
