@@ -391,3 +391,60 @@ fn h0_and_h1_moments_are_the_sample_mean_and_ddof1_sd() {
     let one = mc_stats(&[1.0, 2.0, 4.0, 9.0], &[-3.5], &[], PFA, None, 100, 1);
     assert_eq!((one.h1_mean, one.h1_std), (-3.5, 0.0));
 }
+
+/// The moments are computed stably (two passes, Σ(a − m)²), as numpy's
+/// `std(ddof=1)`. h0 = 10⁹ + 0.3, 1.7, 2.9, 4.1: the reference sd is that
+/// of the differences from the first value (exact by Sterbenz's lemma, and
+/// small, so free of cancellation), to 1e-12 relative. The one-pass
+/// Σ(a + m)(a − m) — the same in exact arithmetic, which cargo-mutants
+/// found surviving the small-integer case — rounds each product at 10⁹
+/// times the spread and is off by ~1e-7 here.
+#[test]
+fn moments_keep_their_digits_far_from_zero() {
+    let h0: Vec<f64> = [0.3, 1.7, 2.9, 4.1].iter().map(|k| 1e9 + k).collect();
+    let d: Vec<f64> = h0.iter().map(|a| a - h0[0]).collect();
+    let dm = d.iter().sum::<f64>() / 4.0;
+    let want = (d.iter().map(|x| (x - dm) * (x - dm)).sum::<f64>() / 3.0).sqrt();
+    let s = mc_stats(&h0, &h0, &[], PFA, None, 100, 1);
+    assert!(
+        ((s.h0_std - want) / want).abs() < 1e-12,
+        "{} vs {want}",
+        s.h0_std
+    );
+    assert!(((s.h1_std - want) / want).abs() < 1e-12);
+    assert!((s.h0_mean - (h0[0] + dm)).abs() <= 2.4e-7, "{}", s.h0_mean);
+}
+
+/// The location columns of montecarlo.csv, hand-computed (cargo-mutants
+/// found `median` replaceable by a constant): locations 3, 1, 2, 10 m have
+/// median 2.5 and 2.5/97.5 % quantiles 1.075 and 9.475 (linear
+/// interpolation, numpy's default); with the damaged element at 4–6 m the
+/// absolute errors |x − 5| = 2, 4, 3, 5 have median 3.5; with no damage the
+/// error column is −1.
+#[test]
+fn location_columns_are_the_medians_and_quantiles_of_the_runs() {
+    let loc = [3.0, 1.0, 2.0, 10.0];
+    let s = mc_stats(
+        &[0.0, 1.0],
+        &[2.0, 3.0],
+        &loc,
+        PFA,
+        Some((4.0, 6.0)),
+        100,
+        1,
+    );
+    assert_eq!(s.location_median_m, 2.5);
+    assert!(
+        (s.location_lo_m - 1.075).abs() < 1e-12,
+        "{}",
+        s.location_lo_m
+    );
+    assert!(
+        (s.location_hi_m - 9.475).abs() < 1e-12,
+        "{}",
+        s.location_hi_m
+    );
+    assert_eq!(s.location_abs_error_median_m, 3.5);
+    let healthy = mc_stats(&[0.0, 1.0], &[2.0, 3.0], &loc, PFA, None, 100, 1);
+    assert_eq!(healthy.location_abs_error_median_m, -1.0);
+}
