@@ -14,16 +14,26 @@ central_frequency
 modes
     Natural frequencies of a bridge model (``driveby modes``).
 simulate
-    One vehicle crossing (``driveby simulate``), a dict of numpy columns.
+    One vehicle crossing (``driveby simulate``), or several vehicles in one
+    event (``traffic=[...]``), a dict of numpy columns.
 run
-    A study file (``driveby run``); returns its summary as numpy columns.
+    A study file (``driveby run``); returns its summary as numpy columns, or
+    with ``check=True`` / ``vbi_only=True`` the check's or the rate's report.
 """
 import csv as _csv
 import os as _os
+import tempfile as _tempfile
 
 import numpy as _np
 
-from . import _driveby
+# Mesa's Vulkan drivers probe for a Wayland display when a device is opened
+# and print "error: XDG_RUNTIME_DIR is invalid or not set" on a headless
+# machine; the CLI gives the probe a folder so that it fails quietly, and so
+# does the package, before any device exists (only where the variable is unset).
+if "XDG_RUNTIME_DIR" not in _os.environ:
+    _os.environ["XDG_RUNTIME_DIR"] = _tempfile.gettempdir()
+
+from . import _driveby  # noqa: E402
 
 __all__ = ["cwt", "central_frequency", "wavelist", "modes", "simulate", "run"]
 __version__ = _driveby.__version__
@@ -214,8 +224,19 @@ def _argv(options):
     """CLI options from keyword arguments: ``span=25.0`` -> ``--span 25.0``.
 
     ``None`` leaves the CLI's default, ``True`` passes a flag, floats are
-    written with ``repr`` (the shortest text that reads back exactly).
+    written with ``repr`` (the shortest text that reads back exactly), and a
+    list or tuple repeats the option once per item (the CLI's repeatable
+    options: ``damage``, ``traffic``, ``support``, ...).
     """
+    def text(key, value):
+        if isinstance(value, bool) or not isinstance(
+                value, (int, float, str, _os.PathLike, _np.integer, _np.floating)):
+            raise TypeError(f"invalid {key} = {value!r}: must be a number, a string or a path"
+                            " (or a list of them for a repeatable option)")
+        if isinstance(value, (float, _np.floating)):
+            return repr(float(value))
+        return _os.fspath(value) if isinstance(value, _os.PathLike) else str(value)
+
     argv = []
     for key, value in options.items():
         if value is None or value is False:
@@ -223,11 +244,11 @@ def _argv(options):
         flag = "--" + key.replace("_", "-")
         if value is True:
             argv.append(flag)
-        elif isinstance(value, (bool, int, float, str, _os.PathLike, _np.integer, _np.floating)):
-            argv += [flag, repr(float(value)) if isinstance(value, (float, _np.floating))
-                     else _os.fspath(value) if isinstance(value, _os.PathLike) else str(value)]
+        elif isinstance(value, (list, tuple)):
+            for item in value:
+                argv += [flag, text(key, item)]
         else:
-            raise TypeError(f"invalid {key} = {value!r}: must be a number, a string or a path")
+            argv += [flag, text(key, value)]
     return argv
 
 
@@ -276,14 +297,20 @@ def simulate(**options):
         ``axle_distance``, ``unsprung_mass``, ``tyre_stiffness``,
         ``tyre_damping``. Crossing: ``speed`` (m/s), ``road`` ('smooth' or
         ISO class 'A' ... 'H'), ``seed``, ``road_file``, ``approach`` (m),
-        ``dt`` (s), ``fs`` (Hz).
+        ``dt`` (s), ``fs`` (Hz). Repeatable options take a list, e.g.
+        ``damage=['element:7.7:0.1', 'element:3:0.2']`` or
+        ``traffic=['halfcar:0:10', 'sprung-mass:-20:12']`` (several
+        vehicles in one event, with ``run_out`` in m).
 
     Returns
     -------
     dict of str to ndarray
         The CSV's columns, float64, in its order: ``t`` (s), ``x_front``
         (m), ``mid_disp`` (m), ``mid_acc`` (m/s²), ``axleN_acc`` (m/s²),
-        ``axleN_force`` (N), ``roadN_m`` (m), ``roadN_rate_m_s`` (m/s).
+        ``axleN_force`` (N), ``roadN_m`` (m), ``roadN_rate_m_s`` (m/s); with
+        ``traffic``, ``t``, ``mid_disp``, ``mid_acc`` and per vehicle k
+        ``vk_x_front`` and per axle i ``vk_axlei_acc``, ``vk_axlei_force``,
+        ``vk_roadi_m``, ``vk_roadi_rate_m_s``, ``vk_axlei_on_road`` (1 or 0).
 
     Raises
     ------
@@ -308,13 +335,21 @@ def run(study, out=None, backend="auto", **options):
     backend : {'auto', 'cpu', 'gpu'}, optional
         Transform backend.
     **options
-        Further options of ``driveby run`` (e.g. ``jobs``), ``-`` written ``_``.
+        Further options of ``driveby run`` (e.g. ``jobs``, ``runs``,
+        ``force``), ``-`` written ``_``.
 
     Returns
     -------
     dict of str to ndarray
         ``summary.csv``'s columns in order: float64 where every value is a
         number, else str.
+    dict
+        With ``check=True``: the check's report (``kind`` 'check',
+        ``valid``, ``scenarios``, ``jobs``, ``crossings``, ``steps``,
+        ``memory_bytes``, ``budget_bytes``, ``eta_s``, ``threads``); nothing
+        is written. With ``vbi_only=True``: the crossings and their rate
+        (``kind`` 'vbi-only', ``crossings``, ``wall_s``,
+        ``crossings_per_s``, ``threads``); nothing is written.
 
     Raises
     ------
@@ -325,7 +360,9 @@ def run(study, out=None, backend="auto", **options):
     if out is None:
         out = _os.path.join("out", _driveby.study_name(study))
     out = _os.fspath(out)
-    _driveby.run([study] + _argv(dict(out=out, backend=backend, **options)))
+    report = _driveby.run([study] + _argv(dict(out=out, backend=backend, **options)))
+    if report["kind"] != "run":
+        return report
     return _read_columns(_os.path.join(out, "summary.csv"))
 
 

@@ -1,6 +1,6 @@
 # Type stubs of the public API (driveby/__init__.py has the docstrings).
 import os
-from typing import Any, Dict, List, Optional, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -24,13 +24,15 @@ def cwt(
     precision: int = 12,
     backend: str = "cpu",
 ) -> Tuple[np.ndarray, npt.NDArray[np.float64]]: ...
-def modes(**options: Union[_Number, str, bool, None]) -> Dict[str, Any]: ...
+def modes(
+    **options: Union[_Number, str, bool, Sequence[Union[_Number, str]], None]
+) -> Dict[str, Any]: ...
 def simulate(
-    **options: Union[_Number, str, bool, _Path, None]
+    **options: Union[_Number, str, bool, _Path, Sequence[Union[_Number, str, _Path]], None]
 ) -> Dict[str, npt.NDArray[np.float64]]: ...
 def run(
     study: _Path,
     out: Optional[_Path] = None,
     backend: str = "auto",
     **options: Union[_Number, str, bool, _Path, None],
-) -> Dict[str, np.ndarray]: ...
+) -> Dict[str, Any]: ...

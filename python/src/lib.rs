@@ -401,19 +401,66 @@ fn modes_json(py: Python<'_>, argv: Vec<String>) -> PyResult<String> {
 #[pyfunction]
 fn simulate<'py>(py: Python<'py>, argv: Vec<String>) -> PyResult<Bound<'py, PyDict>> {
     let args: driveby::cli::simulate::Args = parse("simulate", argv)?;
-    let (crossing, _) = py.detach(|| guarded(|| driveby::cli::simulate::simulate(&args)))?;
+    let cols = py.detach(|| guarded(|| driveby::cli::simulate::simulate_columns(&args)))?;
     let d = PyDict::new(py);
-    for (name, col) in driveby::cli::simulate::columns(&crossing) {
-        d.set_item(name, PyArray1::from_slice(py, col))?;
+    for (name, col) in cols {
+        d.set_item(name, PyArray1::from_vec(py, col))?;
     }
     Ok(d)
 }
 
-/// `driveby run` of `argv` (the study path first, then options).
+/// `driveby run` of `argv` (the study path first, then options): what it
+/// did, as a dict — `kind` ('check', 'vbi-only', 'run', 'merge'), and for a
+/// check the study's size, memory estimate and ETA, for a VBI-only run its
+/// crossings and rate, for a run its counts, timings and output folder.
 #[pyfunction]
-fn run(py: Python<'_>, argv: Vec<String>) -> PyResult<()> {
+fn run<'py>(py: Python<'py>, argv: Vec<String>) -> PyResult<Bound<'py, PyDict>> {
+    use driveby::cli::run::Outcome;
     let args: driveby::cli::run::Args = parse("run", argv)?;
-    py.detach(|| guarded(|| driveby::cli::run::run(args)))
+    let outcome = py.detach(|| guarded(|| driveby::cli::run::outcome(args)))?;
+    let d = PyDict::new(py);
+    let report = |d: &Bound<'py, PyDict>, r: &driveby::study::results::RunReport| -> PyResult<()> {
+        d.set_item("computed", r.computed.clone())?;
+        d.set_item("reused", r.reused.clone())?;
+        d.set_item("crossings", r.crossings)?;
+        d.set_item("wall_s", r.wall_s)?;
+        d.set_item("crossings_per_s", r.crossings as f64 / r.wall_s.max(1e-9))?;
+        d.set_item("vbi_s", r.vbi_s)?;
+        d.set_item("transform_s", r.transform_s)?;
+        d.set_item("threads", r.threads)?;
+        d.set_item("backend", r.backend.clone())?;
+        d.set_item("interrupted", r.interrupted)
+    };
+    match outcome {
+        Outcome::Checked { study, report: c } => {
+            let e = &c.estimate;
+            d.set_item("kind", "check")?;
+            d.set_item("study", study)?;
+            d.set_item("valid", true)?;
+            d.set_item("scenarios", e.scenarios)?;
+            d.set_item("jobs", e.jobs)?;
+            d.set_item("crossings", e.crossings)?;
+            d.set_item("steps", e.steps)?;
+            d.set_item("memory_bytes", e.memory_bytes)?;
+            d.set_item("budget_bytes", c.budget)?;
+            d.set_item("eta_s", c.eta_s)?;
+            d.set_item("threads", c.threads)?;
+        }
+        Outcome::VbiOnly(r) => {
+            d.set_item("kind", "vbi-only")?;
+            report(&d, &r)?;
+        }
+        Outcome::Ran { report: r, out } => {
+            d.set_item("kind", "run")?;
+            d.set_item("out", out)?;
+            report(&d, &r)?;
+        }
+        Outcome::Merged { out } => {
+            d.set_item("kind", "merge")?;
+            d.set_item("out", out)?;
+        }
+    }
+    Ok(d)
 }
 
 /// The `name` of a study file (its default output folder is `out/<name>`).

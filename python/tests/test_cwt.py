@@ -261,3 +261,19 @@ def test_recycled_output_buffers_stay_independent():
     small, _ = driveby.cwt(x1[:, :100].astype(np.float32), sc[:3])
     want, _ = pywt.cwt(x1[:, :100].astype(np.float32).astype(np.float64), sc[:3], "morl")
     assert row_error(want, small) <= F32_TOL
+
+
+def test_the_gpu_probe_prints_nothing_on_a_headless_machine():
+    """Issue 28: Mesa's Vulkan drivers printed "XDG_RUNTIME_DIR is invalid or
+    not set" twice per ``cwt(..., backend='auto')`` call where the variable is
+    unset; the package sets it at import, as the CLI does."""
+    import os
+    import subprocess
+    import sys
+    env = {k: v for k, v in os.environ.items() if k != "XDG_RUNTIME_DIR"}
+    code = ("import numpy, driveby\n"
+            "for _ in range(2):\n"
+            "    driveby.cwt(numpy.sin(numpy.arange(256) / 7.0), [2.0, 8.0], 'morl', backend='auto')\n")
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "XDG_RUNTIME_DIR" not in r.stderr, r.stderr

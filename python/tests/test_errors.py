@@ -66,7 +66,8 @@ def test_modes_simulate_run_errors(tmp_path):
         driveby.simulate(vehicle="bicycle")
     with pytest.raises(ValueError, match="unexpected argument"):
         driveby.simulate(wheels=3)
-    with pytest.raises(TypeError, match="invalid speed"):
+    # A list repeats the option (issue 28); a non-repeatable one says so.
+    with pytest.raises(ValueError, match="--speed.*cannot be used multiple times"):
         driveby.simulate(speed=[1, 2])
     with pytest.raises(TypeError):
         driveby.simulate(out="x.csv")

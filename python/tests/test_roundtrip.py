@@ -68,3 +68,51 @@ def test_run_equals_cli(driveby_bin, tmp_path):
     again = driveby.run(study, out=py_out, backend="cpu")
     for k in summary:
         np.testing.assert_array_equal(again[k], summary[k])
+
+
+def test_check_and_vbi_only_return_their_reports_and_write_nothing(tmp_path):
+    """Issue 28: ``run(check=True)`` and ``run(vbi_only=True)`` return what
+    the CLI prints (they used to read a summary.csv that is never written)."""
+    study = tmp_path / "s.toml"
+    study.write_text(STUDY)
+    out = tmp_path / "o"
+    c = driveby.run(study, out=out, backend="cpu", check=True)
+    assert c["kind"] == "check" and c["valid"] is True
+    assert (c["scenarios"], c["jobs"], c["crossings"]) == (4, 4, 8)
+    assert 0 < c["memory_bytes"] <= c["budget_bytes"] and c["eta_s"] > 0
+    v = driveby.run(study, out=out, backend="cpu", vbi_only=True)
+    assert v["kind"] == "vbi-only" and v["crossings"] == 8 and v["crossings_per_s"] > 0
+    assert not out.exists(), "nothing is written"
+
+
+def test_repeatable_options_take_lists(driveby_bin, tmp_path):
+    """Issue 28: a list repeats the option, as the CLI's repeatable options
+    (``--damage``, ``--traffic``) are given; ``traffic`` returns the event's
+    columns, equal to the CLI's CSV."""
+    py = driveby.modes(bridge="15", count=3, damage=["element:7.7:0.1", "element:3:0.2"])
+    cli = json.loads(subprocess.run(
+        [driveby_bin, "modes", "--bridge", "15", "--count", "3", "--damage", "element:7.7:0.1",
+         "--damage", "element:3:0.2", "--json"], check=True, capture_output=True, text=True).stdout)
+    np.testing.assert_array_equal(py["frequencies_hz"], np.array(cli["frequencies_hz"]))
+    one = driveby.modes(bridge="15", count=3, damage=["element:7.7:0.1"])
+    assert not np.array_equal(one["frequencies_hz"], py["frequencies_hz"])
+    traffic = ["halfcar:0:10", "sprung-mass:-20:12:0.5"]
+    csv = tmp_path / "t.csv"
+    argv = [driveby_bin, "simulate", "--road", "A", "--fs", "200", "--out", str(csv)]
+    for t in traffic:
+        argv += ["--traffic", t]
+    subprocess.run(argv, check=True, capture_output=True)
+    with open(csv) as f:
+        header = f.readline().strip().split(",")
+    table = np.loadtxt(csv, delimiter=",", skiprows=1)
+    ev = driveby.simulate(road="A", fs=200.0, traffic=traffic)
+    assert list(ev) == header and "v2_axle1_on_road" in header
+    for j, name in enumerate(header):
+        # e-notation in the CSV is the shortest round-trip text: exact.
+        np.testing.assert_array_equal(ev[name], table[:, j], err_msg=name)
+    try:
+        driveby.simulate(traffic=[{"kind": "halfcar"}])
+    except TypeError as e:
+        assert "traffic" in str(e)
+    else:
+        raise AssertionError("a dict item is refused")

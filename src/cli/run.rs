@@ -93,8 +93,89 @@ pub fn parse_shard(value: &str, count: Option<usize>) -> Result<Shard> {
     }
 }
 
-/// Runs `driveby run`.
+/// What one `driveby run` did, for the CLI's lines and the Python package.
+#[derive(Debug, Clone)]
+pub enum Outcome {
+    /// `--check`: the study is valid; its size, memory and ETA.
+    Checked {
+        /// The study's name.
+        study: String,
+        /// The check's report.
+        report: runner::CheckReport,
+    },
+    /// `--vbi-only`: the crossings were simulated and discarded.
+    VbiOnly(crate::study::results::RunReport),
+    /// A run (or a shard's share) into `out`.
+    Ran {
+        /// The report.
+        report: crate::study::results::RunReport,
+        /// The output folder.
+        out: PathBuf,
+    },
+    /// `--merge`: the shards were merged into `out`.
+    Merged {
+        /// The output folder.
+        out: PathBuf,
+    },
+}
+
+/// Runs `driveby run`: [`outcome`], then its lines.
 pub fn run(args: Args) -> Result<()> {
+    match outcome(args)? {
+        Outcome::Checked { study, report: c } => {
+            let e = &c.estimate;
+            println!(
+                "driveby run --check: {} — {} scenarios, {} jobs, {} crossings ({} integration steps); \
+                 longest signal {} samples × {} scales",
+                study, e.scenarios, e.jobs, e.crossings, e.steps, e.max_samples, e.scales
+            );
+            println!(
+                "  memory: about {:.0} MiB at peak (budget {:.0} MiB)",
+                e.memory_bytes as f64 / 1048576.0,
+                c.budget as f64 / 1048576.0
+            );
+            println!(
+                "  ETA: about {:.1} s for the crossings on {} threads (one timed crossing, scaled by steps; transforms add 5–15 %)",
+                c.eta_s, c.threads
+            );
+            println!("  valid; nothing written");
+        }
+        Outcome::VbiOnly(r) => eprintln!(
+            "driveby run --vbi-only: {} crossings in {:.2} s ({:.1} crossings/s, {} threads); nothing written",
+            r.crossings,
+            r.wall_s,
+            r.crossings as f64 / r.wall_s.max(1e-9),
+            r.threads
+        ),
+        Outcome::Ran { report: r, out } => {
+            let rate = if r.wall_s > 0.0 {
+                r.crossings as f64 / r.wall_s
+            } else {
+                0.0
+            };
+            eprintln!(
+                "driveby run: {} computed, {} reused, {} crossings in {:.2} s ({:.1} crossings/s; vbi {:.2} s, transform {:.2} s [{}, {} threads], maps+writing {:.2} s) → {}",
+                r.computed.len(),
+                r.reused.len(),
+                r.crossings,
+                r.wall_s,
+                rate,
+                r.vbi_s,
+                r.transform_s,
+                r.backend,
+                r.threads,
+                r.reduce_write_s,
+                out.display()
+            );
+        }
+        Outcome::Merged { .. } => {}
+    }
+    Ok(())
+}
+
+/// Does what `driveby run` asks (check, VBI-only, run, shard or merge) and
+/// says what it did; only the start line goes to stderr here.
+pub fn outcome(args: Args) -> Result<Outcome> {
     let memory_budget = match &args.memory_budget {
         Some(t) => Some(crate::study::budget::parse_bytes(t, "--memory-budget")?),
         None => None,
@@ -108,7 +189,8 @@ pub fn run(args: Args) -> Result<()> {
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&study.name));
     if args.merge {
-        return merge_into(&study, &out, args.shards, args.allow_mixed, args.force);
+        merge_into(&study, &out, args.shards, args.allow_mixed, args.force)?;
+        return Ok(Outcome::Merged { out });
     }
     let opts = RunOptions {
         out_dir: out.clone(),
@@ -125,24 +207,11 @@ pub fn run(args: Args) -> Result<()> {
         gpu_calibration: args.gpu_calibration.clone(),
     };
     if args.check {
-        let c = runner::check(&study, &opts)?;
-        let e = &c.estimate;
-        println!(
-            "driveby run --check: {} — {} scenarios, {} jobs, {} crossings ({} integration steps); \
-             longest signal {} samples × {} scales",
-            study.name, e.scenarios, e.jobs, e.crossings, e.steps, e.max_samples, e.scales
-        );
-        println!(
-            "  memory: about {:.0} MiB at peak (budget {:.0} MiB)",
-            e.memory_bytes as f64 / 1048576.0,
-            c.budget as f64 / 1048576.0
-        );
-        println!(
-            "  ETA: about {:.1} s for the crossings on {} threads (one timed crossing, scaled by steps; transforms add 5–15 %)",
-            c.eta_s, c.threads
-        );
-        println!("  valid; nothing written");
-        return Ok(());
+        let report = runner::check(&study, &opts)?;
+        return Ok(Outcome::Checked {
+            study: study.name.clone(),
+            report,
+        });
     }
     match shard {
         None => eprintln!(
@@ -167,37 +236,11 @@ pub fn run(args: Args) -> Result<()> {
             );
         }
     }
-    let r = runner::run(&study, &opts)?;
+    let report = runner::run(&study, &opts)?;
     if args.vbi_only {
-        eprintln!(
-            "driveby run --vbi-only: {} crossings in {:.2} s ({:.1} crossings/s, {} threads); nothing written",
-            r.crossings,
-            r.wall_s,
-            r.crossings as f64 / r.wall_s.max(1e-9),
-            r.threads
-        );
-        return Ok(());
+        return Ok(Outcome::VbiOnly(report));
     }
-    let rate = if r.wall_s > 0.0 {
-        r.crossings as f64 / r.wall_s
-    } else {
-        0.0
-    };
-    eprintln!(
-        "driveby run: {} computed, {} reused, {} crossings in {:.2} s ({:.1} crossings/s; vbi {:.2} s, transform {:.2} s [{}, {} threads], maps+writing {:.2} s) → {}",
-        r.computed.len(),
-        r.reused.len(),
-        r.crossings,
-        r.wall_s,
-        rate,
-        r.vbi_s,
-        r.transform_s,
-        r.backend,
-        r.threads,
-        r.reduce_write_s,
-        out.display()
-    );
-    Ok(())
+    Ok(Outcome::Ran { report, out })
 }
 
 /// Merges the shards in `out` into the study's outputs (`run --merge`, `merge`).

@@ -106,17 +106,24 @@ fn default_dt_named(args: &Args, e: Error) -> Error {
     }
 }
 
+/// The bridge, vehicle and crossing of `--traffic` (where `--approach`
+/// does not apply: each vehicle's start is given).
+fn traffic_inputs(args: &Args) -> Result<(BeamSpec, VehicleSpec, CrossingSpec)> {
+    let (spec, vspec, cs) = inputs(args)?;
+    if let Some(a) = args.approach {
+        return Err(Error::invalid(
+            "--approach",
+            a,
+            "does not apply with --traffic (give each vehicle's start)",
+        ));
+    }
+    Ok((spec, vspec, cs))
+}
+
 /// `driveby simulate` itself; [`run`] names the options in its errors.
 fn run_inner(args: &Args) -> Result<()> {
     if !args.traffic.is_empty() {
-        let (spec, vspec, cs) = inputs(args)?;
-        if let Some(a) = args.approach {
-            return Err(Error::invalid(
-                "--approach",
-                a,
-                "does not apply with --traffic (give each vehicle's start)",
-            ));
-        }
+        let (spec, vspec, cs) = traffic_inputs(args)?;
         let run_out = args.run_out.unwrap_or(0.0);
         return super::traffic::run(
             &args.traffic,
@@ -150,6 +157,29 @@ fn run_inner(args: &Args) -> Result<()> {
         f1
     );
     Ok(())
+}
+
+/// The columns `driveby simulate` writes for `args`, owned: one crossing's
+/// ([`columns`]), or with `--traffic` the event's
+/// ([`super::traffic::columns`]). What the Python package's
+/// `driveby.simulate` returns.
+pub fn simulate_columns(args: &Args) -> Result<Vec<(String, Vec<f64>)>> {
+    if !args.traffic.is_empty() {
+        let (spec, vspec, cs) = traffic_inputs(args)?;
+        let (event, _) = super::traffic::event(
+            &args.traffic,
+            args.run_out.unwrap_or(0.0),
+            &spec,
+            &vspec,
+            &cs,
+        )?;
+        return Ok(super::traffic::columns(&event));
+    }
+    let (c, _) = simulate(args)?;
+    Ok(columns(&c)
+        .into_iter()
+        .map(|(n, v)| (n, v.to_vec()))
+        .collect())
 }
 
 /// The crossing `driveby simulate` computes for `args` (validated first,

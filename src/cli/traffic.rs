@@ -35,17 +35,16 @@ fn parse_traffic(s: &str) -> Result<(VehicleKind, Motion)> {
     ))
 }
 
-/// `driveby simulate --traffic ...`: several vehicles in one event until
-/// every rear axle is `run_out` m past the exit, the CSV to `out` (standard
-/// output without it).
-pub fn run(
+/// The event `driveby simulate --traffic ...` computes (warnings on
+/// stderr), with its vehicles; also what the Python package's
+/// `driveby.simulate(traffic=[...])` returns.
+pub fn event(
     traffic: &[String],
     run_out: f64,
-    out_path: Option<&Path>,
     spec: &BeamSpec,
     vspec: &VehicleSpec,
     cs: &CrossingSpec,
-) -> Result<()> {
+) -> Result<(Traffic, Vec<Vehicle>)> {
     let mut vehicles = Vec::new();
     let mut motions = Vec::new();
     for t in traffic {
@@ -76,6 +75,21 @@ pub fn run(
             a.min_wheel_load
         );
     }
+    Ok((out, vehicles))
+}
+
+/// `driveby simulate --traffic ...`: several vehicles in one event until
+/// every rear axle is `run_out` m past the exit, the CSV to `out` (standard
+/// output without it).
+pub fn run(
+    traffic: &[String],
+    run_out: f64,
+    out_path: Option<&Path>,
+    spec: &BeamSpec,
+    vspec: &VehicleSpec,
+    cs: &CrossingSpec,
+) -> Result<()> {
+    let (out, vehicles) = event(traffic, run_out, spec, vspec, cs)?;
     match out_path {
         Some(path) => crate::io::write_atomic(path, |w| write_traffic_csv(w, &out))?,
         None => {
@@ -157,32 +171,53 @@ pub(super) fn on_road(flights: &[Flight], vehicle: usize, axle: usize, t: f64) -
     })
 }
 
-/// Writes an event as CSV: `t,mid_disp,mid_acc`, then per vehicle k
-/// `v{k}_x_front` and per axle i `v{k}_axle{i}_acc,v{k}_axle{i}_force,
-/// v{k}_road{i}_m,v{k}_road{i}_rate_m_s,v{k}_axle{i}_on_road`.
-pub fn write_traffic_csv(w: &mut dyn Write, c: &Traffic) -> std::io::Result<()> {
-    let mut header = String::from("t,mid_disp,mid_acc");
-    for (k, _) in c.x_front.iter().enumerate() {
-        header += &format!(",v{}_x_front", k + 1);
+/// An event's columns, in CSV order: `t,mid_disp,mid_acc`, then per vehicle
+/// k `v{k}_x_front` and per axle i `v{k}_axle{i}_acc,v{k}_axle{i}_force,
+/// v{k}_road{i}_m,v{k}_road{i}_rate_m_s,v{k}_axle{i}_on_road` (s, m, m/s²,
+/// m, m/s², N, m, m/s, 1 while the wheel touches the road else 0). The one
+/// list of them: the CSV and the Python package use it.
+pub fn columns(c: &Traffic) -> Vec<(String, Vec<f64>)> {
+    let mut cols = vec![
+        ("t".to_string(), c.t.clone()),
+        ("mid_disp".into(), c.mid_disp.clone()),
+        ("mid_acc".into(), c.mid_acc.clone()),
+    ];
+    for (k, x) in c.x_front.iter().enumerate() {
+        let v = k + 1;
+        cols.push((format!("v{v}_x_front"), x.clone()));
         for a in c.axles.iter().filter(|a| a.vehicle == k) {
-            let (v, i) = (k + 1, a.axle + 1);
-            header += &format!(
-                ",v{v}_axle{i}_acc,v{v}_axle{i}_force,v{v}_road{i}_m,v{v}_road{i}_rate_m_s,v{v}_axle{i}_on_road"
-            );
+            let i = a.axle + 1;
+            let on: Vec<f64> =
+                c.t.iter()
+                    .map(|&t| f64::from(u8::from(on_road(&c.flights, k, a.axle, t))))
+                    .collect();
+            cols.push((format!("v{v}_axle{i}_acc"), a.acc.clone()));
+            cols.push((format!("v{v}_axle{i}_force"), a.contact_force.clone()));
+            cols.push((format!("v{v}_road{i}_m"), a.road.clone()));
+            cols.push((format!("v{v}_road{i}_rate_m_s"), a.road_rate.clone()));
+            cols.push((format!("v{v}_axle{i}_on_road"), on));
         }
     }
-    writeln!(w, "{header}")?;
+    cols
+}
+
+/// Writes an event as CSV ([`columns`]): time and positions as `{}`, the
+/// on-road flags as 0/1, everything else in e-notation.
+pub fn write_traffic_csv(w: &mut dyn Write, c: &Traffic) -> std::io::Result<()> {
+    let cols = columns(c);
+    let names: Vec<&str> = cols.iter().map(|(n, _)| n.as_str()).collect();
+    writeln!(w, "{}", names.join(","))?;
     for n in 0..c.t.len() {
-        write!(w, "{},{:e},{:e}", c.t[n], c.mid_disp[n], c.mid_acc[n])?;
-        for (k, x) in c.x_front.iter().enumerate() {
-            write!(w, ",{}", x[n])?;
-            for a in c.axles.iter().filter(|a| a.vehicle == k) {
-                let on = on_road(&c.flights, k, a.axle, c.t[n]);
-                write!(
-                    w,
-                    ",{:e},{:e},{:e},{:e},{}",
-                    a.acc[n], a.contact_force[n], a.road[n], a.road_rate[n], on as u8
-                )?;
+        for (j, (name, v)) in cols.iter().enumerate() {
+            if j > 0 {
+                write!(w, ",")?;
+            }
+            if name == "t" || name.ends_with("_x_front") {
+                write!(w, "{}", v[n])?;
+            } else if name.ends_with("_on_road") {
+                write!(w, "{}", v[n] as u8)?;
+            } else {
+                write!(w, "{:e}", v[n])?;
             }
         }
         writeln!(w)?;
