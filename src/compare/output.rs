@@ -264,6 +264,11 @@ fn stage(spec: &CompareSpec, r: &CompareResult, root: &Path) -> Result<serde_jso
                 subtitle: &subtitle,
                 element: None,
                 marker: Some((ind.location_m, ind.band_peak_position_m)),
+                marker_label: if file.ends_with(".z") {
+                    "z_location_m (summary.csv)"
+                } else {
+                    "location_m (summary.csv)"
+                },
             };
             map_png_labelled(&pics.join(format!("{file}.png")), &p, label)?;
         }

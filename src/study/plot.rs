@@ -94,6 +94,9 @@ pub struct MapPicture<'a> {
     pub element: Option<(f64, f64)>,
     /// Location estimate and band peak, as the channel axle's position (m).
     pub marker: Option<(f64, f64)>,
+    /// What the marker is, in the legend: the table column it is read from
+    /// (e.g. `location_m (summary.csv)`).
+    pub marker_label: &'a str,
 }
 
 /// Draws a |map| picture.
@@ -191,14 +194,22 @@ pub fn map_png_labelled(path: &Path, p: &MapPicture, bar_label: &str) -> Result<
             }
         }
         chart.draw_series(rects).map_err(perr)?;
+        // The lines, each named once in a legend (issue 28: they had none).
+        let mut legend = false;
         if let Some((a, b)) = p.element {
-            for x in [to_x(a), to_x(b)] {
-                chart
+            for (k, x) in [to_x(a), to_x(b)].into_iter().enumerate() {
+                let s = chart
                     .draw_series(LineSeries::new(
                         vec![(x, fmin), (x, fmax)],
                         WHITE.stroke_width(2),
                     ))
                     .map_err(perr)?;
+                if k == 0 {
+                    s.label("damaged element").legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 16, y)], WHITE.stroke_width(2))
+                    });
+                    legend = true;
+                }
             }
         }
         if let Some((loc, _)) = p.marker {
@@ -209,8 +220,23 @@ pub fn map_png_labelled(path: &Path, p: &MapPicture, bar_label: &str) -> Result<
                         vec![(x, fmin), (x, fmax)],
                         MAGENTA.stroke_width(1),
                     ))
-                    .map_err(perr)?;
+                    .map_err(perr)?
+                    .label(p.marker_label)
+                    .legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 16, y)], MAGENTA.stroke_width(2))
+                    });
+                legend = true;
             }
+        }
+        if legend {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(BLACK.mix(0.55))
+                .border_style(WHITE)
+                .label_font(("sans-serif", 13).into_font().color(&WHITE))
+                .draw()
+                .map_err(perr)?;
         }
         colour_bar(&bar, 0.0, vmax, bar_label)?;
         Ok(())

@@ -196,6 +196,10 @@ pub fn write_maps(study: &Study, s: &Scenario, dir: &Path, maps: &JobMaps) -> Re
                     } else {
                         None
                     },
+                    // The raw axles' location_m lags the damage by the
+                    // vehicle's ringing: summary.csv's onset_location_m is
+                    // the estimate to read there (README, "Which column").
+                    marker_label: "location_m (summary.csv)",
                 },
             )?;
         }
