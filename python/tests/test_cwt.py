@@ -6,7 +6,8 @@ Tolerances (max over rows of max|driveby - pywt| / max|pywt row|):
 - float32 input: driveby's float32 output against pywt's *float64* result
   on the same (float32-representable) input, 1e-5 (target; measured
   ~5e-7: f32 rounding of input, taps and FFT). pywt's own float32 path
-  rounds its table to float32 and is ~1e-2 off its float64 result, so it
+  rounds its table to float32 and is up to 5e-2 (morl) off its float64 result
+  (scripts/pywt-f32-error.py, docs/cwt.md), so it
   is not the reference.
 """
 import importlib.metadata
