@@ -8,41 +8,19 @@
 //! a container that forbids it) the test says so on stderr and skips;
 //! `.ci/run` says so too.
 
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{driveby, tree};
+
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn driveby(args: &[&str], cwd: &Path) -> (i32, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_driveby"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    (o.status.code().unwrap_or(-1), err)
-}
 
 /// The visible files under `dir` (the staging area left out: hidden resume state).
 fn visible(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let e = e.unwrap();
-            let rel = e.path().strip_prefix(dir).unwrap().to_path_buf();
-            if rel.starts_with(".driveby-partial") {
-                continue;
-            }
-            if e.file_type().unwrap().is_dir() {
-                stack.push(e.path());
-            } else {
-                out.insert(rel, std::fs::read(e.path()).unwrap());
-            }
-        }
-    }
-    out
+    let mut files = tree(dir);
+    files.retain(|k, _| !k.starts_with(".driveby-partial") && !k.to_string_lossy().ends_with('/'));
+    files
 }
 
 /// Fills the file system of `dir` with `filler`, then frees `spare` bytes.
@@ -113,33 +91,7 @@ fn a_full_disk_loses_nothing() {
     for f in ["b1.csv", "b2.csv", "c1.csv"] {
         std::fs::write(d.join(f), &rec).unwrap();
     }
-    let compare = |freqs: &str| {
-        driveby(
-            &[
-                "compare",
-                "--baseline",
-                "b1.csv",
-                "b2.csv",
-                "--current",
-                "c1.csv",
-                "--out",
-                "c",
-                "--time-column",
-                "t",
-                "--position-column",
-                "x",
-                "--channel",
-                "a",
-                "--span",
-                "10",
-                "--freqs",
-                freqs,
-                "--backend",
-                "cpu",
-            ],
-            d,
-        )
-    };
+    let compare = |freqs: &str| cli::compare(d, "c", &["c1.csv"], freqs);
     let (code, err) = compare("0.5:10:8");
     assert_eq!(code, 0, "{err}");
     let before = visible(&d.join("c"));

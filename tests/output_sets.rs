@@ -5,42 +5,11 @@
 //! from the staged work, and stale files of the earlier set are removed
 //! only where its record lists them.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{driveby, tree};
 
-fn driveby(args: &[&str], cwd: &Path) -> (i32, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_driveby"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    (o.status.code().unwrap_or(-1), err)
-}
-
-/// Every file under `dir` (relative path → bytes), hidden ones included.
-fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(rd) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in rd {
-            let e = e.unwrap();
-            let rel = e.path().strip_prefix(dir).unwrap().to_path_buf();
-            if e.file_type().unwrap().is_dir() {
-                out.insert(rel.join(""), Vec::new());
-                stack.push(e.path());
-            } else {
-                out.insert(rel, std::fs::read(e.path()).unwrap_or_default());
-            }
-        }
-    }
-    out
-}
+use std::path::Path;
 
 const STUDY: &str = "name = \"sets\"\n[base]\nbridge = \"15\"\nspeed = 10.0\nseverity = 0.2\n[sweep]\ndamage-at = [\"L/2\", \"L/4\"]\n[transform]\nfrequencies = { min = 0.5, max = 10.0, count = 8 }\n[output]\nchannels = [\"axle1\"]\npictures = true\n";
 
@@ -58,26 +27,9 @@ fn write_record(path: &Path, phase: f64) {
     std::fs::write(path, s).unwrap();
 }
 
+/// `cli::compare` at the 8 frequencies these tests use.
 fn compare(d: &Path, out: &str, current: &[&str]) -> (i32, String) {
-    let mut args = vec!["compare", "--baseline", "b1.csv", "b2.csv", "--current"];
-    args.extend_from_slice(current);
-    args.extend_from_slice(&[
-        "--out",
-        out,
-        "--time-column",
-        "t",
-        "--position-column",
-        "x",
-        "--channel",
-        "a",
-        "--span",
-        "10",
-        "--freqs",
-        "0.5:10:8",
-        "--backend",
-        "cpu",
-    ]);
-    driveby(&args, d)
+    cli::compare(d, out, current, "0.5:10:8")
 }
 
 #[test]
