@@ -20,7 +20,8 @@ it stays out of `.ci/run`. Usage:
 
 Environment: MUTANTS_DIR (scratch copy, default $TMPDIR/driveby-mutants);
 MUTANTS_TESTS (comma-separated test binaries instead of all of TESTS, for a
-targeted run: a mutation is then only known caught by those).
+targeted run: a mutation is then only known caught by those; `lib` names
+the crate's unit tests).
 """
 
 import os
@@ -60,6 +61,8 @@ TESTS = [
     "variability",
     "wander",
     "traffic_pass",
+    # The crate's unit tests (the SIMD twins, the bit-for-bit rewrites).
+    "lib",
 ]
 
 # name -> (what it breaks, [(file, old, new, count)])
@@ -542,6 +545,24 @@ MUTATIONS = {
         "h0/h1 mean and sd replaced by a constant (cargo-mutants survivor in mean_std)",
         [("src/study/stats.rs", "    (m, v.sqrt())\n}", "    (1.0, 1.0)\n}", 1)],
     ),
+    # Issue 25: the faster paths, each bit-identical to the one it replaces;
+    # what catches them are the bit-for-bit unit tests (`lib`).
+    "avx512-halves-swapped": (
+        "AVX-512 dot products fed high half before low (the sums' order changes)",
+        [("src/physics/wilson/kernels/avx512.rs", "for h in 0..2 {", "for h in [1, 0] {", 2)],
+    ),
+    "floor-sign-of-zero": (
+        "road floor without the sign of zero (floor(-0.0) = +0.0)",
+        [("src/physics/road.rs", "(if t > s { t - 1.0 } else { t }).copysign(s)", "(if t > s { t - 1.0 } else { t })", 1)],
+    ),
+    "approach-elimination-multiplier": (
+        "the approach's once-eliminated system stores half its first multipliers",
+        [("src/physics/wilson/modal.rs", "                f[r][col] = m;", "                f[r][col] = if col == 0 { 0.5 * m } else { m };", 1)],
+    ),
+    "road-ahead-shifted": (
+        "the road looked up one step ahead of the step it is for",
+        [("src/physics/crossing.rs", "let t = grid.time(step + k);", "let t = grid.time(step + k + 1);", 1)],
+    ),
 }
 
 
@@ -579,7 +600,7 @@ def run_tests(dst):
     cmd = ["cargo", "test", "--no-fail-fast", "--quiet"]
     narrow = [t for t in os.environ.get("MUTANTS_TESTS", "").split(",") if t]
     for t in narrow or TESTS:
-        cmd += ["--test", t]
+        cmd += ["--lib"] if t == "lib" else ["--test", t]
     p = subprocess.run(cmd, cwd=dst, capture_output=True, text=True)
     log = p.stdout + p.stderr
     failed = sorted(set(re.findall(r"^test (\S+) \.\.\. FAILED", log, re.M)))

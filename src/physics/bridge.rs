@@ -217,6 +217,37 @@ impl BridgeModel {
         }
     }
 
+    /// [`BridgeModel::modal_dot`] of two modal vectors at once (deflection and
+    /// acceleration at one point), bit for bit: the eight row sums run in one
+    /// loop, each in `modal_dot`'s order, so they overlap instead of waiting
+    /// on each other's additions.
+    #[inline]
+    pub fn modal_dot_pair(&self, x: f64, y: &[f64], z: &[f64]) -> (f64, f64) {
+        let n = self.n_modes;
+        let s = self.stride;
+        match self.shape_rows(x) {
+            None => (0.0, 0.0),
+            Some((nv, rows)) => {
+                let (y, z) = (&y[..n], &z[..n]);
+                let r: [&[f64]; 4] = std::array::from_fn(|k| &rows[k * s..k * s + n]);
+                // `Sum` for f64 starts from −0.0; so do these.
+                let (mut sy, mut sz) = ([-0.0f64; 4], [-0.0f64; 4]);
+                for j in 0..n {
+                    for k in 0..4 {
+                        sy[k] += r[k][j] * y[j];
+                        sz[k] += r[k][j] * z[j];
+                    }
+                }
+                let (mut a, mut b) = (-0.0f64, -0.0f64);
+                for k in 0..4 {
+                    a += nv[k] * sy[k];
+                    b += nv[k] * sz[k];
+                }
+                (a, b)
+            }
+        }
+    }
+
     /// Full-DOF location vector N(x) on the free DOFs (dense), for the reference solver.
     pub fn location_vector(&self, x: f64) -> Vec<f64> {
         let nfree = self.n_modes;
@@ -243,5 +274,33 @@ impl BridgeModel {
             .iter()
             .map(|w| w / (2.0 * std::f64::consts::PI))
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::beam::Preset;
+
+    /// `modal_dot_pair` is two `modal_dot`s bit for bit, at nodes, inside
+    /// elements, at both ends and off the bridge, on vectors of mixed signs
+    /// and magnitudes and on all-(−0.0) ones (the sign of an empty-looking sum).
+    #[test]
+    fn modal_dot_pair_is_two_modal_dots_bit_for_bit() {
+        let b = BridgeModel::new(&BeamSpec::preset(Preset::Span15).unwrap());
+        let n = b.n_modes();
+        let y: Vec<f64> = (0..n)
+            .map(|j| ((j * 7 + 3) as f64).sin() * 10f64.powi(j as i32 % 5 - 2))
+            .collect();
+        let z: Vec<f64> = (0..n).map(|j| ((j * 5 + 1) as f64).cos() * 1e3).collect();
+        let neg0 = vec![-0.0; n];
+        for i in -3..=153 {
+            let x = i as f64 * 0.1 + if i % 3 == 0 { 0.0 } else { 0.0371 };
+            for (p, q) in [(&y, &z), (&neg0, &y), (&z, &neg0)] {
+                let (a, c) = b.modal_dot_pair(x, p, q);
+                assert_eq!(a.to_bits(), b.modal_dot(x, p).to_bits(), "x = {x}");
+                assert_eq!(c.to_bits(), b.modal_dot(x, q).to_bits(), "x = {x}");
+            }
+        }
     }
 }

@@ -665,12 +665,24 @@ fn run_steps(
     if n_pre == 0 {
         record(&mut out, solver.as_ref(), 0.0, &axle_at(0.0));
     }
+    // The road and drive under the axles, a chunk of steps ahead: each
+    // evaluation is a chain of divisions and a table look-up that the steps
+    // would otherwise wait on one at a time (the same calls, so the same bits).
+    const AHEAD: usize = 64;
+    let mut ahead = [StepInput::default(); AHEAD];
     for step in 1..=grid.total() {
         let t = grid.time(step);
-        let input = StepInput {
-            next: axle_at(t),
-            tau: axle_at(t - dt + THETA * dt),
-        };
+        let slot = (step - 1) % AHEAD;
+        if slot == 0 {
+            for (k, inp) in ahead.iter_mut().enumerate().take(grid.total() + 1 - step) {
+                let t = grid.time(step + k);
+                *inp = StepInput {
+                    next: axle_at(t),
+                    tau: axle_at(t - dt + THETA * dt),
+                };
+            }
+        }
+        let input = ahead[slot];
         solver.step(&input);
         let o = solver.observe();
         for i in 0..na {

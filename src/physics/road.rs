@@ -509,6 +509,20 @@ fn hermite(r0: f64, r1: f64, d0: f64, d1: f64, h: f64) -> [f64; 4] {
     ]
 }
 
+/// ⌊s⌋, bit for bit `f64::floor` (the sign of zero and NaN included), without
+/// the libm call the x86-64 baseline makes for it (it has no rounding
+/// instruction): four per coupled step under the axles.
+#[inline(always)]
+fn floor(s: f64) -> f64 {
+    // Below 2⁵² in magnitude the truncation to i64 is exact and representable.
+    if s.abs() < 4_503_599_627_370_496.0 {
+        let t = (s as i64) as f64;
+        (if t > s { t - 1.0 } else { t }).copysign(s)
+    } else {
+        s.floor()
+    }
+}
+
 /// Value and derivative (per unit t) of a Hermite cell at t.
 #[inline]
 fn cell_eval(c: &[f64; 4], t: f64) -> (f64, f64) {
@@ -723,8 +737,16 @@ impl RoadProfile {
             Shape::Analytic(sh) => sh.eval(x),
             Shape::Periodic { dx, cells, .. } => {
                 let s = x / dx;
-                let f = s.floor();
-                let m = (f as i64).rem_euclid(cells.len() as i64) as usize;
+                let f = floor(s);
+                // Within one period of the entry, either side (the approach
+                // and the bridge: nearly every call), the cell needs no 64-bit
+                // division on the step's path; `rem_euclid` gives the same.
+                let (i, n) = (f as i64, cells.len() as i64);
+                let m = match i {
+                    _ if (0..n).contains(&i) => i,
+                    _ if (-n..0).contains(&i) => i + n,
+                    _ => i.rem_euclid(n),
+                } as usize;
                 let (v, d) = cell_eval(&cells[m], s - f);
                 (v, d / dx)
             }
@@ -747,6 +769,45 @@ impl RoadProfile {
         match &self.shape {
             Shape::Periodic { r, dx, .. } => Some((r, *dx)),
             _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::floor;
+
+    /// `floor` is `f64::floor` bit for bit: integers, halves, values just
+    /// off integers, ±0, the 2⁵² edge, huge values, infinities and NaN.
+    #[test]
+    fn floor_is_f64_floor_bit_for_bit() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.3,
+            -0.3,
+            1.0,
+            -1.0,
+            2.5,
+            -2.5,
+            4_503_599_627_370_495.5,
+            -4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            -4_503_599_627_370_497.0,
+            1e300,
+            -1e300,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for k in -3000..3000 {
+            let x = k as f64 * 0.37;
+            xs.extend([x, x.next_up(), x.next_down(), (k as f64).next_down()]);
+        }
+        for x in xs {
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "x = {x:e}");
         }
     }
 }

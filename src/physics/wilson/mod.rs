@@ -25,8 +25,9 @@
 //! [`Coefs`], the per-step inputs and outputs, the [`CoupledSolver`]
 //! trait and the start-up helpers every solver shares, [`super::fleet`]'s
 //! included); `modal` the fast solver's state and step; `kernels` the
-//! per-mode passes of that step, each in a scalar form and an AVX2+FMA
-//! twin tested bit-identical to it; `dense` the reference solver. Further
+//! per-mode passes of that step, each in a scalar form, an AVX2+FMA twin
+//! and an AVX-512 twin (`kernels/avx512.rs`), tested bit-identical to it,
+//! the widest the CPU has picked at run time; `dense` the reference solver. Further
 //! kernels (lane-batched ones, several events in the SIMD lanes) belong
 //! in a module of their own beside `kernels`, sharing its `LANES`
 //! width and its scalar-twin tests.
