@@ -19,8 +19,11 @@ simulate
 run
     A study file (``driveby run``); returns its summary as numpy columns, or
     with ``check=True`` / ``vbi_only=True`` the check's or the rate's report.
+load
+    A finished study folder read back (:class:`Results`): its tables as
+    pandas DataFrames, its maps as xarray DataArrays with their axes, its
+    manifest and provenance.
 """
-import csv as _csv
 import os as _os
 import tempfile as _tempfile
 
@@ -34,8 +37,9 @@ if "XDG_RUNTIME_DIR" not in _os.environ:
     _os.environ["XDG_RUNTIME_DIR"] = _tempfile.gettempdir()
 
 from . import _driveby  # noqa: E402
+from ._results import Results, _read_columns, load  # noqa: E402
 
-__all__ = ["cwt", "central_frequency", "wavelist", "modes", "simulate", "run"]
+__all__ = ["cwt", "central_frequency", "wavelist", "modes", "simulate", "run", "load", "Results"]
 __version__ = _driveby.__version__
 
 _METHODS = ("conv", "fft")
@@ -342,7 +346,8 @@ def run(study, out=None, backend="auto", **options):
     -------
     dict of str to ndarray
         ``summary.csv``'s columns in order: float64 where every value is a
-        number, else str.
+        number (an empty cell NaN), else str. :func:`load` reads the whole
+        folder (DataFrames, maps).
     dict
         With ``check=True``: the check's report (``kind`` 'check',
         ``valid``, ``scenarios``, ``jobs``, ``crossings``, ``steps``,
@@ -366,15 +371,4 @@ def run(study, out=None, backend="auto", **options):
     return _read_columns(_os.path.join(out, "summary.csv"))
 
 
-def _read_columns(path):
-    with open(path, newline="") as f:
-        rows = list(_csv.reader(f))
-    header, body = rows[0], rows[1:]
-    cols = {}
-    for j, name in enumerate(header):
-        values = [r[j] for r in body]
-        try:
-            cols[name] = _np.array([float(v) for v in values], dtype=_np.float64)
-        except ValueError:
-            cols[name] = _np.array(values, dtype=str)
-    return cols
+

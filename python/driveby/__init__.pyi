@@ -36,3 +36,25 @@ def run(
     backend: str = "auto",
     **options: Union[_Number, str, bool, _Path, None],
 ) -> Dict[str, Any]: ...
+
+class Results:
+    path: str
+    manifest: Dict[str, Any]
+    study: str
+    study_sha256: str
+    program: Optional[str]
+    backend: Optional[str]
+    scenarios: List[str]
+    summary: Any
+    montecarlo: Any
+    pod: Any
+    passes: Any
+    runs: Any
+    def __init__(self, path: _Path, study: Optional[_Path] = None) -> None: ...
+    def result(self, scenario: Union[str, int]) -> Dict[str, Any]: ...
+    def map_axes(self, scenario: Union[str, int]) -> Dict[str, Any]: ...
+    def maps(
+        self, scenario: Union[str, int] = 0, channel: Optional[str] = None, kind: str = "dw"
+    ) -> Any: ...
+
+def load(out_dir: _Path, study: Optional[_Path] = None) -> Results: ...

@@ -469,6 +469,14 @@ fn study_name(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
     py.detach(|| guarded(|| Ok(driveby::study::spec::Study::load(&path)?.name)))
 }
 
+/// The SHA-256 a run records for a study file (`manifest.json`'s
+/// `study_sha256`): of its text, or with `runs` of the text `--runs` rewrites.
+#[pyfunction]
+#[pyo3(signature = (path, runs=None))]
+fn study_sha256(py: Python<'_>, path: std::path::PathBuf, runs: Option<i64>) -> PyResult<String> {
+    py.detach(|| guarded(|| Ok(driveby::study::spec::Study::load_with_runs(&path, runs)?.hash)))
+}
+
 #[pymodule]
 fn _driveby(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<OutputBuffer>()?;
@@ -480,6 +488,7 @@ fn _driveby(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(study_name, m)?)?;
+    m.add_function(wrap_pyfunction!(study_sha256, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

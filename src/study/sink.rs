@@ -107,12 +107,19 @@ pub fn remove(dir: &Path, file: &str) -> Result<()> {
     }
 }
 
+/// The axes of a scenario's maps, written beside them by [`write_maps`].
+pub const MAPS_AXES: &str = "maps.json";
+
+/// The format of [`MAPS_AXES`]: raised when a field changes meaning or is removed.
+pub const MAPS_AXES_FORMAT: u32 = 1;
+
 /// The map files [`write_maps`] writes, by name.
 fn is_map_file(name: &str) -> bool {
-    ["dw-", "w-reference-", "w-test-"]
-        .iter()
-        .any(|p| name.starts_with(p))
-        && (name.ends_with(".npy") || name.ends_with(".png"))
+    name == MAPS_AXES
+        || ["dw-", "w-reference-", "w-test-"]
+            .iter()
+            .any(|p| name.starts_with(p))
+            && (name.ends_with(".npy") || name.ends_with(".png"))
 }
 
 /// Copies the map files of `from` (a shard's scenario folder) into `to`,
@@ -143,7 +150,7 @@ pub fn copy_maps(from: &Path, to: &Path) -> Result<usize> {
 
 /// Writes the maps a study keeps of one run (`dw-<channel>`, and with
 /// `coefficient-maps` `w-reference-…`/`w-test-…`), as `.npy` and, with
-/// `pictures`, `.png`, into `dir`.
+/// `pictures`, `.png`, into `dir`, and their axes into [`MAPS_AXES`].
 pub fn write_maps(study: &Study, s: &Scenario, dir: &Path, maps: &JobMaps) -> Result<()> {
     let kept = |m: &&ChannelMaps| m.test.diff.is_some() || m.test.coefficients.is_some();
     if !maps.channels.iter().any(|m| kept(&m)) {
@@ -152,6 +159,7 @@ pub fn write_maps(study: &Study, s: &Scenario, dir: &Path, maps: &JobMaps) -> Re
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let (scales, n, ns) = (&maps.scales[..], maps.n, maps.scales.len());
     let fs = s.test.crossing.fs;
+    write_map_axes(study, s, dir, maps, &kept)?;
     for m in maps.channels.iter().filter(kept) {
         let mut files: Vec<(&str, &[f32], bool)> = Vec::new();
         if let Some(d) = &m.test.diff {
@@ -205,6 +213,79 @@ pub fn write_maps(study: &Study, s: &Scenario, dir: &Path, maps: &JobMaps) -> Re
         }
     }
     Ok(())
+}
+
+/// [`MAPS_AXES`]: what each map file of the scenario holds and its axes, in
+/// `compare.json`'s words (`grid`, `rows.scales_samples`,
+/// `rows.frequencies_hz`), so that a reader needs no file-name rules.
+fn write_map_axes(
+    study: &Study,
+    s: &Scenario,
+    dir: &Path,
+    maps: &JobMaps,
+    kept: &dyn Fn(&&ChannelMaps) -> bool,
+) -> Result<()> {
+    let fs = s.test.crossing.fs;
+    let speed = s.test.crossing.speed;
+    let mut files: Vec<serde_json::Value> = Vec::new();
+    for m in maps.channels.iter().filter(kept) {
+        let mut kinds = Vec::new();
+        if m.test.diff.is_some() {
+            kinds.push((
+                "dw",
+                "ΔW = W(test) − W(reference): the transform of the difference of the normalised signals",
+            ));
+        }
+        if m.test.coefficients.is_some() {
+            kinds.push(("w-reference", "W of the reference crossing"));
+            kinds.push(("w-test", "W of the tested crossing"));
+        }
+        for (kind, what) in kinds {
+            let file = format!("{}-{}.npy", kind, m.channel.name());
+            // A later K's map of the same channel replaces the file, as here.
+            files.retain(|f| f["file"] != file.as_str());
+            files.push(serde_json::json!({
+                "file": file,
+                "kind": kind,
+                "holds": what,
+                "channel": m.channel.name(),
+                "axle_offset_m": m.axle_offset,
+                "passes": m.passes,
+                "shape": [maps.scales.len(), maps.n],
+                "dtype": "float32",
+            }));
+        }
+    }
+    let json = serde_json::json!({
+        "format_version": MAPS_AXES_FORMAT,
+        "scenario": s.id,
+        "label": s.label(),
+        "grid": {
+            "quantity": "time (s) from the front axle's entry onto the bridge",
+            "t0_s": 0.0,
+            "dt_s": 1.0 / fs,
+            "n": maps.n,
+            "fs_hz": fs,
+            "speed_m_s": speed,
+            "position": "front-axle position x = speed_m_s · t (m from the entry); a channel's axle is axle_offset_m behind it",
+        },
+        "rows": {
+            "scales_samples": maps.scales,
+            "frequencies_hz": maps
+                .scales
+                .iter()
+                .map(|&a| study.kernel.scale_to_frequency(a, fs))
+                .collect::<Vec<_>>(),
+        },
+        "wavelet": study.kernel.wavelet.name(),
+        "precision": study.kernel.precision.get(),
+        "maps": files,
+    });
+    crate::io::write_atomic(&dir.join(MAPS_AXES), |w| {
+        use std::io::Write;
+        let text = serde_json::to_string_pretty(&json).expect("JSON of plain values");
+        writeln!(w, "{text}")
+    })
 }
 
 /// Writes a finished scenario into `dir`: Monte-Carlo histograms and
