@@ -141,7 +141,7 @@ pub struct ModalSolver<'a> {
     bridge: &'a BridgeModel,
     veh: &'a Vehicle,
     co: Coefs,
-    /// Mode count padded to a multiple of [`kernels::LANES`]; padding modes stay zero.
+    /// Mode count padded to a multiple of [`kernels::scalar::LANES`]; padding modes stay zero.
     np: usize,
     /// 1 / (ω_j² + a0 + a1 (α + βω_j²)); 0 on padding.
     d_inv: Vec<f64>,

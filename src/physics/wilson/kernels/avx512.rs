@@ -13,10 +13,11 @@
 //! AVX-512 build of its step after `avx512f`, AVX2 and FMA were detected at
 //! run time.
 
-use super::{
+use super::avx2::{
     rhs_avx_from, rhs_sums4, shape_avx_from, shape_pair_avx_from, sums_avx, update_avx_from,
-    update_sums4, RhsPass, UpdatePass, LANES,
+    update_sums4,
 };
+use super::scalar::{RhsPass, UpdatePass, LANES};
 use crate::physics::wilson::Coefs;
 use std::arch::x86_64::*;
 
