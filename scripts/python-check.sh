@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The Python package's check (issue 12): builds the wheel of python/, installs
 # it into a fresh virtual environment with numpy, PyWavelets 1.9.0 and
-# statsmodels 0.15.0 from PyPI (and pandas, xarray for driveby.load), and
+# statsmodels 0.15.0 from PyPI (and pandas, xarray, matplotlib for
+# driveby.load and the plot helpers), and
 # runs python/tests (agreement with pywt.cwt, errors, the modes/simulate/run
 # round trip against the CLI binary, the POD fits against statsmodels, and
 # load() against the files a shipped study wrote).
@@ -25,8 +26,8 @@ start=$(date +%s)
 "$python" -m venv "$work/venv"
 py="$work/venv/bin/python"
 "$py" -m pip install -q --upgrade pip
-"$py" -m pip install -q numpy "PyWavelets==1.9.0" "statsmodels==0.15.0" pandas xarray pytest "maturin>=1.7,<2"
-echo "python-check: venv ready ($(( $(date +%s) - start )) s): $("$py" -c 'import importlib.metadata as m, sys; print("Python", sys.version.split()[0], *(f"{p} {m.version(p)}" for p in ("numpy", "PyWavelets", "statsmodels", "pandas", "xarray")))')"
+"$py" -m pip install -q numpy "PyWavelets==1.9.0" "statsmodels==0.15.0" pandas xarray matplotlib pytest "maturin>=1.7,<2"
+echo "python-check: venv ready ($(( $(date +%s) - start )) s): $("$py" -c 'import importlib.metadata as m, sys; print("Python", sys.version.split()[0], *(f"{p} {m.version(p)}" for p in ("numpy", "PyWavelets", "statsmodels", "pandas", "xarray", "matplotlib")))')"
 
 cargo fmt --manifest-path python/Cargo.toml -- --check
 CARGO_TARGET_DIR="$root/target" "$work/venv/bin/maturin" build --profile dev \

@@ -23,6 +23,9 @@ load
     A finished study folder read back (:class:`Results`): its tables as
     pandas DataFrames, its maps as xarray DataArrays with their axes, its
     manifest and provenance.
+plot_map, plot_detection, plot_pod
+    matplotlib pictures of what ``load`` reads: a map with the damaged
+    element marked, AUC by channel and K with intervals, the POD curves.
 """
 import os as _os
 import tempfile as _tempfile
@@ -38,8 +41,10 @@ if "XDG_RUNTIME_DIR" not in _os.environ:
 
 from . import _driveby  # noqa: E402
 from ._results import Results, _read_columns, load  # noqa: E402
+from .plots import plot_detection, plot_map, plot_pod  # noqa: E402
 
-__all__ = ["cwt", "central_frequency", "wavelist", "modes", "simulate", "run", "load", "Results"]
+__all__ = ["cwt", "central_frequency", "wavelist", "modes", "simulate", "run", "load", "Results",
+           "plot_map", "plot_detection", "plot_pod"]
 __version__ = _driveby.__version__
 
 _METHODS = ("conv", "fft")

@@ -58,3 +58,23 @@ class Results:
     ) -> Any: ...
 
 def load(out_dir: _Path, study: Optional[_Path] = None) -> Results: ...
+
+def plot_map(
+    results: Results,
+    scenario: Union[str, int] = 0,
+    channel: Optional[str] = None,
+    kind: str = "dw",
+    x: str = "time",
+    ax: Any = None,
+) -> Any: ...
+def plot_detection(
+    results: Results, scenario: Union[str, int] = 0, indicator: Optional[str] = None, ax: Any = None
+) -> Any: ...
+def plot_pod(
+    results: Results,
+    channel: Optional[str] = None,
+    indicator: Optional[str] = None,
+    passes: Optional[int] = None,
+    where: Optional[Dict[str, Any]] = None,
+    ax: Any = None,
+) -> Any: ...
