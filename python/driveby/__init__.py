@@ -23,6 +23,10 @@ load
     A finished study folder read back (:class:`Results`): its tables as
     pandas DataFrames, its maps as xarray DataArrays with their axes, its
     manifest and provenance.
+Study
+    A study from a TOML file (``Study.from_toml``, its text kept) or a dict
+    (``Study(dict, base_dir=...)``, written as TOML deterministically),
+    validated by the program's loader; ``check()`` and ``run()`` as the CLI.
 plot_map, plot_detection, plot_pod
     matplotlib pictures of what ``load`` reads: a map with the damaged
     element marked, AUC by channel and K with intervals, the POD curves.
@@ -41,10 +45,11 @@ if "XDG_RUNTIME_DIR" not in _os.environ:
 
 from . import _driveby  # noqa: E402
 from ._results import Results, _read_columns, load  # noqa: E402
+from ._study import Study  # noqa: E402
 from .plots import plot_detection, plot_map, plot_pod  # noqa: E402
 
 __all__ = ["cwt", "central_frequency", "wavelist", "modes", "simulate", "run", "load", "Results",
-           "plot_map", "plot_detection", "plot_pod"]
+           "Study", "plot_map", "plot_detection", "plot_pod"]
 __version__ = _driveby.__version__
 
 _METHODS = ("conv", "fft")

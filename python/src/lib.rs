@@ -415,9 +415,59 @@ fn simulate<'py>(py: Python<'py>, argv: Vec<String>) -> PyResult<Bound<'py, PyDi
 /// crossings and rate, for a run its counts, timings and output folder.
 #[pyfunction]
 fn run<'py>(py: Python<'py>, argv: Vec<String>) -> PyResult<Bound<'py, PyDict>> {
-    use driveby::cli::run::Outcome;
     let args: driveby::cli::run::Args = parse("run", argv)?;
     let outcome = py.detach(|| guarded(|| driveby::cli::run::outcome(args)))?;
+    outcome_dict(py, outcome)
+}
+
+/// `driveby run` of a study given as TOML `text` (named `name` where it has
+/// none; road and EJ files relative to `base_dir`) with the options `argv`
+/// (without a study path): validated and run by the same code as a file.
+#[pyfunction]
+fn run_text<'py>(
+    py: Python<'py>,
+    text: String,
+    name: String,
+    base_dir: std::path::PathBuf,
+    argv: Vec<String>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut full = vec!["<study built in Python>".to_string()];
+    full.extend(argv);
+    let args: driveby::cli::run::Args = parse("run", full)?;
+    let outcome = py.detach(|| {
+        guarded(|| {
+            let study = driveby::study::spec::Study::from_text_with_runs(
+                text, &name, &base_dir, args.runs,
+            )?;
+            driveby::cli::run::outcome_with(study, None, args)
+        })
+    })?;
+    outcome_dict(py, outcome)
+}
+
+/// The name and SHA-256 a run records for a study given as TOML `text`
+/// (validated: a bad study is a `ValueError` with the CLI's message).
+#[pyfunction]
+fn study_text_info(
+    py: Python<'_>,
+    text: String,
+    name: String,
+    base_dir: std::path::PathBuf,
+) -> PyResult<(String, String)> {
+    py.detach(|| {
+        guarded(|| {
+            let s = driveby::study::spec::Study::from_text_with_runs(text, &name, &base_dir, None)?;
+            Ok((s.name, s.hash))
+        })
+    })
+}
+
+/// What a `driveby run` did, as the dict `run` and `run_text` return.
+fn outcome_dict<'py>(
+    py: Python<'py>,
+    outcome: driveby::cli::run::Outcome,
+) -> PyResult<Bound<'py, PyDict>> {
+    use driveby::cli::run::Outcome;
     let d = PyDict::new(py);
     let report = |d: &Bound<'py, PyDict>, r: &driveby::study::results::RunReport| -> PyResult<()> {
         d.set_item("computed", r.computed.clone())?;
@@ -489,6 +539,8 @@ fn _driveby(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(study_name, m)?)?;
     m.add_function(wrap_pyfunction!(study_sha256, m)?)?;
+    m.add_function(wrap_pyfunction!(run_text, m)?)?;
+    m.add_function(wrap_pyfunction!(study_text_info, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -176,6 +176,15 @@ pub fn run(args: Args) -> Result<()> {
 /// Does what `driveby run` asks (check, VBI-only, run, shard or merge) and
 /// says what it did; only the start line goes to stderr here.
 pub fn outcome(args: Args) -> Result<Outcome> {
+    let study = Study::load_with_runs(&args.study, args.runs)?;
+    let path = args.study.clone();
+    outcome_with(study, Some(path), args)
+}
+
+/// [`outcome`] for a study already read (`study_path`: its file, where it
+/// has one: shard records name it), e.g. one built in Python; `args.study`
+/// and `args.runs` are not read again.
+pub fn outcome_with(study: Study, study_path: Option<PathBuf>, args: Args) -> Result<Outcome> {
     let memory_budget = match &args.memory_budget {
         Some(t) => Some(crate::study::budget::parse_bytes(t, "--memory-budget")?),
         None => None,
@@ -184,7 +193,6 @@ pub fn outcome(args: Args) -> Result<Outcome> {
         Some(v) => Some(parse_shard(v, args.shard_count)?),
         None => None,
     };
-    let study = Study::load_with_runs(&args.study, args.runs)?;
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&study.name));
@@ -201,7 +209,7 @@ pub fn outcome(args: Args) -> Result<Outcome> {
         stop_after_runs: None,
         vbi_only: args.vbi_only,
         shard,
-        study_path: Some(args.study.clone()),
+        study_path,
         force: args.force,
         memory_budget,
         gpu_calibration: args.gpu_calibration.clone(),

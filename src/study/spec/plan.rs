@@ -139,13 +139,38 @@ impl Study {
         let bytes = crate::io::read_input(path, "study file", crate::io::MAX_STUDY_BYTES)?;
         // A study file is TOML, which is UTF-8: other bytes are the user's
         // mistake (exit 2), not an I/O failure.
-        let mut text = String::from_utf8(bytes).map_err(|e| {
+        let text = String::from_utf8(bytes).map_err(|e| {
             Error::Input(format!(
                 "{}: not a UTF-8 text file (invalid byte at offset {}): a study file is TOML, in UTF-8",
                 path.display(),
                 e.utf8_error().valid_up_to()
             ))
         })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "study".into());
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        let mut study = Study::from_text_with_runs(text, &stem, dir, runs)?;
+        study
+            .inputs
+            .insert(0, ("the study file".to_string(), path.to_path_buf()));
+        Ok(study)
+    }
+
+    /// A study from its TOML `text` (named `default_name` where it has no
+    /// `name`; road and EJ files relative to `dir`), with `montecarlo.runs`
+    /// replaced by `runs` as [`Study::load_with_runs`] does: the one parse
+    /// and validation behind study files and studies built in Python.
+    pub fn from_text_with_runs(
+        mut text: String,
+        default_name: &str,
+        dir: &Path,
+        runs: Option<i64>,
+    ) -> Result<Study> {
         if let Some(runs) = runs {
             check_runs("--runs", runs)?;
             let mut table: toml::Table =
@@ -164,19 +189,7 @@ impl Study {
             }
             text = toml::to_string(&table).map_err(|e| Error::Input(format!("internal: {e}")))?;
         }
-        let stem = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "study".into());
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        let mut study = Study::parse_in(&text, &stem, dir)?;
-        study
-            .inputs
-            .insert(0, ("the study file".to_string(), path.to_path_buf()));
-        Ok(study)
+        Study::parse_in(&text, default_name, dir)
     }
 
     /// Parses and validates study text; `default_name` is used when the file
