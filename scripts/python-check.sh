@@ -2,7 +2,8 @@
 # The Python package's check (issue 12): builds the wheel of python/, installs
 # it into a fresh virtual environment with numpy, PyWavelets 1.9.0 and
 # statsmodels 0.15.0 from PyPI (and pandas, xarray, matplotlib for
-# driveby.load and the plot helpers), and
+# driveby.load and the plot helpers, nbclient and ipykernel for the
+# notebook examples/monte_carlo.ipynb), and
 # runs python/tests (agreement with pywt.cwt, errors, the modes/simulate/run
 # round trip against the CLI binary, the POD fits against statsmodels, and
 # load() against the files a shipped study wrote).
@@ -26,8 +27,8 @@ start=$(date +%s)
 "$python" -m venv "$work/venv"
 py="$work/venv/bin/python"
 "$py" -m pip install -q --upgrade pip
-"$py" -m pip install -q numpy "PyWavelets==1.9.0" "statsmodels==0.15.0" pandas xarray matplotlib pytest "maturin>=1.7,<2"
-echo "python-check: venv ready ($(( $(date +%s) - start )) s): $("$py" -c 'import importlib.metadata as m, sys; print("Python", sys.version.split()[0], *(f"{p} {m.version(p)}" for p in ("numpy", "PyWavelets", "statsmodels", "pandas", "xarray", "matplotlib")))')"
+"$py" -m pip install -q numpy "PyWavelets==1.9.0" "statsmodels==0.15.0" pandas xarray matplotlib nbclient nbformat ipykernel pytest "maturin>=1.7,<2"
+echo "python-check: venv ready ($(( $(date +%s) - start )) s): $("$py" -c 'import importlib.metadata as m, sys; print("Python", sys.version.split()[0], *(f"{p} {m.version(p)}" for p in ("numpy", "PyWavelets", "statsmodels", "pandas", "xarray", "matplotlib", "nbclient", "ipykernel")))')"
 
 cargo fmt --manifest-path python/Cargo.toml -- --check
 CARGO_TARGET_DIR="$root/target" "$work/venv/bin/maturin" build --profile dev \
