@@ -545,6 +545,10 @@ MUTATIONS = {
         "h0/h1 mean and sd replaced by a constant (cargo-mutants survivor in mean_std)",
         [("src/study/stats.rs", "    (m, v.sqrt())\n}", "    (1.0, 1.0)\n}", 1)],
     ),
+    "pd-counts-ties": (
+        "PD and PFA count runs at the threshold as above it (cargo-mutants survivor in frac_above)",
+        [("src/study/stats.rs", "x.iter().filter(|&&v| v > th).count()", "x.iter().filter(|&&v| v >= th).count()", 1)],
+    ),
     # Issue 25: the faster paths, each bit-identical to the one it replaces;
     # what catches them are the bit-for-bit unit tests (`lib`).
     "avx512-halves-swapped": (

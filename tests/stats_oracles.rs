@@ -448,3 +448,19 @@ fn location_columns_are_the_medians_and_quantiles_of_the_runs() {
     let healthy = mc_stats(&[0.0, 1.0], &[2.0, 3.0], &loc, PFA, None, 100, 1);
     assert_eq!(healthy.location_abs_error_median_m, -1.0);
 }
+
+/// PD and PFA count the runs strictly above the threshold (docs/detection.md:
+/// hit = â > â_dec): a run exactly at it is neither a detection nor a false
+/// alarm. Here the even (threshold) half of h0 is all 1.0, so the threshold
+/// is 1.0 exactly, and both the held-out half and h1 hold runs at it
+/// (cargo-mutants' surviving `>` → `>=` in `frac_above`).
+#[test]
+fn runs_at_the_threshold_are_neither_detections_nor_false_alarms() {
+    let h0 = [1.0, 1.0, 1.0, 0.0, 1.0, 2.0, 1.0, 1.0];
+    let h1 = [1.0, 1.0, 2.0, 0.5];
+    let loc = [7.5; 4];
+    let s = mc_stats(&h0, &h1, &loc, 0.05, None, 0, 1);
+    assert_eq!(s.threshold, 1.0);
+    assert_eq!(s.pd, 0.25, "h1 = {h1:?}: only 2.0 lies above 1.0");
+    assert_eq!(s.pfa, 0.25, "held-out h0 = [1, 0, 2, 1]: only 2.0 lies above 1.0");
+}
