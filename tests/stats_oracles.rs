@@ -462,5 +462,8 @@ fn runs_at_the_threshold_are_neither_detections_nor_false_alarms() {
     let s = mc_stats(&h0, &h1, &loc, 0.05, None, 0, 1);
     assert_eq!(s.threshold, 1.0);
     assert_eq!(s.pd, 0.25, "h1 = {h1:?}: only 2.0 lies above 1.0");
-    assert_eq!(s.pfa, 0.25, "held-out h0 = [1, 0, 2, 1]: only 2.0 lies above 1.0");
+    assert_eq!(
+        s.pfa, 0.25,
+        "held-out h0 = [1, 0, 2, 1]: only 2.0 lies above 1.0"
+    );
 }

@@ -370,6 +370,10 @@ def run(study, out=None, backend="auto", **options):
     ------
     ValueError
         A bad study file or option, with the CLI's message.
+    KeyboardInterrupt
+        Ctrl-C while it runs: the run stops after its current chunk, commits
+        nothing, keeps its finished work staged and releases the folder's
+        lock; the same call resumes.
     """
     study = _os.fspath(study)
     if out is None:

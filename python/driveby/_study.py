@@ -159,10 +159,11 @@ class Study:
         holds its earlier run); returns :func:`driveby.load` of the folder,
         or the report of ``check=True`` / ``vbi_only=True``.
 
-        In a terminal the program's progress bar shows on stderr. Ctrl-C in
-        a live Python session does not stop the run before it ends (the
-        work runs with the GIL released); a killed process resumes from its
-        last finished chunk, as the CLI.
+        In a terminal the program's progress bar shows on stderr. The work
+        runs on a thread of its own with the GIL released; Ctrl-C (in a
+        terminal or a live Jupyter kernel) stops it after the chunk at work,
+        commits nothing, keeps what is finished staged and releases the
+        folder's lock, then raises KeyboardInterrupt: the same call resumes.
         """
         from . import _argv, load
 

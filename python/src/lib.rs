@@ -12,6 +12,7 @@
 
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use clap::Parser;
@@ -416,8 +417,42 @@ fn simulate<'py>(py: Python<'py>, argv: Vec<String>) -> PyResult<Bound<'py, PyDi
 #[pyfunction]
 fn run<'py>(py: Python<'py>, argv: Vec<String>) -> PyResult<Bound<'py, PyDict>> {
     let args: driveby::cli::run::Args = parse("run", argv)?;
-    let outcome = py.detach(|| guarded(|| driveby::cli::run::outcome(args)))?;
+    let outcome = interruptible(py, move |cancel| {
+        let study = driveby::study::spec::Study::load_with_runs(&args.study, args.runs)?;
+        let path = args.study.clone();
+        driveby::cli::run::outcome_with(study, Some(path), args, Some(cancel))
+    })?;
     outcome_dict(py, outcome)
+}
+
+/// Runs a study's work `f` on a thread of its own while this one, holding
+/// the GIL only briefly every 50 ms, checks for Python signals: Ctrl-C
+/// (KeyboardInterrupt) in a live session sets the run's cancel flag, waits
+/// for the run to stop after its current chunk (its state staged for the
+/// rerun, its lock released), then raises.
+fn interruptible<T: Send + 'static>(
+    py: Python<'_>,
+    f: impl FnOnce(Arc<AtomicBool>) -> driveby::Result<T> + Send + 'static,
+) -> PyResult<T> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = cancel.clone();
+    let worker = std::thread::spawn(move || guarded(move || f(flag)));
+    loop {
+        if worker.is_finished() {
+            break;
+        }
+        if let Err(e) = py.check_signals() {
+            cancel.store(true, Ordering::Relaxed);
+            let _ = py.detach(|| worker.join());
+            return Err(e);
+        }
+        py.detach(|| std::thread::sleep(std::time::Duration::from_millis(50)));
+    }
+    worker.join().unwrap_or_else(|_| {
+        Err(PyRuntimeError::new_err(
+            "driveby internal error: the run's thread died",
+        ))
+    })
 }
 
 /// `driveby run` of a study given as TOML `text` (named `name` where it has
@@ -434,13 +469,10 @@ fn run_text<'py>(
     let mut full = vec!["<study built in Python>".to_string()];
     full.extend(argv);
     let args: driveby::cli::run::Args = parse("run", full)?;
-    let outcome = py.detach(|| {
-        guarded(|| {
-            let study = driveby::study::spec::Study::from_text_with_runs(
-                text, &name, &base_dir, args.runs,
-            )?;
-            driveby::cli::run::outcome_with(study, None, args)
-        })
+    let outcome = interruptible(py, move |cancel| {
+        let study =
+            driveby::study::spec::Study::from_text_with_runs(text, &name, &base_dir, args.runs)?;
+        driveby::cli::run::outcome_with(study, None, args, Some(cancel))
     })?;
     outcome_dict(py, outcome)
 }

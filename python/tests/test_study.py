@@ -77,3 +77,38 @@ def test_bad_dicts_get_the_loader_s_message():
         driveby.Study({"name": "bad", "base": {"speed": {1.0}}})
     with pytest.raises(TypeError, match="a dict"):
         driveby.Study("name = 'x'")
+
+
+def test_ctrl_c_stops_a_run_which_then_resumes(tmp_path):
+    """Ctrl-C in a live session (SIGINT to this process while the run works
+    with the GIL released) stops the run after its current chunk: nothing is
+    committed, the finished work stays staged, the lock is released, and the
+    same call resumes."""
+    import signal
+    import threading
+    import time
+
+    study = driveby.Study.from_toml(os.path.join(REPO, "studies", "detection-roughness.toml"))
+    out = tmp_path / "o"
+    total = 4 * 24 * 64  # scenarios x runs x crossings per run
+
+    def interrupt():
+        # Only once the run is at work, so the signal cannot land elsewhere.
+        deadline = time.monotonic() + 60
+        while not (out / ".driveby-partial").is_dir() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    t = threading.Thread(target=interrupt)
+    t.start()
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        study.run(out, backend="cpu", runs=24)
+    stopped = time.monotonic() - t0
+    t.join()
+    assert not (out / "manifest.json").exists(), "an interrupted run commits nothing"
+    assert (out / ".driveby-partial").is_dir(), "its work stays staged"
+    r = study.run(out, backend="cpu", runs=24)
+    assert isinstance(r, driveby.Results)
+    assert 0 < r.manifest["crossings"] < total, (stopped, r.manifest["crossings"])

@@ -178,13 +178,19 @@ pub fn run(args: Args) -> Result<()> {
 pub fn outcome(args: Args) -> Result<Outcome> {
     let study = Study::load_with_runs(&args.study, args.runs)?;
     let path = args.study.clone();
-    outcome_with(study, Some(path), args)
+    outcome_with(study, Some(path), args, None)
 }
 
 /// [`outcome`] for a study already read (`study_path`: its file, where it
 /// has one: shard records name it), e.g. one built in Python; `args.study`
-/// and `args.runs` are not read again.
-pub fn outcome_with(study: Study, study_path: Option<PathBuf>, args: Args) -> Result<Outcome> {
+/// and `args.runs` are not read again. Setting `cancel` stops a run after
+/// its current chunk, as an interruption ([`RunOptions::cancel`]).
+pub fn outcome_with(
+    study: Study,
+    study_path: Option<PathBuf>,
+    args: Args,
+    cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+) -> Result<Outcome> {
     let memory_budget = match &args.memory_budget {
         Some(t) => Some(crate::study::budget::parse_bytes(t, "--memory-budget")?),
         None => None,
@@ -213,6 +219,7 @@ pub fn outcome_with(study: Study, study_path: Option<PathBuf>, args: Args) -> Re
         force: args.force,
         memory_budget,
         gpu_calibration: args.gpu_calibration.clone(),
+        cancel,
     };
     if args.check {
         let report = runner::check(&study, &opts)?;

@@ -72,6 +72,10 @@ pub struct RunOptions {
     /// A GPU calibration file (`driveby bench cwt --backend gpu --calibrate`)
     /// whose constants drive the per-scale choice; recorded in the manifest.
     pub gpu_calibration: Option<PathBuf>,
+    /// Set by another thread to stop the run after its current chunk, as an
+    /// interruption: finished scenarios and partial runs stay staged for the
+    /// rerun, nothing is committed, the lock is released (Ctrl-C in Python).
+    pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl RunOptions {
@@ -92,7 +96,15 @@ impl RunOptions {
             force: false,
             memory_budget: None,
             gpu_calibration: None,
+            cancel: None,
         }
+    }
+
+    /// Whether [`RunOptions::cancel`] has been set.
+    fn cancelled(&self) -> bool {
+        self.cancel
+            .as_ref()
+            .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
     }
 }
 
@@ -646,6 +658,10 @@ fn run_chunks(
             p.vbi_s += v;
             p.crossings += sims.len();
             if opts.vbi_only {
+                if opts.cancelled() {
+                    p.interrupted = true;
+                    break;
+                }
                 continue;
             }
 
@@ -700,7 +716,7 @@ fn run_chunks(
                 last_summary = Instant::now();
             }
             p.reduce_s += t2.elapsed().as_secs_f64();
-            if opts.stop_after_runs.is_some_and(|k| runs_done >= k) {
+            if opts.stop_after_runs.is_some_and(|k| runs_done >= k) || opts.cancelled() {
                 p.interrupted = true;
                 break;
             }
