@@ -336,7 +336,7 @@ def simulate(**options):
     return dict(_driveby.simulate(_argv(options)))
 
 
-def run(study, out=None, backend="auto", **options):
+def run(study, out=None, backend="auto", progress=False, **options):
     """Runs a study file, as ``driveby run``; returns its summary.
 
     Parameters
@@ -348,6 +348,10 @@ def run(study, out=None, backend="auto", **options):
         into the same folder again resumes.
     backend : {'auto', 'cpu', 'gpu'}, optional
         Transform backend.
+    progress : bool or callable, optional
+        True: a progress bar over the crossings (tqdm's where installed, a
+        widget in Jupyter; else a line on stderr); a callable is called as
+        ``progress(done, total)`` every 50 ms while the run works.
     **options
         Further options of ``driveby run`` (e.g. ``jobs``, ``runs``,
         ``force``), ``-`` written ``_``.
@@ -379,7 +383,13 @@ def run(study, out=None, backend="auto", **options):
     if out is None:
         out = _os.path.join("out", _driveby.study_name(study))
     out = _os.fspath(out)
-    report = _driveby.run([study] + _argv(dict(out=out, backend=backend, **options)))
+    from ._study import progress_callback
+
+    cb, close = progress_callback(progress)
+    try:
+        report = _driveby.run([study] + _argv(dict(out=out, backend=backend, **options)), cb)
+    finally:
+        close()
     if report["kind"] != "run":
         return report
     return _read_columns(_os.path.join(out, "summary.csv"))

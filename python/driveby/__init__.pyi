@@ -34,6 +34,7 @@ def run(
     study: _Path,
     out: Optional[_Path] = None,
     backend: str = "auto",
+    progress: Any = False,
     **options: Union[_Number, str, bool, _Path, None],
 ) -> Dict[str, Any]: ...
 
@@ -90,5 +91,9 @@ class Study:
     def to_toml(self) -> str: ...
     def check(self, **options: Any) -> Dict[str, Any]: ...
     def run(
-        self, out: Optional[_Path] = None, backend: str = "auto", **options: Any
+        self,
+        out: Optional[_Path] = None,
+        backend: str = "auto",
+        progress: Any = False,
+        **options: Any,
     ) -> Any: ...

@@ -91,6 +91,35 @@ def to_toml_text(spec):
     return "\n".join(lines).lstrip("\n") + "\n"
 
 
+def progress_callback(progress):
+    """(callback, close) for a run's ``progress`` argument: None/False, True
+    (a tqdm bar where tqdm is installed — a widget in Jupyter — else a line
+    on stderr), or a callable ``progress(done, total)`` over crossings."""
+    if not progress:
+        return None, lambda: None
+    if callable(progress):
+        return progress, lambda: None
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        import sys
+
+        def line(done, total):
+            sys.stderr.write(f"\rdriveby run: {done}/{total} crossings")
+            sys.stderr.flush()
+
+        return line, lambda: sys.stderr.write("\n")
+    bar = tqdm(total=0, unit="crossing", desc="driveby run")
+
+    def update(done, total):
+        if bar.total != total:
+            bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    return update, bar.close
+
+
 class Study:
     """A study file's content, from a TOML file or a dict (see the module).
 
@@ -140,12 +169,16 @@ class Study:
         """The study's TOML text (a file's text unchanged)."""
         return self._text
 
-    def _run(self, argv):
+    def _run(self, argv, progress=None):
         from . import _driveby
 
-        if self.path is not None:
-            return _driveby.run([self.path] + argv)
-        return _driveby.run_text(self._text, self._default_name, self.base_dir, argv)
+        cb, close = progress_callback(progress)
+        try:
+            if self.path is not None:
+                return _driveby.run([self.path] + argv, cb)
+            return _driveby.run_text(self._text, self._default_name, self.base_dir, argv, cb)
+        finally:
+            close()
 
     def check(self, **options):
         """``driveby run --check``: the size, memory estimate and ETA, as a
@@ -154,12 +187,14 @@ class Study:
 
         return self._run(_argv(dict(check=True, **options)))
 
-    def run(self, out=None, backend="auto", **options):
+    def run(self, out=None, backend="auto", progress=False, **options):
         """Runs the study, as ``driveby run`` (resuming into a folder that
         holds its earlier run); returns :func:`driveby.load` of the folder,
         or the report of ``check=True`` / ``vbi_only=True``.
 
-        In a terminal the program's progress bar shows on stderr. The work
+        ``progress=True`` shows a progress bar over the crossings (tqdm's,
+        a widget in Jupyter, where tqdm is installed; else a line on
+        stderr); a callable is called as ``progress(done, total)``. The work
         runs on a thread of its own with the GIL released; Ctrl-C (in a
         terminal or a live Jupyter kernel) stops it after the chunk at work,
         commits nothing, keeps what is finished staged and releases the
@@ -170,7 +205,7 @@ class Study:
         if out is None:
             out = _os.path.join("out", self.name)
         out = _os.fspath(out)
-        report = self._run(_argv(dict(out=out, backend=backend, **options)))
+        report = self._run(_argv(dict(out=out, backend=backend, **options)), progress)
         if report["kind"] != "run":
             return report
         return load(out)

@@ -414,65 +414,91 @@ fn simulate<'py>(py: Python<'py>, argv: Vec<String>) -> PyResult<Bound<'py, PyDi
 /// did, as a dict — `kind` ('check', 'vbi-only', 'run', 'merge'), and for a
 /// check the study's size, memory estimate and ETA, for a VBI-only run its
 /// crossings and rate, for a run its counts, timings and output folder.
+/// `progress`, where given, is called as `progress(done, total)` with the
+/// run's crossings every 50 ms while it works.
 #[pyfunction]
-fn run<'py>(py: Python<'py>, argv: Vec<String>) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (argv, progress=None))]
+fn run<'py>(
+    py: Python<'py>,
+    argv: Vec<String>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
     let args: driveby::cli::run::Args = parse("run", argv)?;
-    let outcome = interruptible(py, move |cancel| {
+    let outcome = interruptible(py, progress, move |watch| {
         let study = driveby::study::spec::Study::load_with_runs(&args.study, args.runs)?;
         let path = args.study.clone();
-        driveby::cli::run::outcome_with(study, Some(path), args, Some(cancel))
+        driveby::cli::run::outcome_with(study, Some(path), args, watch)
     })?;
     outcome_dict(py, outcome)
 }
 
 /// Runs a study's work `f` on a thread of its own while this one, holding
-/// the GIL only briefly every 50 ms, checks for Python signals: Ctrl-C
-/// (KeyboardInterrupt) in a live session sets the run's cancel flag, waits
-/// for the run to stop after its current chunk (its state staged for the
-/// rerun, its lock released), then raises.
+/// the GIL only briefly every 50 ms, checks for Python signals and reports
+/// progress: Ctrl-C (KeyboardInterrupt) in a live session sets the run's
+/// cancel flag, waits for the run to stop after its current chunk (its state
+/// staged for the rerun, its lock released), then raises; `progress` is
+/// called with (crossings done, crossings to do) at each poll and once at
+/// the end.
 fn interruptible<T: Send + 'static>(
     py: Python<'_>,
-    f: impl FnOnce(Arc<AtomicBool>) -> driveby::Result<T> + Send + 'static,
+    progress: Option<Py<PyAny>>,
+    f: impl FnOnce(driveby::cli::run::Watch) -> driveby::Result<T> + Send + 'static,
 ) -> PyResult<T> {
     let cancel = Arc::new(AtomicBool::new(false));
-    let flag = cancel.clone();
-    let worker = std::thread::spawn(move || guarded(move || f(flag)));
+    let counters = Arc::new(driveby::study::runner::Counters::default());
+    let watch = driveby::cli::run::Watch {
+        cancel: Some(cancel.clone()),
+        counters: Some(counters.clone()),
+    };
+    let worker = std::thread::spawn(move || guarded(move || f(watch)));
+    let report = |py: Python<'_>| -> PyResult<()> {
+        if let Some(cb) = &progress {
+            let done = counters.done.load(Ordering::Relaxed);
+            let total = counters.total.load(Ordering::Relaxed);
+            cb.call1(py, (done, total))?;
+        }
+        Ok(())
+    };
     loop {
         if worker.is_finished() {
             break;
         }
-        if let Err(e) = py.check_signals() {
+        if let Err(e) = py.check_signals().and_then(|_| report(py)) {
             cancel.store(true, Ordering::Relaxed);
             let _ = py.detach(|| worker.join());
             return Err(e);
         }
         py.detach(|| std::thread::sleep(std::time::Duration::from_millis(50)));
     }
-    worker.join().unwrap_or_else(|_| {
+    let out = worker.join().unwrap_or_else(|_| {
         Err(PyRuntimeError::new_err(
             "driveby internal error: the run's thread died",
         ))
-    })
+    })?;
+    report(py)?;
+    Ok(out)
 }
 
 /// `driveby run` of a study given as TOML `text` (named `name` where it has
 /// none; road and EJ files relative to `base_dir`) with the options `argv`
 /// (without a study path): validated and run by the same code as a file.
 #[pyfunction]
+#[pyo3(signature = (text, name, base_dir, argv, progress=None))]
 fn run_text<'py>(
     py: Python<'py>,
     text: String,
     name: String,
     base_dir: std::path::PathBuf,
     argv: Vec<String>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut full = vec!["<study built in Python>".to_string()];
     full.extend(argv);
     let args: driveby::cli::run::Args = parse("run", full)?;
-    let outcome = interruptible(py, move |cancel| {
+    let outcome = interruptible(py, progress, move |watch| {
         let study =
             driveby::study::spec::Study::from_text_with_runs(text, &name, &base_dir, args.runs)?;
-        driveby::cli::run::outcome_with(study, None, args, Some(cancel))
+        driveby::cli::run::outcome_with(study, None, args, watch)
     })?;
     outcome_dict(py, outcome)
 }

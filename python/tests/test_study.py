@@ -112,3 +112,15 @@ def test_ctrl_c_stops_a_run_which_then_resumes(tmp_path):
     r = study.run(out, backend="cpu", runs=24)
     assert isinstance(r, driveby.Results)
     assert 0 < r.manifest["crossings"] < total, (stopped, r.manifest["crossings"])
+
+
+def test_progress_reports_the_crossings_as_they_are_done(tmp_path):
+    """progress=callable is called as progress(done, total) while the run
+    works and once at its end, with done rising to the crossings it ran."""
+    calls = []
+    study = driveby.Study.from_toml(os.path.join(REPO, "studies", "detection-roughness.toml"))
+    r = study.run(tmp_path / "p", backend="cpu", runs=4, progress=lambda d, t: calls.append((d, t)))
+    total = 4 * 4 * 64
+    assert calls and calls[-1] == (total, total)
+    assert all(a[0] <= b[0] for a, b in zip(calls, calls[1:])), "done never goes back"
+    assert r.manifest["crossings"] == total

@@ -173,23 +173,34 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// What another thread may do to a run: stop it after its current chunk,
+/// as an interruption ([`RunOptions::cancel`]), and read how far it is
+/// ([`RunOptions::counters`]).
+#[derive(Debug, Default, Clone)]
+pub struct Watch {
+    /// See [`RunOptions::cancel`].
+    pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// See [`RunOptions::counters`].
+    pub counters: Option<std::sync::Arc<crate::study::runner::Counters>>,
+}
+
 /// Does what `driveby run` asks (check, VBI-only, run, shard or merge) and
 /// says what it did; only the start line goes to stderr here.
 pub fn outcome(args: Args) -> Result<Outcome> {
     let study = Study::load_with_runs(&args.study, args.runs)?;
     let path = args.study.clone();
-    outcome_with(study, Some(path), args, None)
+    outcome_with(study, Some(path), args, Watch::default())
 }
 
 /// [`outcome`] for a study already read (`study_path`: its file, where it
 /// has one: shard records name it), e.g. one built in Python; `args.study`
-/// and `args.runs` are not read again. Setting `cancel` stops a run after
-/// its current chunk, as an interruption ([`RunOptions::cancel`]).
+/// and `args.runs` are not read again; `watch` lets another thread stop the
+/// run or follow it.
 pub fn outcome_with(
     study: Study,
     study_path: Option<PathBuf>,
     args: Args,
-    cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    watch: Watch,
 ) -> Result<Outcome> {
     let memory_budget = match &args.memory_budget {
         Some(t) => Some(crate::study::budget::parse_bytes(t, "--memory-budget")?),
@@ -219,7 +230,8 @@ pub fn outcome_with(
         force: args.force,
         memory_budget,
         gpu_calibration: args.gpu_calibration.clone(),
-        cancel,
+        cancel: watch.cancel,
+        counters: watch.counters,
     };
     if args.check {
         let report = runner::check(&study, &opts)?;

@@ -76,6 +76,18 @@ pub struct RunOptions {
     /// interruption: finished scenarios and partial runs stay staged for the
     /// rerun, nothing is committed, the lock is released (Ctrl-C in Python).
     pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// Counters of this run's crossings that another thread may read while
+    /// it works (the Python package's progress bar).
+    pub counters: Option<std::sync::Arc<Counters>>,
+}
+
+/// How far a run is: its pending crossings and those simulated so far.
+#[derive(Debug, Default)]
+pub struct Counters {
+    /// Crossings this run has to simulate (set when it starts).
+    pub total: std::sync::atomic::AtomicUsize,
+    /// Crossings simulated so far.
+    pub done: std::sync::atomic::AtomicUsize,
 }
 
 impl RunOptions {
@@ -97,6 +109,7 @@ impl RunOptions {
             memory_budget: None,
             gpu_calibration: None,
             cancel: None,
+            counters: None,
         }
     }
 
@@ -470,6 +483,10 @@ fn run_stages(
     }
     let total_crossings = resume.jobs.len() * jobs::crossings_per_job(study);
     let bar = progress_bar(study, opts, total_crossings);
+    if let Some(c) = &opts.counters {
+        c.total
+            .store(total_crossings, std::sync::atomic::Ordering::Relaxed);
+    }
     let stage_dir = staging.map_or(share.dir.as_path(), |s| s.root());
     let progress = run_chunks(
         study,
@@ -632,8 +649,12 @@ fn run_chunks(
                         .flat_map(|&j| jobs::crossing_jobs(study, j))
                         .collect();
                     bridges.prepare(&cjobs)?;
-                    let sims =
-                        simulate::simulate_all(&bridges, &cjobs, &signal_plan, &|| bar.inc(1))?;
+                    let sims = simulate::simulate_all(&bridges, &cjobs, &signal_plan, &|| {
+                        bar.inc(1);
+                        if let Some(c) = &opts.counters {
+                            c.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        }
+                    })?;
                     Ok(Batch {
                         cjobs,
                         sims,
