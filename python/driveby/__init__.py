@@ -390,7 +390,7 @@ def run(study, out=None, backend="auto", progress=False, **options):
         report = _driveby.run([study] + _argv(dict(out=out, backend=backend, **options)), cb)
     finally:
         close()
-    if report["kind"] != "run":
+    if report["kind"] != "run" or options.get("shard"):
         return report
     return _read_columns(_os.path.join(out, "summary.csv"))
 

@@ -10,6 +10,7 @@ the bare array.
 
 import csv as _csv
 import json as _json
+import operator as _operator
 import os as _os
 import warnings as _warnings
 
@@ -65,9 +66,11 @@ def _table(path, extra=None):
             cols = {extra[0]: _np.array([extra[1]] * n, dtype=str), **cols}
         return cols
     # round_trip: the shortest-repr floats the program wrote, read back exactly.
-    # pandas' own parser reads the shortest-repr floats the program wrote
-    # exactly (pandas >= 3; the tests compare every cell with float(text)).
-    df = pd.read_csv(path, keep_default_na=False, na_values=[""])
+    # The shortest-repr floats the program wrote, read back exactly: pandas 3's
+    # default parser does (the tests compare every cell with float(text));
+    # earlier pandas needs the round-trip parser, which pandas 3 deprecates.
+    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+    df = pd.read_csv(path, keep_default_na=False, na_values=[""], **exact)
     if extra is not None:
         df.insert(0, extra[0], extra[1])
     return df
@@ -190,10 +193,14 @@ class Results:
             return _json.load(f)
 
     def _id(self, scenario):
-        if isinstance(scenario, int) and not isinstance(scenario, bool):
-            if not 0 <= scenario < len(self.scenarios):
+        if not isinstance(scenario, (str, bool)):
+            try:
+                i = _operator.index(scenario)  # int, numpy integers
+            except TypeError:
                 _invalid_scenario(self, scenario)
-            return self.scenarios[scenario]
+            if not 0 <= i < len(self.scenarios):
+                _invalid_scenario(self, scenario)
+            return self.scenarios[i]
         if scenario not in self.scenarios:
             _invalid_scenario(self, scenario)
         return scenario

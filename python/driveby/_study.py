@@ -17,10 +17,20 @@ import re as _re
 _BARE_KEY = _re.compile(r"^[A-Za-z0-9_-]+$")
 
 
+def _string(s, where):
+    """A TOML basic string: JSON's escapes, plus DEL, which TOML forbids raw;
+    text that is not valid Unicode (a lone surrogate) is refused."""
+    try:
+        s.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ValueError(f"{where}: {s!r} is not valid Unicode text") from None
+    return _json.dumps(s, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
 def _key(k):
     if not isinstance(k, str):
         raise TypeError(f"study keys are strings, not {type(k).__name__} ({k!r})")
-    return k if _BARE_KEY.match(k) else _json.dumps(k, ensure_ascii=False)
+    return k if _BARE_KEY.match(k) else _string(k, "a key")
 
 
 def _plain(v):
@@ -45,7 +55,7 @@ def _value(v, where):
             return "inf" if v > 0 else "-inf"
         return repr(v)
     if isinstance(v, str):
-        return _json.dumps(v, ensure_ascii=False)
+        return _string(v, where)
     if isinstance(v, list):
         return "[" + ", ".join(_value(x, where) for x in v) + "]"
     if isinstance(v, dict):
@@ -190,7 +200,8 @@ class Study:
     def run(self, out=None, backend="auto", progress=False, **options):
         """Runs the study, as ``driveby run`` (resuming into a folder that
         holds its earlier run); returns :func:`driveby.load` of the folder,
-        or the report of ``check=True`` / ``vbi_only=True``.
+        or the report of ``check=True``, ``vbi_only=True``, ``shard=...`` or
+        ``merge=True``.
 
         ``progress=True`` shows a progress bar over the crossings (tqdm's,
         a widget in Jupyter, where tqdm is installed; else a line on
@@ -206,6 +217,8 @@ class Study:
             out = _os.path.join("out", self.name)
         out = _os.fspath(out)
         report = self._run(_argv(dict(out=out, backend=backend, **options)), progress)
-        if report["kind"] != "run":
+        # A shard's share is not a finished study folder: its report, as a
+        # merge's, a check's and a VBI-only run's.
+        if report["kind"] != "run" or options.get("shard"):
             return report
         return load(out)

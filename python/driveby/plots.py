@@ -111,7 +111,8 @@ def plot_detection(results, scenario=0, indicator=None, ax=None):
         r = rows & (channels == ch)
         o = _np.argsort(k[r])
         kk, a = k[r][o].astype(float), auc[r][o].astype(float)
-        err = [a - lo[r][o].astype(float), hi[r][o].astype(float) - a]
+        # A percentile interval need not hold its point estimate: clip at 0.
+        err = _np.maximum(0.0, [a - lo[r][o].astype(float), hi[r][o].astype(float) - a])
         ax.errorbar(kk, a, yerr=err, marker="o", capsize=3, label=ch)
     ax.axhline(0.5, color="0.5", lw=0.8, ls=":", label="chance")
     ax.set_xscale("log", base=2)
@@ -208,7 +209,8 @@ def plot_pod(results, channel=None, indicator=None, passes=None, where=None, ax=
         s = _column(mc, "severity")[r].astype(float)
         pd_, lo, hi = (_column(mc, c)[r].astype(float) for c in ("pd", "pd_lo", "pd_hi"))
         keep = s > 0
-        ax.errorbar(s[keep], pd_[keep], yerr=[pd_[keep] - lo[keep], hi[keep] - pd_[keep]],
+        yerr = _np.maximum(0.0, [pd_[keep] - lo[keep], hi[keep] - pd_[keep]])
+        ax.errorbar(s[keep], pd_[keep], yerr=yerr,
                     fmt="ko", ms=3, capsize=2, label="empirical PD")
     ax.set_xscale("log")
     ax.set_xlabel("severity a (fraction of EJ lost)")

@@ -124,3 +124,12 @@ def test_progress_reports_the_crossings_as_they_are_done(tmp_path):
     assert calls and calls[-1] == (total, total)
     assert all(a[0] <= b[0] for a, b in zip(calls, calls[1:])), "done never goes back"
     assert r.manifest["crossings"] == total
+
+
+def test_toml_strings_are_valid_toml_whatever_they_hold():
+    from driveby._study import to_toml_text
+
+    spec = {"name": "x", "description": "a\x7fb \"q\" \\ \n\t é 🌉", "weird key": {"k.1": -0.0}}
+    assert tomllib.loads(to_toml_text(spec)) == spec
+    with pytest.raises(ValueError, match="not valid Unicode"):
+        to_toml_text({"name": "\ud800"})
