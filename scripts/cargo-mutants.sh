@@ -20,7 +20,16 @@ command -v cargo-mutants >/dev/null || cargo install --locked cargo-mutants
 wt="$out/tree"
 if [ ! -d "$wt" ]; then
     git worktree add --detach "$wt" HEAD
-    [ -d target ] && cp -al target "$wt/target"
+    if [ -d target ]; then
+        cp -al target "$wt/target"
+        # Cargo rewrites driveby's own build-script output, fingerprints and
+        # artifacts in place: hard-linked, a mutant's build would overwrite
+        # this checkout's (seen: a stale source digest in target/debug).
+        # Only the dependencies, which never change, stay shared.
+        for p in build/driveby-* .fingerprint/driveby-* deps/*driveby* incremental/driveby-* driveby libdriveby.*; do
+            rm -rf "$wt"/target/*/$p
+        done
+    fi
 fi
 args=()
 for f in "${files[@]}"; do args+=(--file "$f"); done
