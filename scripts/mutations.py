@@ -549,6 +549,10 @@ MUTATIONS = {
         "PD and PFA count runs at the threshold as above it (cargo-mutants survivor in frac_above)",
         [("src/study/stats.rs", "x.iter().filter(|&&v| v > th).count()", "x.iter().filter(|&&v| v >= th).count()", 1)],
     ),
+    "bootstrap-guard-and": (
+        "the bootstrap's empty-input guard needing both hypotheses empty (NaN AUC for an empty h1; cargo-mutants survivor)",
+        [("src/study/stats.rs", "    if h0.is_empty() || h1.is_empty() || thr_half.is_empty() {", "    if h0.is_empty() && h1.is_empty() || thr_half.is_empty() {", 1)],
+    ),
     # Issue 25: the faster paths, each bit-identical to the one it replaces;
     # what catches them are the bit-for-bit unit tests (`lib`).
     "avx512-halves-swapped": (

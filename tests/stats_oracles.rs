@@ -467,3 +467,15 @@ fn runs_at_the_threshold_are_neither_detections_nor_false_alarms() {
         "held-out h0 = [1, 0, 2, 1]: only 2.0 lies above 1.0"
     );
 }
+
+/// With no damaged runs (h1 empty) the bootstrap intervals are the chance AUC
+/// and zero PD, as with no healthy ones, not NaN (0/0 in the AUC): the
+/// guard tests each input alone (cargo-mutants' surviving `||` → `&&` in
+/// `bootstrap`).
+#[test]
+fn bootstrap_of_an_empty_hypothesis_is_chance_not_nan() {
+    let h = [1.0, 2.0, 3.0, 4.0];
+    for (h0, h1) in [(&h[..], &[][..]), (&[][..], &h[..])] {
+        assert_eq!(bootstrap(h0, h1, 0.05, 50, 7), ([0.5, 0.5], [0.0, 0.0]));
+    }
+}
