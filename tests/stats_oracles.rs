@@ -418,9 +418,10 @@ fn moments_keep_their_digits_far_from_zero() {
 /// The location columns of montecarlo.csv, hand-computed (cargo-mutants
 /// found `median` replaceable by a constant): locations 3, 1, 2, 10 m have
 /// median 2.5 and 2.5/97.5 % quantiles 1.075 and 9.475 (linear
-/// interpolation, numpy's default); with the damaged element at 4–6 m the
-/// absolute errors |x − 5| = 2, 4, 3, 5 have median 3.5; with no damage the
-/// error column is −1.
+/// interpolation, numpy's default); with the damaged element at 6–8 m the
+/// absolute errors |x − 7| = 4, 6, 5, 3 have median 4.5 (an element at 4–6 m
+/// gave 3.5 with its centre mistaken for −1 too: cargo-mutants' `+` → `-`
+/// in the centre survived it); with no damage the error column is −1.
 #[test]
 fn location_columns_are_the_medians_and_quantiles_of_the_runs() {
     let loc = [3.0, 1.0, 2.0, 10.0];
@@ -429,7 +430,7 @@ fn location_columns_are_the_medians_and_quantiles_of_the_runs() {
         &[2.0, 3.0],
         &loc,
         PFA,
-        Some((4.0, 6.0)),
+        Some((6.0, 8.0)),
         100,
         1,
     );
@@ -444,7 +445,7 @@ fn location_columns_are_the_medians_and_quantiles_of_the_runs() {
         "{}",
         s.location_hi_m
     );
-    assert_eq!(s.location_abs_error_median_m, 3.5);
+    assert_eq!(s.location_abs_error_median_m, 4.5);
     let healthy = mc_stats(&[0.0, 1.0], &[2.0, 3.0], &loc, PFA, None, 100, 1);
     assert_eq!(healthy.location_abs_error_median_m, -1.0);
 }
