@@ -174,6 +174,34 @@ mod tests {
         ok
     }
 
+    /// The right-hand side pass's inputs from 11 vectors, with loads of the
+    /// solver's range (θ = 1.421, axle loads of 30–50 kN).
+    fn rhs_inputs(v: &[Vec<f64>]) -> RhsPass<'_> {
+        RhsPass {
+            q: &v[0],
+            qd: &v[1],
+            qdd: &v[2],
+            cq: &v[3],
+            dinv: &v[4],
+            uc: [&v[5], &v[6]],
+            un: [&v[7], &v[8]],
+            ut: [&v[9], &v[10]],
+            fc: [-0.421 * 5e4, 0.421 * 3e4],
+            fnx: [-1.421 * 5e4, -1.421 * 3e4],
+        }
+    }
+
+    /// The update pass's inputs from the first 6 of `v`.
+    fn update_inputs(v: &[Vec<f64>]) -> UpdatePass<'_> {
+        UpdatePass {
+            ut: [&v[0], &v[1]],
+            un: [&v[2], &v[3]],
+            base: &v[4],
+            dinv: &v[5],
+            coef: [2.5e3, -1.5e3],
+        }
+    }
+
     fn bits(a: &[f64]) -> Vec<u64> {
         a.iter().map(|v| v.to_bits()).collect()
     }
@@ -210,18 +238,7 @@ mod tests {
         let co = Coefs::new(1e-3);
         for np in LENGTHS {
             let v: Vec<Vec<f64>> = (0..11).map(|k| values(np, 100 + k)).collect();
-            let r = RhsPass {
-                q: &v[0],
-                qd: &v[1],
-                qdd: &v[2],
-                cq: &v[3],
-                dinv: &v[4],
-                uc: [&v[5], &v[6]],
-                un: [&v[7], &v[8]],
-                ut: [&v[9], &v[10]],
-                fc: [-0.421 * 5e4, 0.421 * 3e4],
-                fnx: [-1.421 * 5e4, -1.421 * 3e4],
-            };
+            let r = rhs_inputs(&v);
             let (mut bs, mut bv) = (vec![0.0; np], vec![0.0; np]);
             let s = rhs_pass(&co, &r, &mut bs);
             // SAFETY: AVX2 and FMA detected above.
@@ -240,13 +257,7 @@ mod tests {
         let co = Coefs::new(1e-3);
         for np in LENGTHS {
             let v: Vec<Vec<f64>> = (0..9).map(|k| values(np, 200 + k)).collect();
-            let u = UpdatePass {
-                ut: [&v[0], &v[1]],
-                un: [&v[2], &v[3]],
-                base: &v[4],
-                dinv: &v[5],
-                coef: [2.5e3, -1.5e3],
-            };
+            let u = update_inputs(&v);
             let (mut qs, mut qds, mut qdds) = (v[6].clone(), v[7].clone(), v[8].clone());
             let (mut qv, mut qdv, mut qddv) = (v[6].clone(), v[7].clone(), v[8].clone());
             let s = update_pass(&co, &u, &mut qs, &mut qds, &mut qdds);
@@ -284,18 +295,7 @@ mod tests {
             assert_eq!(bits(&s1), bits(&v1), "shape pair (second), {np} modes");
 
             let v: Vec<Vec<f64>> = (0..11).map(|k| values(np, 300 + k)).collect();
-            let r = RhsPass {
-                q: &v[0],
-                qd: &v[1],
-                qdd: &v[2],
-                cq: &v[3],
-                dinv: &v[4],
-                uc: [&v[5], &v[6]],
-                un: [&v[7], &v[8]],
-                ut: [&v[9], &v[10]],
-                fc: [-0.421 * 5e4, 0.421 * 3e4],
-                fnx: [-1.421 * 5e4, -1.421 * 3e4],
-            };
+            let r = rhs_inputs(&v);
             let (mut bs, mut bv) = (vec![0.0; np], vec![0.0; np]);
             let s = rhs_pass(&co, &r, &mut bs);
             // SAFETY: as above.
@@ -303,13 +303,7 @@ mod tests {
             assert_eq!(bits(&bs), bits(&bv), "base, {np} modes");
             assert_eq!(bits(&s), bits(&a), "rhs sums, {np} modes");
 
-            let u = UpdatePass {
-                ut: [&v[0], &v[1]],
-                un: [&v[2], &v[3]],
-                base: &v[4],
-                dinv: &v[5],
-                coef: [2.5e3, -1.5e3],
-            };
+            let u = update_inputs(&v);
             let (mut qs, mut qds, mut qdds) = (v[6].clone(), v[7].clone(), v[8].clone());
             let (mut qv, mut qdv, mut qddv) = (v[6].clone(), v[7].clone(), v[8].clone());
             let s = update_pass(&co, &u, &mut qs, &mut qds, &mut qdds);
