@@ -19,6 +19,10 @@ covers every real wavelet driveby implements at precision 10 (PyWavelets
     wavelets.json       the wavelet order, precisions, and per (wavelet,
                         precision) pywt.central_frequency and the frequencies
                         pywt.cwt returns with sampling_period = 0.01 s
+The "complex" set: the complex wavelets driveby implements (COMPLEX_WAVELETS)
+on the wavelet set's signals and scales, at precision 10 and 12:
+    complex.pP.npy      complex128 [wavelets, signals, scales, samples]
+    complex.json        as wavelets.json
 
 For every case NAME it writes
     NAME.x.npy      float64 [signals, samples]   the input signals
@@ -46,6 +50,10 @@ PRECISIONS = [10, 12, 14]
 # The scales of the wavelet set: 0.1 is about the smallest gausN accepts
 # (support width 10: a filter of 2 taps); 40 gives filters longer than the signal.
 WAVELET_SCALES = [0.1, 0.7, 1.0, 2.5, 6.3, 17.0, 40.0]
+# The complex set: each family, parameters that are not float32-exact
+# (0.7, 0.4: PyWavelets keeps B and C in C floats), a higher spline order.
+COMPLEX_WAVELETS = ["cmor1.5-1.0", "cmor0.7-2.5", "shan1.5-1.0", "fbsp2-1.0-0.5", "fbsp3-0.4-1.25"]
+COMPLEX_PRECISIONS = [10, 12]
 
 
 def signals(n, count, rng):
@@ -67,6 +75,26 @@ def version(dist):
     return importlib.metadata.version(dist)
 
 
+def write_set(out, prefix, wavelets, precisions, x, scales):
+    """One wavelet x precision set: PREFIX.pP.npy per precision (wavelets,
+    signals, scales, samples) and PREFIX.json (the wavelet order, the
+    precisions, each pair's pywt.central_frequency and frequencies)."""
+    freqs = {}
+    for p in precisions:
+        coefs = []
+        for w in wavelets:
+            c, f = pywt.cwt(x, scales, w, sampling_period=0.01, axis=-1, precision=p)
+            coefs.append(np.transpose(c, (1, 0, 2)))
+            freqs[f"{w}/{p}"] = {
+                "central_frequency": float(pywt.central_frequency(w, precision=p)),
+                "frequencies_hz": [float(v) for v in f],
+            }
+        np.save(os.path.join(out, f"{prefix}.p{p}.npy"), np.ascontiguousarray(np.stack(coefs)))
+    with open(os.path.join(out, f"{prefix}.json"), "w") as fh:
+        json.dump({"wavelets": wavelets, "precisions": precisions,
+                   "sampling_period_s": 0.01, "central": freqs}, fh, indent=1)
+
+
 def wavelet_set(out):
     """The wavelet x precision fixtures (see the module docstring)."""
     rng = np.random.default_rng(20250612)
@@ -74,20 +102,15 @@ def wavelet_set(out):
     scales = np.array(WAVELET_SCALES)
     np.save(os.path.join(out, "wavelets.x.npy"), x)
     np.save(os.path.join(out, "wavelets.scales.npy"), scales)
-    freqs = {}
-    for p in PRECISIONS:
-        coefs = []
-        for w in WAVELETS:
-            c, f = pywt.cwt(x, scales, w, sampling_period=0.01, axis=-1, precision=p)
-            coefs.append(np.transpose(c, (1, 0, 2)))
-            freqs[f"{w}/{p}"] = {
-                "central_frequency": float(pywt.central_frequency(w, precision=p)),
-                "frequencies_hz": [float(v) for v in f],
-            }
-        np.save(os.path.join(out, f"wavelets.p{p}.npy"), np.ascontiguousarray(np.stack(coefs)))
-    with open(os.path.join(out, "wavelets.json"), "w") as fh:
-        json.dump({"wavelets": WAVELETS, "precisions": PRECISIONS,
-                   "sampling_period_s": 0.01, "central": freqs}, fh, indent=1)
+    write_set(out, "wavelets", WAVELETS, PRECISIONS, x, scales)
+
+
+def complex_set(out):
+    """The complex wavelets on the wavelet set's signals and scales (see the
+    module docstring): complex128 coefficients, float64 input."""
+    x = np.load(os.path.join(out, "wavelets.x.npy"))
+    scales = np.load(os.path.join(out, "wavelets.scales.npy"))
+    write_set(out, "complex", COMPLEX_WAVELETS, COMPLEX_PRECISIONS, x, scales)
 
 
 LEGACY_PROBE = """
@@ -173,6 +196,7 @@ def main():
     with open(os.path.join(OUT, "too_small.json"), "w") as f:
         json.dump({"scale": probe, "accepted": accepted}, f, indent=1)
     wavelet_set(OUT)
+    complex_set(OUT)
     with open(os.path.join(OUT, "meta.json"), "w") as f:
         json.dump({"PyWavelets": version("PyWavelets"), "numpy": version("numpy"),
                    "pywt.__version__": pywt.__version__,

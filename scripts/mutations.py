@@ -571,6 +571,27 @@ MUTATIONS = {
         "the road looked up one step ahead of the step it is for",
         [("src/physics/crossing.rs", "let t = grid.time(step + k);", "let t = grid.time(step + k + 1);", 1)],
     ),
+    # Issue 28: the complex wavelets (MUTANTS_TESTS=lib,cwt_complex,cwt_golden).
+    "complex-conjugate-dropped": (
+        "the imaginary table without PyWavelets' conjugate",
+        [("src/cwt/wavelet.rs", "                        -(acc * step)", "                        acc * step", 1)],
+    ),
+    "complex-params-not-float32": (
+        "B and C used as given, not rounded to float32 as PyWavelets stores them",
+        [("src/cwt/wavelet.rs", "f64::from(self.0 as f32)", "self.0", 1)],
+    ),
+    "complex-cf-unfolded": (
+        "the complex centre frequency's argmax not folded to min(k, len - k)",
+        [("src/cwt/wavelet.rs", "best.0.min(len - best.0)", "best.0", 1)],
+    ),
+    "cmor-norm-without-pi": (
+        "the complex Morlet normalised by sqrt(B) instead of sqrt(pi B)",
+        [("src/cwt/wavelet.rs", "let norm = (PI * fb).sqrt();", "let norm = fb.sqrt();", 1)],
+    ),
+    "fbsp-order-ignored": (
+        "the B-spline's sinc raised to the power 1 whatever M",
+        [("src/cwt/wavelet.rs", "let s = (u.sin() / u).powf(m);", "let s = u.sin() / u;", 1)],
+    ),
 }
 
 

@@ -183,11 +183,7 @@ fn bad_input_is_one_line_exit_2_no_output() {
     );
     rejects(&good, &["--scales", "2", "--backend", "tpu"], "--backend");
     rejects(&good, &["--scales", "2", "--fs=-1"], "--fs");
-    rejects(
-        &good,
-        &["--scales", "2", "--wavelet", "cmor1.5-1.0"],
-        "--wavelet",
-    );
+    rejects(&good, &["--scales", "2", "--wavelet", "cgau1"], "--wavelet");
     rejects(&good, &["--scales", "2", "--wavelet", "gaus9"], "gaus8");
     rejects(&good, &["--scales", "2", "--precision", "0"], "--precision");
     rejects(&good, &["--scales", "2", "--precision", "21"], "1 … 20");
@@ -517,5 +513,124 @@ fn an_output_set_appears_whole_or_not_at_all_and_sizes_are_bounded() {
         &signal_csv(64),
         &["--freqs", "0.5:60:8", "--fs", "100"],
         "Nyquist",
+    );
+}
+
+/// A complex wavelet writes complex64 (complex128 with `--f64`) of the
+/// usual shape, equal to the library's complex transform of the same
+/// columns, and the sidecar says so; the commands whose outputs are real
+/// (a study's ΔW maps, `compare`, `bench cwt`) refuse a complex wavelet
+/// in one line, exit 2, naming the key.
+#[test]
+fn complex_wavelets_write_complex_npy_and_real_only_commands_refuse_them() {
+    use driveby::cwt::{transform_complex_f64, CpuBackend, CwtPlanner, KernelSpec, Precision};
+    use rustfft::num_complex::Complex;
+    let dir = tempfile::tempdir().unwrap();
+    let csv = write_csv(dir.path(), "s.csv", &signal_csv(300));
+    let out = dir.path().join("c.npy");
+    let o = driveby(&[
+        "cwt",
+        "--input",
+        &csv,
+        "--column",
+        "front",
+        "--column",
+        "rear",
+        "--scales",
+        "1,4.5,20",
+        "--wavelet",
+        "cmor1.5-1.0",
+        "--f64",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&out).unwrap();
+    let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+    assert_eq!(npy.shape(), &[2, 3, 300]);
+    assert_eq!(npy.dtype().descr(), "'<c16'");
+    let got: Vec<Complex<f64>> = npy.into_vec().unwrap();
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("c.json")).unwrap()).unwrap();
+    assert_eq!(meta["dtype"], "complex128");
+    assert_eq!(meta["wavelet"], "cmor1.5-1");
+    assert_eq!(meta["center_frequency"], 1.0);
+    let text = signal_csv(300);
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let x: Vec<f64> = [1, 2]
+        .iter()
+        .flat_map(|&c| rows.iter().map(move |r| r[c]))
+        .collect();
+    let mut want = vec![Complex::new(0.0, 0.0); got.len()];
+    transform_complex_f64(
+        &mut CpuBackend::new(),
+        &CwtPlanner::new(),
+        KernelSpec::new("cmor1.5-1.0".parse().unwrap(), Precision::DEFAULT),
+        300,
+        &[1.0, 4.5, 20.0],
+        &x,
+        true,
+        driveby::cwt::RowOrder::SignalMajor,
+        &mut want,
+    )
+    .unwrap();
+    assert_eq!(got, want);
+    let out32 = dir.path().join("c32.npy");
+    let o = driveby(&[
+        "cwt",
+        "--input",
+        &csv,
+        "--scales",
+        "2,9",
+        "--wavelet",
+        "fbsp2-1.0-0.5",
+        "--backend",
+        "cpu",
+        "--out",
+        out32.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&out32).unwrap();
+    let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+    assert_eq!(npy.dtype().descr(), "'<c8'");
+    assert_eq!(npy.shape(), &[3, 2, 300]);
+
+    rejects(
+        &signal_csv(50),
+        &["--scales", "2", "--wavelet", "cmor1.5"],
+        "cmorB-C",
+    );
+    let o = driveby(&[
+        "bench",
+        "cwt",
+        "--wavelet",
+        "cmor1.5-1.0",
+        "--backend",
+        "cpu",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--wavelet") && err.contains("real wavelet"),
+        "{err}"
+    );
+    let study = dir.path().join("s.toml");
+    std::fs::write(
+        &study,
+        "[base]\nspan = 15.0\n[transform]\nwavelet = \"shan1.5-1.0\"\nfrequencies = { min = 0.5, max = 20.0, count = 8 }\n",
+    )
+    .unwrap();
+    let o = driveby(&["run", study.to_str().unwrap(), "--check"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("transform.wavelet") && err.contains("real wavelet"),
+        "{err}"
     );
 }

@@ -164,6 +164,88 @@ fn every_wavelet_and_precision_matches_pywavelets() {
     );
 }
 
+/// Every complex wavelet of the complex set at precision 10 and 12 against
+/// `pywt.cwt(x, scales, name, precision=p)` (PyWavelets 1.9.0, complex128):
+/// the CPU backend's complex transform in f64 within [`F64_VS_PYWT`] and in
+/// f32 within [`F32_VS_F64`] of each row's largest modulus (the real and
+/// imaginary parts are each a real transform, so the real wavelets' bounds
+/// hold); the centre frequency exactly `pywt.central_frequency`'s, the
+/// frequencies to 2 ulp.
+#[test]
+fn every_complex_wavelet_matches_pywavelets() {
+    use driveby::cwt::{transform_complex_f32, transform_complex_f64, RowOrder};
+    use rustfft::num_complex::Complex;
+    check_fixture_set();
+    let planner = CwtPlanner::new();
+    let mut be = CpuBackend::new();
+    let mut worst = (0.0f64, 0.0f64);
+    for r in common::complex_refs() {
+        let n = r.n;
+        let mut out = vec![Complex::new(0.0f64, 0.0); r.want.len()];
+        transform_complex_f64(
+            &mut be,
+            &planner,
+            r.spec,
+            n,
+            &r.scales,
+            &r.x,
+            false,
+            RowOrder::SignalMajor,
+            &mut out,
+        )
+        .unwrap();
+        let x32: Vec<f32> = r.x.iter().map(|&v| v as f32).collect();
+        let mut out32 = vec![Complex::new(0.0f32, 0.0); r.want.len()];
+        transform_complex_f32(
+            &mut be,
+            &planner,
+            r.spec,
+            n,
+            &r.scales,
+            &x32,
+            false,
+            RowOrder::SignalMajor,
+            &mut out32,
+        )
+        .unwrap();
+        let (mut e64, mut e32) = (0.0f64, 0.0f64);
+        for (row, want) in r.want.chunks(n).enumerate() {
+            let peak = want.iter().fold(0.0f64, |m, v| m.max(v.norm()));
+            for (b, w) in want.iter().enumerate() {
+                let g = out[row * n + b];
+                let g32 = out32[row * n + b];
+                let g32 = Complex::new(f64::from(g32.re), f64::from(g32.im));
+                e64 = e64.max((g - w).norm() / peak);
+                e32 = e32.max((g32 - w).norm() / peak);
+            }
+        }
+        let what = format!("{} precision {}", r.name, r.spec.precision);
+        println!("{what}: f64 {e64:.2e}, f32 {e32:.2e}");
+        assert!(e64 <= F64_VS_PYWT, "{what}: f64 {e64:e}");
+        assert!(e32 <= F32_VS_F64, "{what}: f32 {e32:e}");
+        worst = (worst.0.max(e64), worst.1.max(e32));
+        let (cf, freqs) = common::complex_frequencies(r.name, r.spec.precision.get());
+        assert_eq!(
+            r.spec.center_frequency(),
+            cf,
+            "{}: centre frequency",
+            r.spec
+        );
+        for (&a, &f) in r.scales.iter().zip(&freqs) {
+            let got = r.spec.scale_to_frequency(a, 100.0);
+            assert!(
+                (got - f).abs() <= 2.0 * f64::EPSILON * f,
+                "{} scale {a}: {got} Hz vs {f} Hz",
+                r.spec
+            );
+        }
+    }
+    println!(
+        "complex wavelets: worst f64 {:.2e}, f32 {:.2e}",
+        worst.0, worst.1
+    );
+}
+
 /// Precision 10 and 12 give different transforms (PyWavelets 1.8 vs 1.9):
 /// the fixtures differ by far more than the tolerance, so a spec that
 /// ignored its precision would fail [`every_wavelet_and_precision_matches_pywavelets`].

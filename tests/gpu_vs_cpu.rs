@@ -475,6 +475,36 @@ fn gpu_matches_pywavelets_fixtures() {
             worst = worst.max(rel);
         }
     }
+    // The complex wavelets: two real parts of conj(int_psi), each through
+    // the same taps-only shader, interleaved on the host.
+    let planner = CwtPlanner::new();
+    for r in common::complex_refs() {
+        use rustfft::num_complex::Complex;
+        let x32: Vec<f32> = r.x.iter().map(|&v| v as f32).collect();
+        let mut out = vec![Complex::new(0.0f32, 0.0); r.want.len()];
+        driveby::cwt::transform_complex_f32(
+            &mut gpu,
+            &planner,
+            r.spec,
+            r.n,
+            &r.scales,
+            &x32,
+            false,
+            driveby::cwt::RowOrder::SignalMajor,
+            &mut out,
+        )
+        .unwrap();
+        for (row, want) in r.want.chunks(r.n).enumerate() {
+            let peak = want.iter().fold(0.0f64, |m, v| m.max(v.norm()));
+            let err = want.iter().enumerate().fold(0.0f64, |m, (b, w)| {
+                let g = out[row * r.n + b];
+                m.max((Complex::new(f64::from(g.re), f64::from(g.im)) - w).norm())
+            });
+            let rel = err / peak;
+            assert!(rel < 1e-4, "{} row {row}: {rel:e}", r.spec);
+            worst = worst.max(rel);
+        }
+    }
     eprintln!("GPU vs PyWavelets fixtures: worst row-relative error {worst:.2e}");
     assert_no_fallback(&gpu, "gpu_matches_pywavelets_fixtures");
 }

@@ -77,14 +77,18 @@ def _check_dtype(data):
 
 
 def wavelist():
-    """The wavelet names :func:`cwt` accepts.
+    """The real wavelet names :func:`cwt` accepts.
 
     Returns
     -------
     list of str
         ``['morl', 'mexh', 'gaus1', ..., 'gaus8']``: PyWavelets' real
-        continuous wavelets. Complex ones (``cmor``, ``cgau``, ``shan``,
-        ``fbsp``) are not implemented.
+        continuous wavelets. :func:`cwt` also takes the complex families
+        with their parameters in the name, as PyWavelets spells them:
+        ``cmorB-C`` (complex Morlet), ``shanB-C`` (Shannon) and
+        ``fbspM-B-C`` (frequency B-spline), e.g. ``'cmor1.5-1.0'``
+        (B the bandwidth, C the centre frequency, M the spline order).
+        ``cgauN`` is not implemented.
     """
     return list(_driveby.wavelists())
 
@@ -94,8 +98,9 @@ def central_frequency(wavelet, precision=12):
 
     Parameters
     ----------
-    wavelet : str
-        One of :func:`wavelist`.
+    wavelet : str or pywt.ContinuousWavelet
+        As :func:`cwt` takes it (a real name of :func:`wavelist`, or
+        ``cmorB-C``, ``shanB-C``, ``fbspM-B-C``).
     precision : int, optional
         The wavelet is sampled on ``2**precision`` points (1 ... 20).
 
@@ -107,11 +112,41 @@ def central_frequency(wavelet, precision=12):
     return _driveby.central_frequency(_name(wavelet), _precision(precision))
 
 
+# PyWavelets' default supports of the wavelets driveby has: a
+# ContinuousWavelet whose bounds were changed is another discretisation.
+_SUPPORTS = {"morl": (-8.0, 8.0), "mexh": (-8.0, 8.0), "gaus": (-5.0, 5.0),
+             "cmor": (-8.0, 8.0), "shan": (-20.0, 20.0), "fbsp": (-20.0, 20.0)}
+
+
 def _name(wavelet):
-    if not isinstance(wavelet, str):
-        raise TypeError(f"invalid wavelet = {wavelet!r}: must be a wavelet name (str), "
-                        f"one of {', '.join(wavelist())}")
-    return wavelet
+    """The wavelet's name: a str as given, or a ``pywt.ContinuousWavelet``
+    read by its family and parameters (its ``bandwidth_frequency``,
+    ``center_frequency`` and ``fbsp_order``, which may have been set after
+    construction); other wavelet objects are refused."""
+    if isinstance(wavelet, str):
+        return wavelet
+    kind = type(wavelet).__name__
+    if kind == "ContinuousWavelet" and hasattr(wavelet, "short_family_name"):
+        family = wavelet.short_family_name
+        if family in ("cmor", "shan", "fbsp"):
+            b, c = float(wavelet.bandwidth_frequency), float(wavelet.center_frequency)
+            name = (f"fbsp{int(wavelet.fbsp_order)}-{b!r}-{c!r}" if family == "fbsp"
+                    else f"{family}{b!r}-{c!r}")
+        else:
+            name = wavelet.name
+        support = _SUPPORTS.get(family)
+        bounds = (float(wavelet.lower_bound), float(wavelet.upper_bound))
+        if support is not None and bounds != support:
+            raise _invalid("wavelet", repr(wavelet),
+                           f"its support {bounds} is not PyWavelets' default {support}: "
+                           "driveby integrates the wavelet on the default support only")
+        if _np.dtype(getattr(wavelet, "dtype", _np.float64)) != _np.float64:
+            raise _invalid("wavelet", repr(wavelet),
+                           "must have dtype float64 (driveby tabulates the wavelet in float64)")
+        return name
+    raise TypeError(f"invalid wavelet = {wavelet!r}: must be a wavelet name (str) or a "
+                    f"pywt.ContinuousWavelet: one of {', '.join(wavelist())}, or cmorB-C, "
+                    "shanB-C, fbspM-B-C (e.g. 'cmor1.5-1.0')")
 
 
 def _precision(precision):
@@ -143,9 +178,13 @@ def cwt(data, scales, wavelet="morl", sampling_period=1.0, method="conv", axis=-
         Scales (in samples), a scalar or 1-d; each must be > 0 and not so
         small that the filter has fewer than 2 taps (< 1/16 for morl and
         mexh, < 1/10 for gausN), as in pywt.
-    wavelet : str, optional
-        ``morl`` (default), ``mexh`` or ``gaus1`` ... ``gaus8``. pywt has no
-        default; ``morl`` is driveby's.
+    wavelet : str or pywt.ContinuousWavelet, optional
+        ``morl`` (default), ``mexh``, ``gaus1`` ... ``gaus8``, or the complex
+        ``cmorB-C``, ``shanB-C``, ``fbspM-B-C`` (e.g. ``'cmor1.5-1.0'``;
+        B and C are used rounded to float32, as pywt stores them). A
+        ``pywt.ContinuousWavelet`` is read by its family and parameters
+        (on pywt's default support only). pywt has no default; ``morl`` is
+        driveby's.
     sampling_period : float, optional
         Sampling period for the returned frequencies only.
     method : {'conv', 'fft'}, optional
@@ -165,7 +204,8 @@ def cwt(data, scales, wavelet="morl", sampling_period=1.0, method="conv", axis=-
     -------
     coefs : ndarray
         Shape ``(len(scales),) + data.shape``, C-contiguous, dtype of the
-        computation (complex for complex data).
+        computation; complex for complex data or a complex wavelet
+        (complex64 for float32 data, as pywt).
     frequencies : ndarray
         ``central_frequency(wavelet, precision) / scales / sampling_period``
         (float64), as pywt returns them.
@@ -206,26 +246,46 @@ def cwt(data, scales, wavelet="morl", sampling_period=1.0, method="conv", axis=-
         raise _invalid("axis", axis, f"must be in [{-data.ndim}, {data.ndim - 1}] for {data.ndim}-d data")
     axis = int(axis) % data.ndim
     cf = _np.float64(central_frequency(wavelet, precision))
+    complex_wavelet = _driveby.is_complex(wavelet)
     if dt.kind == "c":
+        # Linear in the data: W(re + i·im) = W(re) + i·W(im), each complex
+        # for a complex wavelet.
         real_dt = _np.float32 if dt == _np.complex64 else _np.float64
         re, _ = cwt(data.real.astype(real_dt), scales, wavelet, sampling_period, method, axis,
                     precision=precision, backend=backend)
         im, _ = cwt(data.imag.astype(real_dt), scales, wavelet, sampling_period, method, axis,
                     precision=precision, backend=backend)
-        coefs = _np.empty(re.shape, dtype=dt)
-        coefs.real = re
-        coefs.imag = im
+        if complex_wavelet:
+            coefs = re + 1j * im
+        else:
+            coefs = _np.empty(re.shape, dtype=dt)
+            coefs.real = re
+            coefs.imag = im
     else:
         moved = _np.moveaxis(data, axis, -1)
         n = moved.shape[-1]
         batch = int(_np.prod(moved.shape[:-1], dtype=_np.int64))
         rows = _np.ascontiguousarray(moved.reshape(batch, n))  # a view when already C-contiguous
         fn = _driveby.cwt_f32 if dt == _np.float32 else _driveby.cwt_f64
-        out = fn(rows, _np.asarray(scales, dtype=_np.float64), wavelet, precision, backend)
-        out = out.reshape((scales.size,) + moved.shape)
-        if axis != data.ndim - 1:
-            out = _np.ascontiguousarray(_np.moveaxis(out, -1, axis + 1))
-        coefs = out
+        sc = _np.asarray(scales, dtype=_np.float64)
+
+        def part(which):
+            out = fn(rows, sc, wavelet, precision, backend, which)
+            out = out.reshape((scales.size,) + moved.shape)
+            if axis != data.ndim - 1:
+                out = _np.moveaxis(out, -1, axis + 1)
+            return out
+
+        if complex_wavelet:
+            # The real and imaginary parts of conj(int_psi), each a real
+            # transform (as pywt's complex convolution of a real signal).
+            re = part("re")
+            coefs = _np.empty(re.shape, dtype=_np.complex64 if dt == _np.float32 else _np.complex128)
+            coefs.real = re
+            del re
+            coefs.imag = part("im")
+        else:
+            coefs = _np.ascontiguousarray(part("re"))
     # pywt: scale2frequency(wavelet, scales, precision) / sampling_period.
     frequencies = cf / scales
     if _np.isscalar(frequencies):

@@ -10,13 +10,15 @@ __all__: List[str]
 
 _Path = Union[str, "os.PathLike[str]"]
 _Number = Union[int, float, np.integer, np.floating]
+# A wavelet name, or a pywt.ContinuousWavelet (pywt is not a dependency).
+_Wavelet = Union[str, Any]
 
 def wavelist() -> List[str]: ...
-def central_frequency(wavelet: str, precision: int = 12) -> float: ...
+def central_frequency(wavelet: _Wavelet, precision: int = 12) -> float: ...
 def cwt(
     data: npt.ArrayLike,
     scales: npt.ArrayLike,
-    wavelet: str = "morl",
+    wavelet: _Wavelet = "morl",
     sampling_period: float = 1.0,
     method: str = "conv",
     axis: int = -1,

@@ -25,7 +25,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use driveby::cwt::{
-    select_backend, BackendKind, CwtBackend, CwtPlan, KernelSpec, Precision, RowOrder, Wavelet,
+    select_backend, BackendKind, CwtBackend, CwtPlan, KernelSpec, Part, Precision, RowOrder,
+    Wavelet,
 };
 use driveby::Error;
 
@@ -88,6 +89,24 @@ fn named(e: Error, name: &str) -> Error {
 fn kernel_spec(wavelet: &str, precision: i64) -> driveby::Result<KernelSpec> {
     let w: Wavelet = wavelet.parse()?;
     Ok(KernelSpec::new(w, Precision::new("precision", precision)?))
+}
+
+/// [`kernel_spec`] with the part of a complex wavelet's table: `"re"` or
+/// `"im"` (a real wavelet has only `"re"`).
+fn part_spec(wavelet: &str, precision: i64, part: &str) -> driveby::Result<KernelSpec> {
+    let spec = kernel_spec(wavelet, precision)?;
+    let part = match (part, spec.wavelet.is_complex()) {
+        ("re", _) => Part::Re,
+        ("im", true) => Part::Im,
+        _ => {
+            return Err(Error::invalid(
+                "part",
+                part,
+                format!("must be 're' or 'im' ('re' only for the real wavelet {wavelet})"),
+            ))
+        }
+    };
+    Ok(KernelSpec { part, ..spec })
 }
 
 /// A backend shared between calls (and Python threads).
@@ -267,11 +286,12 @@ fn cwt_impl<'py, T: CwtReal>(
     wavelet: &str,
     precision: i64,
     backend_name: &str,
+    part: &str,
 ) -> PyResult<Bound<'py, PyArray3<T>>> {
     let (batch, n) = (data.shape()[0], data.shape()[1]);
     let scales: Vec<f64> = scales.as_array().iter().copied().collect();
     let (spec, kind) = guarded(|| {
-        let spec = kernel_spec(wavelet, precision)?;
+        let spec = part_spec(wavelet, precision, part)?;
         let kind: BackendKind = backend_name.parse().map_err(|e| named(e, "backend"))?;
         if scales.is_empty() || scales.len() > MAX_SCALES {
             return Err(Error::invalid(
@@ -322,7 +342,7 @@ fn cwt_impl<'py, T: CwtReal>(
 
 /// float32 transform (see `driveby.cwt`).
 #[pyfunction]
-#[pyo3(signature = (data, scales, wavelet, precision, backend))]
+#[pyo3(signature = (data, scales, wavelet, precision, backend, part="re"))]
 fn cwt_f32<'py>(
     py: Python<'py>,
     data: PyReadonlyArray2<'py, f32>,
@@ -330,13 +350,14 @@ fn cwt_f32<'py>(
     wavelet: &str,
     precision: i64,
     backend: &str,
+    part: &str,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    cwt_impl(py, data, scales, wavelet, precision, backend)
+    cwt_impl(py, data, scales, wavelet, precision, backend, part)
 }
 
 /// float64 transform (see `driveby.cwt`).
 #[pyfunction]
-#[pyo3(signature = (data, scales, wavelet, precision, backend))]
+#[pyo3(signature = (data, scales, wavelet, precision, backend, part="re"))]
 fn cwt_f64<'py>(
     py: Python<'py>,
     data: PyReadonlyArray2<'py, f64>,
@@ -344,14 +365,21 @@ fn cwt_f64<'py>(
     wavelet: &str,
     precision: i64,
     backend: &str,
+    part: &str,
 ) -> PyResult<Bound<'py, PyArray3<f64>>> {
-    cwt_impl(py, data, scales, wavelet, precision, backend)
+    cwt_impl(py, data, scales, wavelet, precision, backend, part)
 }
 
 /// `pywt.central_frequency(wavelet, precision)`.
 #[pyfunction]
 fn central_frequency(py: Python<'_>, wavelet: &str, precision: i64) -> PyResult<f64> {
     py.detach(|| guarded(|| Ok(kernel_spec(wavelet, precision)?.center_frequency())))
+}
+
+/// Whether `wavelet` (a name `cwt` accepts) is complex.
+#[pyfunction]
+fn is_complex(wavelet: &str) -> PyResult<bool> {
+    guarded(|| Ok(wavelet.parse::<Wavelet>()?.is_complex()))
 }
 
 /// The wavelet names `cwt` accepts.
@@ -592,6 +620,7 @@ fn _driveby(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(cwt_f64, m)?)?;
     m.add_function(wrap_pyfunction!(central_frequency, m)?)?;
     m.add_function(wrap_pyfunction!(wavelists, m)?)?;
+    m.add_function(wrap_pyfunction!(is_complex, m)?)?;
     m.add_function(wrap_pyfunction!(modes_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;

@@ -230,10 +230,10 @@ def test_gpu_backend_matches_pywt():
     rng = np.random.default_rng(4)
     x = signal(rng, (3, 500)).astype(np.float32)
     sc = np.geomspace(0.5, 100, 10)
-    for w in ["morl", "mexh", "gaus3"]:
+    for w in ["morl", "mexh", "gaus3", "cmor1.5-1.0", "cmor0.7-2.5"]:
         want, _ = pywt.cwt(x.astype(np.float64), sc, w)
         got, _ = driveby.cwt(x, sc, w, backend="gpu")
-        assert got.dtype == np.float32
+        assert got.dtype == (np.complex64 if w.startswith("cmor") else np.float32)
         # f32 arithmetic on the device (as the Rust GPU golden tests: 1e-4).
         assert row_error(want, got) <= 1e-4, w
     got, _ = driveby.cwt(x, sc, "morl", backend="auto")
@@ -278,3 +278,82 @@ def test_the_gpu_probe_prints_nothing_on_a_headless_machine():
     r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "XDG_RUNTIME_DIR" not in r.stderr, r.stderr
+
+
+COMPLEX = ["cmor1.5-1.0", "cmor0.7-2.5", "cmor2-0.8", "shan1.5-1.0", "shan0.3-0.7",
+           "fbsp2-1.0-0.5", "fbsp3-0.4-1.25", "fbsp1-1.5-1.0"]
+
+
+@pytest.mark.parametrize("wavelet", COMPLEX)
+@pytest.mark.parametrize("precision", [10, 12])
+def test_every_complex_wavelet_and_precision(wavelet, precision):
+    """Complex wavelets against pywt.cwt's complex128 output: the same
+    tolerances per row (modulus of the difference over the row's largest
+    modulus), the same frequencies, complex64 for float32 data as pywt."""
+    rng = np.random.default_rng(7000 * precision + COMPLEX.index(wavelet))
+    scales = np.concatenate([[0.0625, 0.5, 1.0], np.geomspace(1.7, 300.0, 13)])
+    for n in [99, 257, 1024, 3001]:
+        x = signal(rng, (2, n))
+        want, wf = pywt.cwt(x, scales, wavelet, precision=precision)
+        got, gf = driveby.cwt(x, scales, wavelet, precision=precision)
+        assert want.dtype == np.complex128
+        assert got.shape == want.shape and got.dtype == np.complex128
+        assert got.flags.c_contiguous
+        e = row_error(want, got)
+        assert e <= F64_TOL, f"{wavelet} p{precision} n{n}: f64 {e:.2e}"
+        np.testing.assert_array_equal(gf, wf)
+        x32 = x.astype(np.float32)
+        want64, _ = pywt.cwt(x32.astype(np.float64), scales, wavelet, precision=precision)
+        got32, _ = driveby.cwt(x32, scales, wavelet, precision=precision)
+        assert got32.dtype == pywt.cwt(x32, scales[:2], wavelet, precision=precision)[0].dtype
+        assert got32.dtype == np.complex64
+        e32 = row_error(want64, got32)
+        assert e32 <= F32_TOL, f"{wavelet} p{precision} n{n}: f32 {e32:.2e}"
+    assert driveby.central_frequency(wavelet, precision) == pywt.central_frequency(wavelet, precision)
+
+
+def test_complex_wavelets_on_other_axes_complex_data_and_wavelet_objects():
+    rng = np.random.default_rng(11)
+    sc = np.geomspace(1.0, 60.0, 7)
+    x = signal(rng, (3, 200, 2))
+    want, _ = pywt.cwt(x, sc, "cmor1.5-1.0", axis=1)
+    got, _ = driveby.cwt(x, sc, "cmor1.5-1.0", axis=1)
+    assert got.shape == want.shape and got.flags.c_contiguous
+    assert row_error(np.moveaxis(want, 2, -1), np.moveaxis(got, 2, -1)) <= F64_TOL
+    # Complex data with a complex wavelet: pywt's complex convolution.
+    z = signal(rng, (2, 300)) + 1j * signal(rng, (2, 300))
+    want, _ = pywt.cwt(z, sc, "fbsp2-1.0-0.5")
+    got, _ = driveby.cwt(z, sc, "fbsp2-1.0-0.5")
+    assert got.dtype == want.dtype == np.complex128
+    assert row_error(want, got) <= F64_TOL
+    # pywt.ContinuousWavelet objects, by family and parameters, also when
+    # the parameters were set after construction.
+    y = signal(rng, (2, 400))
+    for name in ["morl", "gaus3", "cmor0.7-2.5", "shan1.5-1.0", "fbsp3-0.4-1.25"]:
+        w = pywt.ContinuousWavelet(name)
+        want, wf = pywt.cwt(y, sc, w)
+        got, gf = driveby.cwt(y, sc, w)
+        assert row_error(want, got) <= F64_TOL, name
+        np.testing.assert_array_equal(gf, wf)
+        assert driveby.central_frequency(w) == pywt.central_frequency(w, 12)
+    w = pywt.ContinuousWavelet("cmor1.5-1.0")
+    w.bandwidth_frequency = 0.9
+    w.center_frequency = 1.7
+    assert row_error(pywt.cwt(y, sc, w)[0], driveby.cwt(y, sc, w)[0]) <= F64_TOL
+    w = pywt.ContinuousWavelet("cmor1.5-1.0")
+    w.lower_bound = -4
+    with pytest.raises(ValueError, match=r"invalid wavelet = .*support"):
+        driveby.cwt(y, sc, w)
+    with pytest.raises(TypeError, match="pywt.ContinuousWavelet"):
+        driveby.cwt(y, sc, pywt.Wavelet("db2"))
+
+
+@pytest.mark.parametrize("name,says", [
+    ("cmor", "cmor1.0-0.5"), ("shan", "shan0.5-1.0"), ("fbsp", "fbsp2-1.0-0.5"),
+    ("cmor1.5", "cmorB-C"), ("cmor0-1", "> 0"), ("fbsp0-1-1", "integer 1"),
+    ("cgau1", "cgauN is not supported"),
+])
+def test_bad_complex_names_are_refused_with_the_form(name, says):
+    with pytest.raises(ValueError, match=r"invalid wavelet = ") as e:
+        driveby.cwt(np.arange(16.0), [1.0, 2.0], name)
+    assert says in str(e.value)

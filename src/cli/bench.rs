@@ -122,7 +122,7 @@ fn bench_cwt_gpu(a: &CwtArgs) -> Result<()> {
     if a.repeats == 0 {
         return Err(Error::invalid("--repeats", 0, "must be at least 1"));
     }
-    let spec = a.kernel.spec()?;
+    let spec = a.kernel.real_spec("bench cwt")?;
     let mut backend = GpuBackend::new()?;
     if let Some(path) = &a.calibrate {
         return calibrate_gpu(&mut backend, spec, path, a);
@@ -331,7 +331,7 @@ fn bench_cwt(a: CwtArgs) -> Result<()> {
         ));
     }
     crate::error::positive("--min-time", a.min_time, "s")?;
-    let spec = a.kernel.spec()?;
+    let spec = a.kernel.real_spec("bench cwt")?;
     if a.backend != BackendKind::Gpu {
         // The GPU-only options do nothing on another backend: refuse them
         // rather than run and (for --calibrate) write nothing, silently.

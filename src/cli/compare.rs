@@ -245,7 +245,7 @@ pub fn spec(args: &Args) -> Result<CompareSpec> {
         margin_before_m: args.margin,
         margin_after_m: args.margin_after.unwrap_or(args.margin),
         rate_hz: args.rate,
-        kernel: args.kernel.spec()?,
+        kernel: args.kernel.real_spec("compare")?,
         frequencies_hz: crate::cwt::log_frequencies(fmin, fmax, count)?,
         band_hz,
         offset: Offset::parse(&args.offset, "--offset")?,

@@ -1,7 +1,8 @@
-//! `driveby cwt`: CWT (MODEL.md §8; `morl` by default, any real PyWavelets
-//! wavelet with `--wavelet`) of CSV columns to `.npy`.
+//! `driveby cwt`: CWT (MODEL.md §8; `morl` by default, any PyWavelets
+//! wavelet driveby has with `--wavelet`) of CSV columns to `.npy`.
 //!
-//! Output: `OUT` holds float32 (or float64 with `--f64`) of shape
+//! Output: `OUT` holds float32 (or float64 with `--f64`; complex64 or
+//! complex128 for the complex wavelets `cmor`, `shan`, `fbsp`) of shape
 //! (signals, scales, samples), one signal per selected column in the order
 //! given; beside it `STEM.scales.csv` (`index,scale_samples,frequency_hz`)
 //! and `STEM.json` (shape, dtype, columns, fs, scales, frequencies, …), where
@@ -17,6 +18,7 @@ use crate::cwt::{
 };
 use crate::error::{Error, Result};
 use crate::io::{stage_npy, OutputSet};
+use rustfft::num_complex::Complex;
 
 /// Options of `driveby cwt`.
 #[derive(Debug, clap::Args)]
@@ -67,7 +69,9 @@ pub struct Args {
 /// `--wavelet` and `--precision`, shared by `cwt` and `bench cwt`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct KernelArgs {
-    /// Wavelet (PyWavelets' name): morl, mexh, gaus1 … gaus8.
+    /// Wavelet (PyWavelets' name): morl, mexh, gaus1 … gaus8, or the
+    /// complex cmorB-C, shanB-C, fbspM-B-C (e.g. cmor1.5-1.0; `cwt` only:
+    /// complex output).
     #[arg(long, default_value = "morl", value_name = "NAME")]
     wavelet: String,
     /// PyWavelets' `precision`: integrated-wavelet table of 2^P points.
@@ -97,6 +101,23 @@ impl KernelArgs {
             wavelet,
             Precision::new("--precision", self.precision)?,
         ))
+    }
+
+    /// [`KernelArgs::spec`], refusing a complex wavelet: `command`'s
+    /// outputs (ΔW maps, throughput of one real transform) are real.
+    pub fn real_spec(&self, command: &str) -> Result<KernelSpec> {
+        let spec = self.spec()?;
+        if spec.wavelet.is_complex() {
+            return Err(Error::invalid(
+                "--wavelet",
+                &self.wavelet,
+                format!(
+                    "{command} needs a real wavelet (morl, mexh, gaus1 … gaus8): complex wavelets \
+                     run in `driveby cwt` and `driveby.cwt`"
+                ),
+            ));
+        }
+        Ok(spec)
     }
 }
 
@@ -220,7 +241,8 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     let n = data.columns[0].len();
-    let plan = CwtPlanner::new().plan_for(spec, n, &scales)?;
+    let planner = CwtPlanner::new();
+    let plan = planner.plan_for(spec, n, &scales)?;
     let mut backend = select_backend(kind)?;
     if let Some(path) = &args.gpu_calibration {
         backend.set_gpu_calibration(crate::cwt::gpu::calibration::Calibration::load(path)?)?;
@@ -244,16 +266,40 @@ pub fn run(args: Args) -> Result<()> {
         ));
     }
     let mut set = OutputSet::default();
-    if args.f64 {
-        let x: Vec<f64> = data.columns.concat();
-        let mut out = vec![0.0f64; total];
-        backend.transform_f64(&plan, &x, normalize, &mut out)?;
-        stage_npy(&mut set, &args.out, &shape, &out)?;
-    } else {
-        let x: Vec<f32> = data.columns.iter().flatten().map(|&v| v as f32).collect();
-        let mut out = vec![0.0f32; total];
-        backend.transform_f32(&plan, &x, normalize, &mut out)?;
-        stage_npy(&mut set, &args.out, &shape, &out)?;
+    let complex = spec.wavelet.is_complex();
+    let order = crate::cwt::RowOrder::SignalMajor;
+    let zero = Complex::new(0.0, 0.0);
+    match (args.f64, complex) {
+        (true, false) => {
+            let x: Vec<f64> = data.columns.concat();
+            let mut out = vec![0.0f64; total];
+            backend.transform_f64(&plan, &x, normalize, &mut out)?;
+            stage_npy(&mut set, &args.out, &shape, &out)?;
+        }
+        (false, false) => {
+            let x: Vec<f32> = data.columns.iter().flatten().map(|&v| v as f32).collect();
+            let mut out = vec![0.0f32; total];
+            backend.transform_f32(&plan, &x, normalize, &mut out)?;
+            stage_npy(&mut set, &args.out, &shape, &out)?;
+        }
+        (true, true) => {
+            let x: Vec<f64> = data.columns.concat();
+            let mut out = vec![zero; total];
+            let b = backend.as_mut();
+            crate::cwt::transform_complex_f64(
+                b, &planner, spec, n, &scales, &x, normalize, order, &mut out,
+            )?;
+            stage_npy(&mut set, &args.out, &shape, &out)?;
+        }
+        (false, true) => {
+            let x: Vec<f32> = data.columns.iter().flatten().map(|&v| v as f32).collect();
+            let mut out = vec![Complex::new(0.0f32, 0.0); total];
+            let b = backend.as_mut();
+            crate::cwt::transform_complex_f32(
+                b, &planner, spec, n, &scales, &x, normalize, order, &mut out,
+            )?;
+            stage_npy(&mut set, &args.out, &shape, &out)?;
+        }
     }
     set.stage(&sidecar(&args.out, ".scales.csv"), |w| {
         writeln!(w, "index,scale_samples,frequency_hz")?;
@@ -266,7 +312,12 @@ pub fn run(args: Args) -> Result<()> {
         "input": source,
         "output": args.out.display().to_string(),
         "shape": shape,
-        "dtype": if args.f64 { "float64" } else { "float32" },
+        "dtype": match (args.f64, complex) {
+            (false, false) => "float32",
+            (true, false) => "float64",
+            (false, true) => "complex64",
+            (true, true) => "complex128",
+        },
         "axes": ["signal", "scale", "sample"],
         "columns": data.names,
         "fs_hz": fs,

@@ -1,10 +1,12 @@
-//! Continuous wavelet transform (MODEL.md §8) with PyWavelets' real
-//! wavelets (Morlet by default): kernels, planner, CPU and GPU backends.
+//! Continuous wavelet transform (MODEL.md §8) with PyWavelets' wavelets
+//! (Morlet by default; the complex `cmor`, `shan`, `fbsp` as two real
+//! parts): kernels, planner, CPU and GPU backends.
 //!
 //! # Layout
 //! - [`wavelet`]: the wavelet seam — [`Wavelet`] (ψ, support, centre
-//!   frequency; `morl`, `mexh`, `gaus1` … `gaus8`) and [`KernelSpec`]
-//!   (wavelet + PyWavelets' `precision`).
+//!   frequency; `morl`, `mexh`, `gaus1` … `gaus8`, `cmorB-C`, `shanB-C`,
+//!   `fbspM-B-C`) and [`KernelSpec`] (wavelet + PyWavelets' `precision` +
+//!   the [`Part`] of a complex wavelet's table).
 //! - [`kernel`]: the exact PyWavelets filters of a [`KernelSpec`], the
 //!   differenced taps, and the slow reference [`kernel::naive_cwt_row_for`].
 //! - [`plan`]: [`CwtPlanner`] / [`CwtPlan`] — everything that depends only on
@@ -22,6 +24,8 @@
 //! no import circle:
 //! - `backend.rs`: the [`CwtBackend`] trait and [`RowOrder`].
 //! - `signal.rs`: [`prepare_signal`], the finite check and normalisation.
+//! - `complex.rs`: [`transform_complex_f32`] / [`transform_complex_f64`],
+//!   a complex wavelet's transform from its two real parts.
 //! - `grid.rs`: [`log_frequencies`], [`scales_for_frequencies`],
 //!   [`bench_scales`], [`check_nyquist`], [`MAX_SCALES`], [`MAX_COEFFICIENTS`].
 //! - `select.rs`: [`BackendKind`] and [`select_backend`], which name both
@@ -55,11 +59,13 @@ pub mod plan;
 pub mod wavelet;
 
 mod backend;
+mod complex;
 mod grid;
 mod select;
 mod signal;
 
 pub use backend::{CwtBackend, RowOrder};
+pub use complex::{transform_complex_f32, transform_complex_f64};
 pub use cpu::{cwt_f64, CpuBackend};
 pub use grid::{
     bench_scales, check_nyquist, log_frequencies, scales_for_frequencies, MAX_COEFFICIENTS,
@@ -68,4 +74,4 @@ pub use grid::{
 pub use plan::{CwtPlan, CwtPlanner, FftGroup, Method};
 pub use select::{select_backend, BackendKind};
 pub use signal::prepare_signal;
-pub use wavelet::{KernelSpec, Precision, Wavelet};
+pub use wavelet::{KernelSpec, Part, Precision, Wavelet};

@@ -214,6 +214,8 @@ pub fn check_outputs_spare_inputs(inputs: &[(&str, &Path)], outputs: &[&Path]) -
 pub trait NpyElement: npyz::Serialize + npyz::AutoSerialize + Copy {}
 impl NpyElement for f32 {}
 impl NpyElement for f64 {}
+impl NpyElement for rustfft::num_complex::Complex<f32> {}
+impl NpyElement for rustfft::num_complex::Complex<f64> {}
 
 /// Writes a C-ordered array of the given shape as `.npy`, atomically.
 pub fn write_npy<T: NpyElement>(path: &Path, shape: &[usize], data: &[T]) -> Result<()> {

@@ -218,6 +218,22 @@ impl Indicator {
         )
     }
 
+    /// The label of a heatmap of it: the column, between bars where the
+    /// heatmap shows its magnitude, and its unit in brackets unless
+    /// dimensionless (`|location_error_m| [m]`, `peak_freq_hz [Hz]`,
+    /// `peak_abs_diff`).
+    pub fn heatmap_label(self) -> String {
+        let name = if self.mapped_as_magnitude() {
+            format!("|{}|", self.column())
+        } else {
+            self.column().to_string()
+        };
+        match self.unit() {
+            "-" => name,
+            unit => format!("{name} [{unit}]"),
+        }
+    }
+
     /// Whether a Monte-Carlo block may test it (a |ΔW| magnitude).
     pub fn testable(self) -> bool {
         matches!(
@@ -525,6 +541,35 @@ mod tests {
             assert!(seen.insert(i.column()), "duplicate column {}", i.column());
             assert!(!i.unit().is_empty());
         }
+    }
+
+    /// Units and heatmap labels against the columns' naming rule, written
+    /// here independently of the table: a name ending in `_s` is in s, `_hz`
+    /// in Hz, `_m` in m, anything else dimensionless; the signed errors
+    /// (`*_error_m`) are mapped as magnitudes, nothing else is.
+    #[test]
+    fn units_and_heatmap_labels_follow_the_column_names() {
+        for i in Indicator::ALL {
+            let c = i.column();
+            let unit = if c.ends_with("_s") {
+                "s"
+            } else if c.ends_with("_hz") {
+                "Hz"
+            } else if c.ends_with("_m") {
+                "m"
+            } else {
+                "-"
+            };
+            assert_eq!(i.unit(), unit, "{c}");
+            assert_eq!(i.mapped_as_magnitude(), c.ends_with("_error_m"), "{c}");
+        }
+        assert_eq!(
+            Indicator::LocationError.heatmap_label(),
+            "|location_error_m| [m]"
+        );
+        assert_eq!(Indicator::PeakFreq.heatmap_label(), "peak_freq_hz [Hz]");
+        assert_eq!(Indicator::OnsetTime.heatmap_label(), "onset_time_s [s]");
+        assert_eq!(Indicator::PeakAbsDiff.heatmap_label(), "peak_abs_diff");
         assert_eq!(Indicator::MAP.len(), 14);
         assert!(Indicator::MAP.iter().all(|i| i.of_map(&Indicators {
             peak_abs_diff: 1.0,

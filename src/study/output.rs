@@ -9,6 +9,7 @@ use std::path::Path;
 use super::indicators::Indicator;
 use super::plot;
 use super::results::{LiftInfo, RunReport, ScenarioResult};
+use super::signals::Channel;
 use super::spec::Study;
 use crate::error::{Error, Result};
 
@@ -28,6 +29,11 @@ pub fn row(study: &Study, r: &ScenarioResult, channel: usize) -> Vec<(String, St
     for &ind in Indicator::MAP {
         v.push((ind.column().into(), opt(r.value(ind, channel))));
     }
+    // Which of the position columns estimates the damage on this channel.
+    let estimate = Channel::parse(&r.indicators[channel].0, "channel")
+        .map(|c| c.location_estimate().column())
+        .unwrap_or_default();
+    v.push(("location_estimate".into(), estimate.into()));
     v.push(("element_start_m".into(), opt(r.element_m.map(|e| e.0))));
     v.push(("element_end_m".into(), opt(r.element_m.map(|e| e.1))));
     for ind in [Indicator::LocationError, Indicator::PeakPositionError] {
@@ -257,7 +263,7 @@ pub fn write_study_outputs(
                 &grid,
                 &h.x,
                 &h.y,
-                &format!("{}: {} ({})", study.name, h.indicator, ch_name),
+                &format!("{}: {}, {ch_name}", study.name, h.indicator.heatmap_label()),
             )?;
         }
     }

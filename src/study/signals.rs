@@ -6,6 +6,7 @@
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::study::indicators::Indicator;
 
 /// Signals a study can transform: three measured (the vehicle above each
 /// axle, the bridge at midspan) and six derived from the measured axle
@@ -58,6 +59,23 @@ impl Channel {
         Channel::Locked1,
         Channel::Locked2,
     ];
+
+    /// The `summary.csv` column that estimates the damage location on this
+    /// channel, as its `location_estimate` column names it: on the vehicle's
+    /// accelerations (`axle1`, `axle2`, and `locked1`, `locked2`, which are
+    /// weighted as the axle) the band envelope's maximum lags the damage by
+    /// the vehicle's ringing, so the half-maximum onset (`onset_location_m`);
+    /// on the channels without the vehicle's dynamics (contact points,
+    /// residual, apparent profiles) and at midspan, the envelope's maximum
+    /// (`location_m`). docs/studies.md, "The location estimates".
+    pub fn location_estimate(self) -> Indicator {
+        match self {
+            Channel::Axle1 | Channel::Axle2 | Channel::Locked1 | Channel::Locked2 => {
+                Indicator::OnsetLocation
+            }
+            _ => Indicator::Location,
+        }
+    }
 
     /// Whether it is a position-locked axle (`locked1`, `locked2`).
     pub fn locked_axle(self) -> bool {

@@ -46,7 +46,7 @@ pub const CASES: [Case; 5] = [
 
 /// The fixture files that are not per-case arrays (the wavelet × precision
 /// set of [`WAVELET_SET`] included).
-const OTHER_FILES: [&str; 8] = [
+const OTHER_FILES: [&str; 11] = [
     "meta.json",
     "too_small.json",
     "wavelets.x.npy",
@@ -55,6 +55,9 @@ const OTHER_FILES: [&str; 8] = [
     "wavelets.p10.npy",
     "wavelets.p12.npy",
     "wavelets.p14.npy",
+    "complex.json",
+    "complex.p10.npy",
+    "complex.p12.npy",
 ];
 
 /// The wavelet × precision set of the script: `wavelets.pP.npy` is
@@ -65,6 +68,79 @@ pub const WAVELET_SET: [&str; 10] = [
 ];
 /// The precisions of the wavelet set.
 pub const WAVELET_PRECISIONS: [u32; 3] = [10, 12, 14];
+
+/// The complex set of the script: `complex.pP.npy` is complex128
+/// `[wavelets, signals, scales, samples]` of `pywt.cwt(x, scales, name,
+/// precision=P)` on the wavelet set's signals and scales (also listed in
+/// `complex.json`).
+pub const COMPLEX_SET: [&str; 5] = [
+    "cmor1.5-1.0",
+    "cmor0.7-2.5",
+    "shan1.5-1.0",
+    "fbsp2-1.0-0.5",
+    "fbsp3-0.4-1.25",
+];
+/// The precisions of the complex set.
+pub const COMPLEX_PRECISIONS: [u32; 2] = [10, 12];
+
+/// One (complex wavelet, precision) reference: as [`WaveletRef`], the
+/// coefficients complex.
+#[allow(dead_code)] // read by cwt_golden and gpu_vs_cpu, not by every test that includes common
+pub struct ComplexRef {
+    pub name: &'static str,
+    pub spec: driveby::cwt::KernelSpec,
+    pub n: usize,
+    pub x: Vec<f64>,
+    pub scales: Vec<f64>,
+    pub want: Vec<rustfft::num_complex::Complex<f64>>,
+}
+
+/// The wavelet names a set's JSON lists, checked against `expected`.
+fn check_listed(json: &str, expected: &[&str]) {
+    let listed: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture(json)).expect(json))
+            .unwrap_or_else(|e| panic!("{json}: {e}"));
+    let names: Vec<&str> = listed["wavelets"]
+        .as_array()
+        .expect("wavelets list")
+        .iter()
+        .map(|v| v.as_str().expect("name"))
+        .collect();
+    assert_eq!(names, expected, "{json} order");
+}
+
+/// Every (complex wavelet, precision) reference of the complex set.
+#[allow(dead_code)]
+pub fn complex_refs() -> Vec<ComplexRef> {
+    let (xs, x) = load("wavelets.x.npy");
+    let (_, scales) = load("wavelets.scales.npy");
+    check_listed("complex.json", &COMPLEX_SET);
+    let mut out = Vec::new();
+    for p in COMPLEX_PRECISIONS {
+        let name = format!("complex.p{p}.npy");
+        let bytes = std::fs::read(fixture(&name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let npy = npyz::NpyFile::new(&bytes[..]).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let shape: Vec<usize> = npy.shape().iter().map(|&s| s as usize).collect();
+        assert_eq!(shape, vec![COMPLEX_SET.len(), xs[0], scales.len(), xs[1]]);
+        let all: Vec<rustfft::num_complex::Complex<f64>> =
+            npy.into_vec().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let per = all.len() / COMPLEX_SET.len();
+        for (w, name) in COMPLEX_SET.iter().enumerate() {
+            out.push(ComplexRef {
+                name,
+                spec: driveby::cwt::KernelSpec::new(
+                    name.parse().expect("wavelet name"),
+                    driveby::cwt::Precision::new("precision", p as i64).expect("precision"),
+                ),
+                n: xs[1],
+                x: x.clone(),
+                scales: scales.clone(),
+                want: all[w * per..(w + 1) * per].to_vec(),
+            });
+        }
+    }
+    out
+}
 
 /// One (wavelet, precision) reference of the wavelet set: its kernel spec,
 /// the input `[signals × n]`, the scales, and the float64 coefficients
@@ -83,17 +159,7 @@ pub struct WaveletRef {
 pub fn wavelet_refs() -> Vec<WaveletRef> {
     let (xs, x) = load("wavelets.x.npy");
     let (_, scales) = load("wavelets.scales.npy");
-    let listed: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(fixture("wavelets.json")).expect("wavelets.json"),
-    )
-    .expect("wavelets.json parses");
-    let names: Vec<&str> = listed["wavelets"]
-        .as_array()
-        .expect("wavelets list")
-        .iter()
-        .map(|v| v.as_str().expect("name"))
-        .collect();
-    assert_eq!(names, WAVELET_SET, "wavelets.json order");
+    check_listed("wavelets.json", &WAVELET_SET);
     let mut out = Vec::new();
     for p in WAVELET_PRECISIONS {
         let (shape, all) = load(&format!("wavelets.p{p}.npy"));
@@ -121,10 +187,22 @@ pub fn wavelet_refs() -> Vec<WaveletRef> {
 /// `pywt.cwt` returned with `sampling_period = 0.01` s, from `wavelets.json`.
 #[allow(dead_code)] // used by cwt_golden, not by gpu_vs_cpu
 pub fn wavelet_frequencies(name: &str, p: u32) -> (f64, Vec<f64>) {
-    let v: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(fixture("wavelets.json")).expect("wavelets.json"),
-    )
-    .expect("wavelets.json parses");
+    frequencies_in("wavelets.json", name, p)
+}
+
+/// As [`wavelet_frequencies`], for a wavelet of the complex set (`complex.json`).
+#[allow(dead_code)]
+pub fn complex_frequencies(name: &str, p: u32) -> (f64, Vec<f64>) {
+    frequencies_in("complex.json", name, p)
+}
+
+/// The centre frequency and frequencies of `name` at precision `p` in a
+/// set's JSON.
+#[allow(dead_code)]
+fn frequencies_in(json: &str, name: &str, p: u32) -> (f64, Vec<f64>) {
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture(json)).expect(json))
+            .unwrap_or_else(|e| panic!("{json}: {e}"));
     let e = &v["central"][format!("{name}/{p}")];
     (
         e["central_frequency"].as_f64().expect("central_frequency"),

@@ -33,6 +33,14 @@ pub(super) fn validate(t: &TransformSpec) -> Result<Transform> {
             t.precision.unwrap_or(Precision::DEFAULT.get() as i64),
         )?,
     );
+    if kernel.wavelet.is_complex() {
+        return Err(Error::invalid(
+            "transform.wavelet",
+            &t.wavelet,
+            "must be a real wavelet (morl, mexh, gaus1 … gaus8): a study's ΔW maps are real; \
+             complex wavelets run in `driveby cwt` and `driveby.cwt`",
+        ));
+    }
     let (frequencies, explicit_scales) = match (&t.frequencies, &t.scales) {
         (Some(_), Some(_)) => {
             return Err(Error::invalid(
