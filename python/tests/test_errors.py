@@ -18,7 +18,7 @@ X = np.sin(np.arange(64) * 0.3)
     (dict(scales=[1e12]), "at most"),
     (dict(scales=[]), "invalid scales"),
     (dict(scales=[[1.0, 2.0]]), "invalid scales"),
-    (dict(scales=[1.0], wavelet="cmor1.5-1.0"), "invalid wavelet = cmor1.5-1.0"),
+    (dict(scales=[1.0], wavelet="cgau1"), "invalid wavelet = cgau1"),
     (dict(scales=[1.0], wavelet="gaus9"), "gaus8"),
     (dict(scales=[1.0], precision=0), "invalid precision = 0"),
     (dict(scales=[1.0], precision=21), "1 … 20"),
@@ -77,3 +77,7 @@ def test_modes_simulate_run_errors(tmp_path):
     bad.write_text('name = "bad"\n[transform]\nwavelet = "cmor"\n')
     with pytest.raises(ValueError, match="transform.wavelet"):
         driveby.run(bad, out=tmp_path / "o2", backend="cpu")
+    # A complex wavelet is valid for driveby.cwt but not for a study's maps.
+    bad.write_text('name = "bad"\n[transform]\nwavelet = "cmor1.5-1.0"\n')
+    with pytest.raises(ValueError, match="transform.wavelet.*real wavelet"):
+        driveby.run(bad, out=tmp_path / "o3", backend="cpu")

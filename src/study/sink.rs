@@ -185,6 +185,10 @@ pub fn write_maps(study: &Study, s: &Scenario, dir: &Path, maps: &JobMaps) -> Re
             };
             let title = format!("{} {}: {} of {}", study.name, s.id, what, m.channel.name());
             let ind = &m.indicators;
+            // The marker draws the channel's location estimate (the column
+            // its summary row names in `location_estimate`).
+            let estimate = m.channel.location_estimate();
+            let marker_label = format!("{} (summary.csv)", estimate.column());
             plot::map_png(
                 &dir.join(format!("{stem}.png")),
                 &plot::MapPicture {
@@ -199,15 +203,13 @@ pub fn write_maps(study: &Study, s: &Scenario, dir: &Path, maps: &JobMaps) -> Re
                     title: &title,
                     subtitle: &s.label(),
                     element: s.test.beam.damaged_element_range(),
-                    marker: if is_diff && s.test.beam.damage.is_some() {
-                        Some((ind.location_m, ind.band_peak_position_m - m.axle_offset))
-                    } else {
-                        None
+                    marker: match estimate.of_map(ind) {
+                        Some(x) if is_diff && s.test.beam.damage.is_some() => {
+                            Some((x, ind.band_peak_position_m - m.axle_offset))
+                        }
+                        _ => None,
                     },
-                    // The raw axles' location_m lags the damage by the
-                    // vehicle's ringing: summary.csv's onset_location_m is
-                    // the estimate to read there (README, "Which column").
-                    marker_label: "location_m (summary.csv)",
+                    marker_label: &marker_label,
                 },
             )?;
         }
