@@ -543,6 +543,20 @@ mod tests {
         }
     }
 
+    /// Serialised (study echoes, JSON outputs) and Debug-printed (what the
+    /// scenario hashes see) as the quoted column name, the study file's
+    /// spelling: a change here would rename every JSON value and change
+    /// every scenario hash, so every finished scenario would run again.
+    #[test]
+    fn serialised_and_debug_forms_are_the_quoted_column() {
+        for i in Indicator::ALL {
+            let quoted = format!("\"{}\"", i.column());
+            assert_eq!(serde_json::to_string(&i).unwrap(), quoted);
+            assert_eq!(format!("{i:?}"), quoted);
+            assert_eq!(format!("{i}"), i.column());
+        }
+    }
+
     /// Units and heatmap labels against the columns' naming rule, written
     /// here independently of the table: a name ending in `_s` is in s, `_hz`
     /// in Hz, `_m` in m, anything else dimensionless; the signed errors
