@@ -669,4 +669,31 @@ mod tests {
         assert!((ind.band_peak_position_m - 0.06).abs() < 1e-12);
         assert!((ind.band_peak_freq_hz - 0.8125 * 100.0 / 40.0).abs() < 1e-12);
     }
+
+    /// An empty band (which the map reductions refuse) falls back to the
+    /// band's first row, as `compute` documents: zero peak there, the rms of
+    /// that row (not of row 0), its frequency.
+    #[test]
+    fn an_empty_band_reads_the_band_start_row() {
+        let scales = [10.0, 20.0, 40.0];
+        let n = 4;
+        let mut map = vec![0.0f32; 12];
+        map[..n].fill(5.0); // row 0
+        map[2 * n..].fill(1.0); // row 2
+        let g = MapGeometry {
+            kernel: KernelSpec::default(),
+            scales: &scales,
+            n,
+            fs: 100.0,
+            speed: 2.0,
+            axle_offset: 0.0,
+            band: 2..2,
+            span: 15.0,
+        };
+        let ind = compute(&map, &g);
+        assert_eq!(ind.band_peak_abs_diff, 0.0);
+        assert_eq!(ind.band_rms_diff, 1.0);
+        assert!((ind.band_peak_freq_hz - 0.8125 * 100.0 / 40.0).abs() < 1e-12);
+        assert_eq!(ind.peak_abs_diff, 5.0);
+    }
 }
