@@ -289,7 +289,7 @@ MUTATIONS = {
     ),
     "contact-inverse-transposed": (
         "the inverse transfer matrix applied transposed (wrong axle coupling)",
-        [("src/physics/contact_point.rs", "hinv[(i, j)] * a[j]", "hinv[(j, i)] * a[j]", 1)],
+        [("src/physics/contact_point.rs", "hinv[i * na + j] * a[j]", "hinv[j * na + i] * a[j]", 1)],
     ),
     "difference-sign": (
         "difference signal formed as reference - other (ΔW of the wrong sign)",
@@ -570,6 +570,14 @@ MUTATIONS = {
     "road-ahead-shifted": (
         "the road looked up one step ahead of the step it is for",
         [("src/physics/crossing.rs", "let t = grid.time(step + k);", "let t = grid.time(step + k + 1);", 1)],
+    ),
+    "inverse-table-key-without-stiffness": (
+        "the shared contact-point inverse table keyed without the vehicle's stiffness",
+        [("src/physics/contact_point.rs", "for m in [&t.m, &t.k, &t.c] {", "for m in [&t.m, &t.c] {", 1)],
+    ),
+    "inverse-table-key-without-cutoff": (
+        "the shared contact-point inverse table keyed without the cutoff",
+        [("src/physics/contact_point.rs", "let mut bits = vec![fs.to_bits(), big as u64, cutoff_hz.to_bits()];", "let mut bits = vec![fs.to_bits(), big as u64];", 1)],
     ),
     # Issue 28: the complex wavelets (MUTANTS_TESTS=lib,cwt_complex,cwt_golden).
     "complex-conjugate-dropped": (

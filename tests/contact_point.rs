@@ -360,3 +360,89 @@ fn bad_inputs_are_errors() {
     let e = contact_point_response(&force, &one, 100.0, 10.0).unwrap_err();
     assert!(e.to_string().contains("moving force"), "{e}");
 }
+
+/// The reconstruction as it was before the shared inverse table (issue 25):
+/// per bin, `H(ω)` from [`Transfer`], inverted, applied and windowed, the
+/// same expression; contact-point accelerations out.
+fn per_bin_reference(v: &Vehicle, acc: &[&[f64]], fs: f64, cutoff: f64) -> Vec<Vec<f64>> {
+    use driveby::dsp::mirror;
+    use driveby::physics::contact_point::Transfer;
+    use nalgebra::Complex;
+    let n = acc[0].len();
+    let transfer = Transfer::new(v).unwrap();
+    let mut spectra: Vec<Vec<Complex<f64>>> =
+        acc.iter().map(|a| mirror::spectrum(a).unwrap()).collect();
+    let df = fs / (2 * n) as f64;
+    for b in 0..spectra[0].len() {
+        let f = b as f64 * df;
+        let w = window(f, cutoff, fs);
+        if w == 0.0 {
+            spectra
+                .iter_mut()
+                .for_each(|s| s[b] = Complex::new(0.0, 0.0));
+            continue;
+        }
+        let hinv = transfer
+            .at(std::f64::consts::TAU * f)
+            .unwrap()
+            .try_inverse()
+            .unwrap();
+        let a: Vec<Complex<f64>> = spectra.iter().map(|s| s[b]).collect();
+        for (i, s) in spectra.iter_mut().enumerate() {
+            s[b] = (0..acc.len())
+                .map(|j| hinv[(i, j)] * a[j])
+                .sum::<Complex<f64>>()
+                * w;
+        }
+    }
+    spectra
+        .into_iter()
+        .map(|s| mirror::inverse(s, n).unwrap())
+        .collect()
+}
+
+/// The shared inverse table (issue 25) is the per-bin inverse, bit for bit:
+/// a first call (computed), a second (from the thread's cache), another
+/// vehicle in between (its own table, not the first's), another record
+/// length and another cutoff; and the residual and contact points made
+/// from one [`ContactSpectra`] are those of the separate calls.
+#[test]
+fn shared_inverse_table_is_the_per_bin_inverse_bit_for_bit() {
+    use driveby::physics::contact_point::ContactSpectra;
+    let a = paper_half_car();
+    let b = VehicleSpec {
+        stiffness: Some(4.0e5),
+        ..VehicleSpec::default()
+    }
+    .build("--")
+    .unwrap();
+    let road = Road::class_b(5);
+    let fs = 100.0;
+    let acc = measure(&a, &road, 2.0, fs, 6.0);
+    let slices: Vec<&[f64]> = acc.iter().map(|x| x.as_slice()).collect();
+    let short: Vec<&[f64]> = acc.iter().map(|x| &x[..401]).collect();
+    for (v, sl, cutoff) in [
+        (&a, &slices, 12.0),
+        (&b, &slices, 12.0),
+        (&a, &slices, 12.0),
+        (&a, &short, 12.0),
+        (&a, &slices, 20.0),
+        (&b, &short, 20.0),
+    ] {
+        let want = per_bin_reference(v, sl, fs, cutoff);
+        for _ in 0..2 {
+            assert_eq!(contact_point_response(v, sl, fs, cutoff).unwrap(), want);
+        }
+        let shared = ContactSpectra::new(v, sl, fs, cutoff).unwrap();
+        assert_eq!(shared.response().unwrap(), want);
+        assert_eq!(
+            shared.residual(v, fs, 2.0).unwrap(),
+            axle_residual(v, sl, fs, 2.0, cutoff).unwrap()
+        );
+    }
+    // The two vehicles' reconstructions differ: a stale table would not.
+    assert_ne!(
+        contact_point_response(&a, &slices, fs, 12.0).unwrap(),
+        contact_point_response(&b, &slices, fs, 12.0).unwrap()
+    );
+}

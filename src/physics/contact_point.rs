@@ -171,43 +171,224 @@ fn check(v: &Vehicle, axle_acc: &[&[f64]], fs: f64, cutoff_hz: f64) -> Result<us
     Ok(n)
 }
 
-/// The windowed contact-point spectra of the mirror-extended record
-/// (length `2n`), one per axle.
+/// `W(f)·H(ω)⁻¹` at every bin of a record's FFT, for one vehicle, sampling
+/// rate, record length and cutoff: what [`ContactSpectra::new`] applies,
+/// computed once and shared by the passes and crossings that have the same
+/// four (a Monte-Carlo study's every pass, the reference and the test).
+struct InverseTable {
+    /// Per bin, `None` where the window is 0, else the window and the
+    /// `na × na` inverse, row-major.
+    bins: Vec<Option<(f64, Vec<Complex<f64>>)>>,
+}
+
+/// What an [`InverseTable`] depends on, as bits: the vehicle's matrices
+/// and axles (everything [`Transfer`] reads), fs, the FFT size, the cutoff.
+#[derive(PartialEq)]
+struct TableKey(Vec<u64>);
+
+impl TableKey {
+    fn new(v: &Vehicle, t: &Transfer<'_>, fs: f64, big: usize, cutoff_hz: f64) -> Self {
+        let mut bits = vec![fs.to_bits(), big as u64, cutoff_hz.to_bits()];
+        bits.extend([v.n_dof as u64, v.axles.len() as u64]);
+        for m in [&t.m, &t.k, &t.c] {
+            bits.extend(m.iter().map(|x| x.to_bits()));
+        }
+        for a in &v.axles {
+            bits.extend(a.e.iter().map(|x| x.to_bits()));
+            bits.extend([a.k.to_bits(), a.c.to_bits()]);
+        }
+        TableKey(bits)
+    }
+}
+
+/// Inverse tables kept per thread, most recent last (a pass needs at most
+/// two record lengths: the bridge record and the locked axles' longer one).
+const TABLES_KEPT: usize = 4;
+
+impl InverseTable {
+    /// The table of `v` for `bins` bins of an FFT of `big` points at `fs`
+    /// Hz, from this thread's cache or computed (then cached). An error
+    /// (a singular `H`) is not cached.
+    fn shared(
+        v: &Vehicle,
+        fs: f64,
+        big: usize,
+        bins: usize,
+        cutoff_hz: f64,
+    ) -> Result<std::rc::Rc<InverseTable>> {
+        use std::cell::RefCell;
+        use std::rc::Rc;
+        type Cache = RefCell<Vec<(TableKey, Rc<InverseTable>)>>;
+        thread_local! {
+            static TABLES: Cache = const { RefCell::new(Vec::new()) };
+        }
+        let transfer = Transfer::new(v)?;
+        let key = TableKey::new(v, &transfer, fs, big, cutoff_hz);
+        let hit = TABLES.with(|c| {
+            let mut c = c.borrow_mut();
+            let i = c.iter().position(|(k, _)| *k == key)?;
+            let entry = c.remove(i);
+            let table = entry.1.clone();
+            c.push(entry);
+            Some(table)
+        });
+        if let Some(t) = hit {
+            return Ok(t);
+        }
+        let df = fs / big as f64;
+        let bins = (0..bins)
+            .map(|b| {
+                let f = b as f64 * df;
+                let w = window(f, cutoff_hz, fs);
+                if w == 0.0 {
+                    return Ok(None);
+                }
+                let h = transfer.at(std::f64::consts::TAU * f)?;
+                let hinv = h
+                    .try_inverse()
+                    .ok_or_else(|| singular(v, std::f64::consts::TAU * f))?;
+                let na = hinv.nrows();
+                Ok(Some((
+                    w,
+                    (0..na * na).map(|k| hinv[(k / na, k % na)]).collect(),
+                )))
+            })
+            .collect::<Result<_>>()?;
+        let table = Rc::new(InverseTable { bins });
+        TABLES.with(|c| {
+            let mut c = c.borrow_mut();
+            if c.len() == TABLES_KEPT {
+                c.remove(0);
+            }
+            c.push((key, table.clone()));
+        });
+        Ok(table)
+    }
+}
+
+/// The windowed contact-point spectra of one record, mirror-extended to
+/// `2n` samples, one per axle: computed once per pass and shared by every
+/// channel made from them ([`ContactSpectra::response`], the residual, the
+/// displacements).
+pub struct ContactSpectra {
+    n: usize,
+    spectra: Vec<Vec<Complex<f64>>>,
+}
+
+impl ContactSpectra {
+    /// The spectra of `axle_acc` (m/s², one slice per axle of `v`, at `fs`
+    /// Hz), inverted through `W·H⁻¹` below `cutoff_hz` (module docs).
+    pub fn new(v: &Vehicle, axle_acc: &[&[f64]], fs: f64, cutoff_hz: f64) -> Result<Self> {
+        let n = check(v, axle_acc, fs, cutoff_hz)?;
+        let mut spectra: Vec<Vec<Complex<f64>>> = axle_acc
+            .iter()
+            .map(|a| mirror::spectrum(a))
+            .collect::<Result<_>>()?;
+        let bins = spectra[0].len();
+        let na = axle_acc.len();
+        let table = InverseTable::shared(v, fs, 2 * n, bins, cutoff_hz)?;
+        for (b, entry) in table.bins.iter().enumerate() {
+            let Some((w, hinv)) = entry else {
+                for s in spectra.iter_mut() {
+                    s[b] = Complex::new(0.0, 0.0);
+                }
+                continue;
+            };
+            let a: Vec<Complex<f64>> = spectra.iter().map(|s| s[b]).collect();
+            for (i, s) in spectra.iter_mut().enumerate() {
+                s[b] = (0..na)
+                    .map(|j| hinv[i * na + j] * a[j])
+                    .sum::<Complex<f64>>()
+                    * *w;
+            }
+        }
+        Ok(ContactSpectra { n, spectra })
+    }
+
+    /// Contact-point accelerations (m/s²), one per axle
+    /// ([`contact_point_response`]).
+    pub fn response(&self) -> Result<Vec<Vec<f64>>> {
+        self.spectra
+            .iter()
+            .map(|s| inverse(s.clone(), self.n))
+            .collect()
+    }
+
+    /// The axle residual (m/s²) of a two-axle `v` at `speed` m/s
+    /// ([`axle_residual`]); `fs` the record's sampling rate (Hz).
+    pub fn residual(&self, v: &Vehicle, fs: f64, speed: f64) -> Result<Vec<f64>> {
+        check_residual(v, speed)?;
+        if self.spectra.len() != 2 {
+            return Err(Error::invalid(
+                "axle signals",
+                self.spectra.len(),
+                "the axle residual needs the two axles' records",
+            ));
+        }
+        let n = self.n;
+        let tau = v.wheelbase() / speed;
+        let big = 2 * n;
+        let df = fs / big as f64;
+        let res: Vec<Complex<f64>> = self.spectra[1]
+            .iter()
+            .zip(&self.spectra[0])
+            .enumerate()
+            .map(|(b, (&rear, &front))| {
+                let phase = -std::f64::consts::TAU * b as f64 * df * tau;
+                rear - front * Complex::new(phase.cos(), phase.sin())
+            })
+            .collect();
+        let mut out = inverse(res, n)?;
+        let start = ((tau * fs).ceil() as usize).min(n);
+        out[..start].iter_mut().for_each(|x| *x = 0.0);
+        Ok(out)
+    }
+
+    /// Contact-point displacements (m, up to a line), one per axle
+    /// ([`contact_point_displacement`]); `fs` in Hz.
+    pub fn displacement(&self, fs: f64) -> Result<Vec<Vec<f64>>> {
+        let n = self.n;
+        let df = fs / (2 * n) as f64;
+        self.spectra
+            .iter()
+            .map(|s| {
+                let b0 = s[0].re / (2 * n) as f64;
+                let mut z = inverse(per_bin(s.clone(), df, |x, w| -x / (w * w)), n)?;
+                for (k, v) in z.iter_mut().enumerate() {
+                    let t = k as f64 / fs;
+                    *v += 0.5 * b0 * t * t;
+                }
+                Ok(z)
+            })
+            .collect()
+    }
+}
+
+/// The residual's own inputs: a two-axle vehicle, a speed > 0 (m/s).
+fn check_residual(v: &Vehicle, speed: f64) -> Result<()> {
+    if v.axles.len() != 2 {
+        return Err(Error::invalid(
+            "vehicle",
+            &v.name,
+            "the axle residual needs a two-axle vehicle",
+        ));
+    }
+    if !(speed.is_finite() && speed > 0.0) {
+        return Err(Error::invalid("speed", speed, "must be > 0 m/s"));
+    }
+    Ok(())
+}
+
+/// The windowed contact-point spectra (see [`ContactSpectra`]) as
+/// `(n, spectra)`.
 fn contact_spectra(
     v: &Vehicle,
     axle_acc: &[&[f64]],
     fs: f64,
     cutoff_hz: f64,
 ) -> Result<(usize, Vec<Vec<Complex<f64>>>)> {
-    let n = check(v, axle_acc, fs, cutoff_hz)?;
-    let transfer = Transfer::new(v)?;
-    let big = 2 * n;
-    let mut spectra: Vec<Vec<Complex<f64>>> = axle_acc
-        .iter()
-        .map(|a| mirror::spectrum(a))
-        .collect::<Result<_>>()?;
-    let bins = spectra[0].len();
-    let na = axle_acc.len();
-    let df = fs / big as f64;
-    for b in 0..bins {
-        let f = b as f64 * df;
-        let w = window(f, cutoff_hz, fs);
-        if w == 0.0 {
-            for s in spectra.iter_mut() {
-                s[b] = Complex::new(0.0, 0.0);
-            }
-            continue;
-        }
-        let h = transfer.at(std::f64::consts::TAU * f)?;
-        let hinv = h
-            .try_inverse()
-            .ok_or_else(|| singular(v, std::f64::consts::TAU * f))?;
-        let a: Vec<Complex<f64>> = spectra.iter().map(|s| s[b]).collect();
-        for (i, s) in spectra.iter_mut().enumerate() {
-            s[b] = (0..na).map(|j| hinv[(i, j)] * a[j]).sum::<Complex<f64>>() * w;
-        }
-    }
-    Ok((n, spectra))
+    let c = ContactSpectra::new(v, axle_acc, fs, cutoff_hz)?;
+    Ok((c.n, c.spectra))
 }
 
 /// A spectrum (bins `df` Hz apart) with its DC bin set to 0 and every
@@ -234,8 +415,7 @@ pub fn contact_point_response(
     fs: f64,
     cutoff_hz: f64,
 ) -> Result<Vec<Vec<f64>>> {
-    let (n, spectra) = contact_spectra(v, axle_acc, fs, cutoff_hz)?;
-    spectra.into_iter().map(|s| inverse(s, n)).collect()
+    ContactSpectra::new(v, axle_acc, fs, cutoff_hz)?.response()
 }
 
 /// Per axle: contact-point accelerations (m/s²) and velocities (m/s) over
@@ -287,20 +467,7 @@ pub fn contact_point_displacement(
     fs: f64,
     cutoff_hz: f64,
 ) -> Result<Vec<Vec<f64>>> {
-    let (n, spectra) = contact_spectra(v, axle_acc, fs, cutoff_hz)?;
-    let df = fs / (2 * n) as f64;
-    spectra
-        .into_iter()
-        .map(|s| {
-            let b0 = s[0].re / (2 * n) as f64;
-            let mut z = inverse(per_bin(s, df, |x, w| -x / (w * w)), n)?;
-            for (k, v) in z.iter_mut().enumerate() {
-                let t = k as f64 / fs;
-                *v += 0.5 * b0 * t * t;
-            }
-            Ok(z)
-        })
-        .collect()
+    ContactSpectra::new(v, axle_acc, fs, cutoff_hz)?.displacement(fs)
 }
 
 /// The axle residual (m/s²): rear contact-point acceleration minus the
@@ -312,31 +479,6 @@ pub fn axle_residual(
     speed: f64,
     cutoff_hz: f64,
 ) -> Result<Vec<f64>> {
-    if v.axles.len() != 2 {
-        return Err(Error::invalid(
-            "vehicle",
-            &v.name,
-            "the axle residual needs a two-axle vehicle",
-        ));
-    }
-    if !(speed.is_finite() && speed > 0.0) {
-        return Err(Error::invalid("speed", speed, "must be > 0 m/s"));
-    }
-    let (n, spectra) = contact_spectra(v, axle_acc, fs, cutoff_hz)?;
-    let tau = v.wheelbase() / speed;
-    let big = 2 * n;
-    let df = fs / big as f64;
-    let res: Vec<Complex<f64>> = spectra[1]
-        .iter()
-        .zip(&spectra[0])
-        .enumerate()
-        .map(|(b, (&rear, &front))| {
-            let phase = -std::f64::consts::TAU * b as f64 * df * tau;
-            rear - front * Complex::new(phase.cos(), phase.sin())
-        })
-        .collect();
-    let mut out = inverse(res, n)?;
-    let start = ((tau * fs).ceil() as usize).min(n);
-    out[..start].iter_mut().for_each(|x| *x = 0.0);
-    Ok(out)
+    check_residual(v, speed)?;
+    ContactSpectra::new(v, axle_acc, fs, cutoff_hz)?.residual(v, fs, speed)
 }

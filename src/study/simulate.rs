@@ -20,9 +20,7 @@ use crate::error::{Error, Result};
 use crate::physics::apparent_profile::{apparent_profile, detrend, profile_residual};
 use crate::physics::beam::BeamSpec;
 use crate::physics::bridge::BridgeModel;
-use crate::physics::contact_point::{
-    axle_residual, contact_point_displacement, contact_point_motion, contact_point_response,
-};
+use crate::physics::contact_point::{contact_point_motion, ContactSpectra};
 use crate::physics::crossing::{
     simulate_driven, simulate_in_traffic, Crossing, CrossingSpec, Drive, Passing, SolverKind,
 };
@@ -199,6 +197,10 @@ pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) ->
     // The common position grid: spacing c/fs of the nominal pass (m).
     let dx = j.nominal.0 / j.nominal.1;
     let to_grid = PositionGrid::new(&c, draw, &spec, dx, bridge.span() + vehicle.wheelbase());
+    // One reconstruction of the pass's contact-point spectra serves the
+    // contact, residual and profile channels.
+    let mut spectra: Option<ContactSpectra> = None;
+    let make_spectra = || ContactSpectra::new(&vehicle, &slices, spec.fs, cutoff);
     let mut contact: Option<Vec<Vec<f64>>> = None;
     let mut disp: Option<Vec<Vec<f64>>> = None;
     let mut locked: Option<Vec<Vec<f64>>> = None;
@@ -216,16 +218,16 @@ pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) ->
                     need_axle2("contact2")?;
                 }
                 if contact.is_none() {
-                    contact = Some(contact_point_response(&vehicle, &slices, spec.fs, cutoff)?);
+                    contact = Some(once(&mut spectra, make_spectra)?.response()?);
                 }
                 let k = usize::from(*ch == Channel::Contact2);
                 to_grid.map(&contact.as_ref().expect("set above")[k])
             }
             Channel::Residual => {
                 need_axle2("residual")?;
-                to_grid.map(&axle_residual(
-                    &vehicle, &slices, spec.fs, spec.speed, cutoff,
-                )?)
+                to_grid.map(
+                    &once(&mut spectra, make_spectra)?.residual(&vehicle, spec.fs, spec.speed)?,
+                )
             }
             Channel::Locked1 | Channel::Locked2 => {
                 if *ch == Channel::Locked2 {
@@ -245,7 +247,7 @@ pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) ->
                     // The double integral's free line is a line in time; for a
                     // pass whose speed changes it is not one in position, so it
                     // is removed here, before the record goes to the grid.
-                    let mut z = contact_point_displacement(&vehicle, &slices, spec.fs, cutoff)?;
+                    let mut z = once(&mut spectra, make_spectra)?.displacement(spec.fs)?;
                     z.iter_mut().for_each(|z| detrend(z));
                     disp = Some(z.iter().map(|z| to_grid.map(z)).collect());
                 }
@@ -272,6 +274,14 @@ pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) ->
         lift,
         dt: c.dt,
     })
+}
+
+/// `slot`'s value, made by `make` the first time it is asked for.
+fn once<T>(slot: &mut Option<T>, make: impl FnOnce() -> Result<T>) -> Result<&T> {
+    if slot.is_none() {
+        *slot = Some(make()?);
+    }
+    Ok(slot.as_ref().expect("set above"))
 }
 
 /// Records `x` (m/s², at `fs` Hz) through the pass's sensor: the study's
