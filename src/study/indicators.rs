@@ -670,6 +670,55 @@ mod tests {
         assert!((ind.band_peak_freq_hz - 0.8125 * 100.0 / 40.0).abs() < 1e-12);
     }
 
+    /// Every map indicator against hand values, on a geometry where no
+    /// factor is 1 or 0 (fs 50 Hz, 3 m/s, the channel's axle 1.5 m behind
+    /// the front one): row 0 holds the global peak (−3 at sample 30), row 1
+    /// (the band's) a single spike of 2 at sample 100 of 201, whose upper
+    /// envelope is the two lines from the record's ends, half at samples 50
+    /// and 150. Times are k/fs; peak positions the front axle's, speed·t;
+    /// locations the channel axle's, speed·k/fs − 1.5 m.
+    #[test]
+    fn every_map_indicator_against_hand_values() {
+        let scales = [10.0, 20.0, 40.0];
+        let n = 201;
+        let mut map = vec![0.0f32; 3 * n];
+        map[30] = -3.0;
+        map[n + 100] = 2.0;
+        let g = MapGeometry {
+            kernel: KernelSpec::default(),
+            scales: &scales,
+            n,
+            fs: 50.0,
+            speed: 3.0,
+            axle_offset: 1.5,
+            band: 1..3,
+            span: 10.0,
+        };
+        let i = compute(&map, &g);
+        let want = [
+            (i.peak_abs_diff, 3.0),
+            (i.peak_time_s, 0.6),
+            (i.peak_freq_hz, 0.8125 * 50.0 / 10.0),
+            (i.peak_position_m, 1.8),
+            (i.band_peak_abs_diff, 2.0),
+            (i.band_peak_time_s, 2.0),
+            (i.band_peak_freq_hz, 0.8125 * 50.0 / 20.0),
+            (i.band_peak_position_m, 6.0),
+            (i.band_rms_diff, 2.0 / 201f64.sqrt()),
+            (i.onset_time_s, 1.0),
+            (i.onset_location_m, 1.5),
+            (i.location_m, 4.5),
+            (i.location_lo_m, 1.5),
+            (i.location_hi_m, 7.5),
+        ];
+        for (k, (got, want)) in want.iter().enumerate() {
+            assert!(
+                (got - want).abs() < 1e-9,
+                "field {k}: {got} vs {want} ({i:?})"
+            );
+        }
+    }
+
     /// An empty band (which the map reductions refuse) falls back to the
     /// band's first row, as `compute` documents: zero peak there, the rms of
     /// that row (not of row 0), its frequency.
