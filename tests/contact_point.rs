@@ -403,8 +403,9 @@ fn per_bin_reference(v: &Vehicle, acc: &[&[f64]], fs: f64, cutoff: f64) -> Vec<V
 
 /// The shared inverse table (issue 25) is the per-bin inverse, bit for bit:
 /// a first call (computed), a second (from the thread's cache), another
-/// vehicle in between (its own table, not the first's), another record
-/// length and another cutoff; and the residual and contact points made
+/// vehicle in between (its own table, not the first's: one that differs in
+/// the axles' stiffness, and two on wheels that differ in the suspension,
+/// inside K, alone), another record length and another cutoff; and the residual and contact points made
 /// from one [`ContactSpectra`] are those of the separate calls.
 #[test]
 fn shared_inverse_table_is_the_per_bin_inverse_bit_for_bit() {
@@ -416,6 +417,19 @@ fn shared_inverse_table_is_the_per_bin_inverse_bit_for_bit() {
     }
     .build("--")
     .unwrap();
+    // On wheels the suspension is inside K, the axles' k is the tyre's:
+    // two wheeled vehicles that differ in the suspension alone.
+    let wheeled = |k: Option<f64>| {
+        VehicleSpec {
+            stiffness: k,
+            unsprung_mass: Some(500.0),
+            tyre_stiffness: Some(1.75e6),
+            ..VehicleSpec::default()
+        }
+        .build("--")
+        .unwrap()
+    };
+    let (w1, w2) = (wheeled(None), wheeled(Some(4.0e5)));
     let road = Road::class_b(5);
     let fs = 100.0;
     let acc = measure(&a, &road, 2.0, fs, 6.0);
@@ -428,6 +442,8 @@ fn shared_inverse_table_is_the_per_bin_inverse_bit_for_bit() {
         (&a, &short, 12.0),
         (&a, &slices, 20.0),
         (&b, &short, 20.0),
+        (&w1, &slices, 12.0),
+        (&w2, &slices, 12.0),
     ] {
         let want = per_bin_reference(v, sl, fs, cutoff);
         for _ in 0..2 {
