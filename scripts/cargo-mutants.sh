@@ -6,6 +6,7 @@
 # link copy of this checkout's warm one), so this checkout is never mutated.
 #
 #     bash scripts/cargo-mutants.sh [FILE ...]     # default: the four
+#     MUTANTS_ARGS=--iterate bash scripts/cargo-mutants.sh FILE   # go on
 #
 # Output: $MUTANTS_OUT (default /tmp/driveby-cargo-mutants)/mutants.out/
 # (caught.txt, missed.txt, timeout.txt, unviable.txt, outcomes.json).
@@ -34,7 +35,10 @@ fi
 args=()
 for f in "${files[@]}"; do args+=(--file "$f"); done
 cd "$wt"
-cargo mutants --in-place --no-shuffle "${args[@]}" --output "$out" \
+# MUTANTS_ARGS: more cargo-mutants options, e.g. --iterate (skip what an
+# earlier run in $out caught) or --re PATTERN.
+# shellcheck disable=SC2086
+cargo mutants --in-place --no-shuffle "${args[@]}" ${MUTANTS_ARGS:-} --output "$out" \
     -- --lib --test stats_oracles --test study_keys --test studies --test paired \
     --test compare --test bound --test pod
 echo "cargo-mutants: report in $out/mutants.out (worktree $wt: remove with git worktree remove --force $wt)"
