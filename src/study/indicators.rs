@@ -719,6 +719,59 @@ mod tests {
         }
     }
 
+    /// The two-wheel location against its closed form: the front row's only
+    /// value at the record's end and the rear row's at its start give the
+    /// envelopes e₁(t) = t/N and e₂(t) = 1 − t/N (N = n − 1 = 200), so the
+    /// joint envelope √(e₁(t)·e₂(t + τ)) peaks at t* = (N − τ)/2 and is half
+    /// its peak where t(N − τ − t) = t*²/4. τ = 10.25 samples, so e₂ is
+    /// interpolated (swapping the weights moves t* by 0.25). Positions at
+    /// 1 m/s and 20 Hz are k/20 m; the peak refined by the parabola within
+    /// 0.01 sample, the crossings within 0.1 (linear interpolation of the
+    /// discrete envelope). A delay the record cannot hold, or NaN, is None.
+    #[test]
+    fn joint_location_against_its_closed_form() {
+        let n = 201;
+        let (nn, tau) = (200.0f64, 10.25);
+        let mut front = vec![0.0f32; n];
+        front[n - 1] = 1.0;
+        let mut rear = vec![0.0f32; n];
+        rear[0] = 1.0;
+        let scales = [10.0, 20.0];
+        let g = MapGeometry {
+            kernel: KernelSpec::default(),
+            scales: &scales,
+            n,
+            fs: 20.0,
+            speed: 1.0,
+            axle_offset: 0.0,
+            band: 0..2,
+            span: 10.0,
+        };
+        let (lo, pk, hi) = joint_location((&front, 0), (&rear, 0), tau, &g).unwrap();
+        let peak = 0.5 * (nn - tau);
+        let d = (peak * peak - peak * peak / 4.0).sqrt();
+        let (want_lo, want_hi) = (peak - d, peak + d);
+        let m = |k: f64| k / 20.0;
+        assert!(
+            (pk - m(peak)).abs() < m(0.01),
+            "peak {pk} m, want {} m",
+            m(peak)
+        );
+        assert!(
+            (lo - m(want_lo)).abs() < m(0.1),
+            "lo {lo} m, want {} m",
+            m(want_lo)
+        );
+        assert!(
+            (hi - m(want_hi)).abs() < m(0.1),
+            "hi {hi} m, want {} m",
+            m(want_hi)
+        );
+        assert!(joint_location((&front, 0), (&rear, 0), 200.0, &g).is_none());
+        assert!(joint_location((&front, 0), (&rear, 0), f64::NAN, &g).is_none());
+        assert!(joint_location((&front, 0), (&rear, 0), -1.0, &g).is_none());
+    }
+
     /// An empty band (which the map reductions refuse) falls back to the
     /// band's first row, as `compute` documents: zero peak there, the rms of
     /// that row (not of row 0), its frequency.
