@@ -112,12 +112,6 @@ def central_frequency(wavelet, precision=12):
     return _driveby.central_frequency(_name(wavelet), _precision(precision))
 
 
-# PyWavelets' default supports of the wavelets driveby has: a
-# ContinuousWavelet whose bounds were changed is another discretisation.
-_SUPPORTS = {"morl": (-8.0, 8.0), "mexh": (-8.0, 8.0), "gaus": (-5.0, 5.0),
-             "cmor": (-8.0, 8.0), "shan": (-20.0, 20.0), "fbsp": (-20.0, 20.0)}
-
-
 def _name(wavelet):
     """The wavelet's name: a str as given, or a ``pywt.ContinuousWavelet``
     read by its family and parameters (its ``bandwidth_frequency``,
@@ -134,9 +128,11 @@ def _name(wavelet):
                     else f"{family}{b!r}-{c!r}")
         else:
             name = wavelet.name
-        support = _SUPPORTS.get(family)
+        # A ContinuousWavelet whose bounds were changed is another
+        # discretisation than PyWavelets' default support (driveby's).
+        support = tuple(_driveby.support(name))
         bounds = (float(wavelet.lower_bound), float(wavelet.upper_bound))
-        if support is not None and bounds != support:
+        if bounds != support:
             raise _invalid("wavelet", repr(wavelet),
                            f"its support {bounds} is not PyWavelets' default {support}: "
                            "driveby integrates the wavelet on the default support only")

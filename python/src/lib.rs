@@ -382,6 +382,12 @@ fn is_complex(wavelet: &str) -> PyResult<bool> {
     guarded(|| Ok(wavelet.parse::<Wavelet>()?.is_complex()))
 }
 
+/// The support `(lower, upper)` PyWavelets integrates `wavelet` over.
+#[pyfunction]
+fn support(wavelet: &str) -> PyResult<(f64, f64)> {
+    guarded(|| Ok(wavelet.parse::<Wavelet>()?.support()))
+}
+
 /// The wavelet names `cwt` accepts.
 #[pyfunction]
 fn wavelists() -> Vec<String> {
@@ -621,6 +627,7 @@ fn _driveby(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(central_frequency, m)?)?;
     m.add_function(wrap_pyfunction!(wavelists, m)?)?;
     m.add_function(wrap_pyfunction!(is_complex, m)?)?;
+    m.add_function(wrap_pyfunction!(support, m)?)?;
     m.add_function(wrap_pyfunction!(modes_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;

@@ -268,36 +268,31 @@ pub fn run(args: Args) -> Result<()> {
     let mut set = OutputSet::default();
     let complex = spec.wavelet.is_complex();
     let order = crate::cwt::RowOrder::SignalMajor;
-    let zero = Complex::new(0.0, 0.0);
-    match (args.f64, complex) {
-        (true, false) => {
-            let x: Vec<f64> = data.columns.concat();
-            let mut out = vec![0.0f64; total];
-            backend.transform_f64(&plan, &x, normalize, &mut out)?;
-            stage_npy(&mut set, &args.out, &shape, &out)?;
-        }
-        (false, false) => {
-            let x: Vec<f32> = data.columns.iter().flatten().map(|&v| v as f32).collect();
-            let mut out = vec![0.0f32; total];
-            backend.transform_f32(&plan, &x, normalize, &mut out)?;
-            stage_npy(&mut set, &args.out, &shape, &out)?;
-        }
-        (true, true) => {
-            let x: Vec<f64> = data.columns.concat();
-            let mut out = vec![zero; total];
-            let b = backend.as_mut();
+    let b = backend.as_mut();
+    if args.f64 {
+        let x: Vec<f64> = data.columns.concat();
+        if complex {
+            let mut out = vec![Complex::new(0.0, 0.0); total];
             crate::cwt::transform_complex_f64(
                 b, &planner, spec, n, &scales, &x, normalize, order, &mut out,
             )?;
             stage_npy(&mut set, &args.out, &shape, &out)?;
+        } else {
+            let mut out = vec![0.0f64; total];
+            b.transform_f64(&plan, &x, normalize, &mut out)?;
+            stage_npy(&mut set, &args.out, &shape, &out)?;
         }
-        (false, true) => {
-            let x: Vec<f32> = data.columns.iter().flatten().map(|&v| v as f32).collect();
+    } else {
+        let x: Vec<f32> = data.columns.iter().flatten().map(|&v| v as f32).collect();
+        if complex {
             let mut out = vec![Complex::new(0.0f32, 0.0); total];
-            let b = backend.as_mut();
             crate::cwt::transform_complex_f32(
                 b, &planner, spec, n, &scales, &x, normalize, order, &mut out,
             )?;
+            stage_npy(&mut set, &args.out, &shape, &out)?;
+        } else {
+            let mut out = vec![0.0f32; total];
+            b.transform_f32(&plan, &x, normalize, &mut out)?;
             stage_npy(&mut set, &args.out, &shape, &out)?;
         }
     }
