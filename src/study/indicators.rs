@@ -533,6 +533,30 @@ pub fn half_max_onset(env: &[f32], peak: usize) -> f64 {
 mod tests {
     use super::*;
 
+    /// A map geometry of the default wavelet: `n` samples at `fs` Hz, the
+    /// vehicle at `speed` m/s, the channel's axle `axle_offset` m behind,
+    /// rows `band`, span `span` m.
+    fn geometry(
+        scales: &[f64],
+        n: usize,
+        fs: f64,
+        speed: f64,
+        axle_offset: f64,
+        band: Range<usize>,
+        span: f64,
+    ) -> MapGeometry<'_> {
+        MapGeometry {
+            kernel: KernelSpec::default(),
+            scales,
+            n,
+            fs,
+            speed,
+            axle_offset,
+            band,
+            span,
+        }
+    }
+
     #[test]
     fn indicator_table_round_trips_and_is_unique() {
         let mut seen = std::collections::BTreeSet::new();
@@ -627,16 +651,7 @@ mod tests {
         );
         // Clamped to the bridge.
         let scales = [10.0];
-        let g = MapGeometry {
-            kernel: KernelSpec::default(),
-            scales: &scales,
-            n: env.len(),
-            fs: 1.0,
-            speed: 3.0,
-            axle_offset: 0.0,
-            band: 0..1,
-            span: 20.0,
-        };
+        let g = geometry(&scales, env.len(), 1.0, 3.0, 0.0, 0..1, 20.0);
         let ind = compute(&env, &g);
         assert!((ind.location_m - 16.5).abs() < 1e-6, "{ind:?}");
         assert_eq!(ind.location_hi_m, 20.0, "22.5 m clamped to L");
@@ -652,16 +667,7 @@ mod tests {
         let mut map = vec![0.0f32; 12];
         map[1] = -3.0; // row 0, sample 1
         map[2 * n + 3] = 2.0; // row 2, sample 3
-        let g = MapGeometry {
-            kernel: KernelSpec::default(),
-            scales: &scales,
-            n,
-            fs: 100.0,
-            speed: 2.0,
-            axle_offset: 0.0,
-            band: 1..3,
-            span: 15.0,
-        };
+        let g = geometry(&scales, n, 100.0, 2.0, 0.0, 1..3, 15.0);
         let ind = compute(&map, &g);
         assert_eq!(ind.peak_abs_diff, 3.0);
         assert_eq!(ind.peak_time_s, 0.01);
@@ -684,16 +690,7 @@ mod tests {
         let mut map = vec![0.0f32; 3 * n];
         map[30] = -3.0;
         map[n + 100] = 2.0;
-        let g = MapGeometry {
-            kernel: KernelSpec::default(),
-            scales: &scales,
-            n,
-            fs: 50.0,
-            speed: 3.0,
-            axle_offset: 1.5,
-            band: 1..3,
-            span: 10.0,
-        };
+        let g = geometry(&scales, n, 50.0, 3.0, 1.5, 1..3, 10.0);
         let i = compute(&map, &g);
         let want = [
             (i.peak_abs_diff, 3.0),
@@ -737,16 +734,7 @@ mod tests {
         let mut rear = vec![0.0f32; n];
         rear[0] = 1.0;
         let scales = [10.0, 20.0];
-        let g = MapGeometry {
-            kernel: KernelSpec::default(),
-            scales: &scales,
-            n,
-            fs: 20.0,
-            speed: 1.0,
-            axle_offset: 0.0,
-            band: 0..2,
-            span: 10.0,
-        };
+        let g = geometry(&scales, n, 20.0, 1.0, 0.0, 0..2, 10.0);
         let (lo, pk, hi) = joint_location((&front, 0), (&rear, 0), tau, &g).unwrap();
         let peak = 0.5 * (nn - tau);
         let d = (peak * peak - peak * peak / 4.0).sqrt();
@@ -782,16 +770,7 @@ mod tests {
         let mut map = vec![0.0f32; 12];
         map[..n].fill(5.0); // row 0
         map[2 * n..].fill(1.0); // row 2
-        let g = MapGeometry {
-            kernel: KernelSpec::default(),
-            scales: &scales,
-            n,
-            fs: 100.0,
-            speed: 2.0,
-            axle_offset: 0.0,
-            band: 2..2,
-            span: 15.0,
-        };
+        let g = geometry(&scales, n, 100.0, 2.0, 0.0, 2..2, 15.0);
         let ind = compute(&map, &g);
         assert_eq!(ind.band_peak_abs_diff, 0.0);
         assert_eq!(ind.band_rms_diff, 1.0);
