@@ -1,7 +1,9 @@
 //! VBI crossing throughput (issue 2): the reference crossing — 15 m preset,
 //! paper half-car, 2 m/s, class A road, 30 elements, 1 ms step, 100 Hz output —
 //! on one thread, across both cores with rayon, and with the dense
-//! refactorise-every-step baseline for the ratio.
+//! refactorise-every-step baseline for the ratio; and the same crossings
+//! advanced together in SIMD lanes (issue 25), each lane on a road of its
+//! own seed (so no lane shares another's inputs).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rayon::prelude::*;
@@ -9,9 +11,11 @@ use rayon::prelude::*;
 use driveby::physics::beam::{BeamSpec, Preset};
 use driveby::physics::bridge::BridgeModel;
 use driveby::physics::crossing::{simulate, simulate_with, Contact, CrossingSpec, SolverKind};
+use driveby::physics::lanes::{simulate_lanes, LaneJob};
 use driveby::physics::road::{RoadClass, RoadSpec};
 use driveby::physics::traffic::{simulate_traffic, Motion, TrafficSpec};
 use driveby::physics::vehicle::VehicleSpec;
+use driveby::physics::wilson::lane_width;
 
 fn reference(seed: u64) -> CrossingSpec {
     CrossingSpec {
@@ -50,6 +54,42 @@ fn bench(c: &mut Criterion) {
             (0..batch)
                 .into_par_iter()
                 .map(|s| simulate(&bridge, &veh, &reference(s)).unwrap().axle_acc[0].len())
+                .sum::<usize>()
+        })
+    });
+    // Lanes: one group of the CPU's lane width on one thread, and 64
+    // crossings in groups across the cores.
+    let lanes = lane_width() as u64;
+    let run_lanes = |seeds: std::ops::Range<u64>| {
+        let specs: Vec<CrossingSpec> = seeds.map(reference).collect();
+        let jobs: Vec<LaneJob> = specs
+            .iter()
+            .map(|spec| LaneJob {
+                bridge: &bridge,
+                vehicle: &veh,
+                spec,
+                accel: 0.0,
+            })
+            .collect();
+        simulate_lanes(&jobs)
+            .into_iter()
+            .map(|c| c.unwrap().axle_acc[0].len())
+            .sum::<usize>()
+    };
+    g.throughput(Throughput::Elements(lanes));
+    g.bench_function("crossings_lanes_1thread", |b| {
+        let mut seed = 0;
+        b.iter(|| {
+            seed += lanes;
+            run_lanes(seed..seed + lanes)
+        })
+    });
+    g.throughput(Throughput::Elements(batch));
+    g.bench_function("crossings_lanes_rayon_x64", |b| {
+        b.iter(|| {
+            (0..batch / lanes)
+                .into_par_iter()
+                .map(|k| run_lanes(k * lanes..(k + 1) * lanes))
                 .sum::<usize>()
         })
     });

@@ -61,6 +61,7 @@ TESTS = [
     "variability",
     "wander",
     "traffic_pass",
+    "lanes",
     # The crate's unit tests (the SIMD twins, the bit-for-bit rewrites).
     "lib",
 ]
@@ -134,13 +135,13 @@ MUTATIONS = {
         "(modal and dense solvers, initial acceleration, observed forces)",
         [
             ("src/physics/wilson/mod.rs", "a.c * (-inp.rdot)", "a.c * (inp.rdot)", 1),
-            ("src/physics/wilson/modal.rs", "a.k * inp.r + a.c * inp.rdot", "a.k * inp.r - a.c * inp.rdot", 1),
+            ("src/physics/wilson/lanes.rs", "a.k * inp.r + a.c * inp.rdot", "a.k * inp.r - a.c * inp.rdot", 1),
             ("src/physics/wilson/dense.rs", "a.k * inp.r + a.c * inp.rdot", "a.k * inp.r - a.c * inp.rdot", 1),
-            ("src/physics/wilson/modal.rs", "(evd - wqd - axles[i].rdot)", "(evd - wqd + axles[i].rdot)", 1),
+            ("src/physics/wilson/lanes.rs", "(evd - wqd - rdot)", "(evd - wqd + rdot)", 1),
             (
-                "src/physics/wilson/modal.rs",
-                "a.k * input.next[i].r + a.c * input.next[i].rdot",
-                "a.k * input.next[i].r - a.c * input.next[i].rdot",
+                "src/physics/wilson/lanes.rs",
+                "inp.next[i].r + self.vs.c[i].0[l] * inp.next[i].rdot",
+                "inp.next[i].r - self.vs.c[i].0[l] * inp.next[i].rdot",
                 1,
             ),
             ("src/physics/wilson/dense.rs", "(evd - wqd - self.cur[i].rdot)", "(evd - wqd + self.cur[i].rdot)", 1),
@@ -565,7 +566,7 @@ MUTATIONS = {
     ),
     "approach-elimination-multiplier": (
         "the approach's once-eliminated system stores half its first multipliers",
-        [("src/physics/wilson/modal.rs", "                f[r][col] = m;", "                f[r][col] = if col == 0 { 0.5 * m } else { m };", 1)],
+        [("src/physics/wilson/lanes.rs", "                f[r][col] = m;", "                f[r][col] = if col == 0 { 0.5 * m } else { m };", 1)],
     ),
     "road-ahead-shifted": (
         "the road looked up one step ahead of the step it is for",
@@ -599,6 +600,23 @@ MUTATIONS = {
     "fbsp-order-ignored": (
         "the B-spline's sinc raised to the power 1 whatever M",
         [("src/cwt/wavelet.rs", "let s = (u.sin() / u).powf(m);", "let s = u.sin() / u;", 1)],
+    ),
+    # Issue 25 item 3: crossings in SIMD lanes (MUTANTS_TESTS=lanes).
+    "lanes-share-inputs-despite-offsets": (
+        "a lane takes an earlier lane's road and drive inputs though its axle offsets differ",
+        [("src/physics/lanes.rs", "        && offsets(a) == offsets(b)\n", "", 1)],
+    ),
+    "lanes-suspension-of-lane-0": (
+        "every lane's suspension force uses lane 0's bridge deflection under the axle",
+        [("src/physics/wilson/lanes.rs", "(wq.0[l], wqd.0[l]) = self.modes[l].w_axle[i];", "(wq.0[l], wqd.0[l]) = self.modes[0].w_axle[i];", 1)],
+    ),
+    "lanes-at-rest-while-lane-0-is": (
+        "the once-eliminated at-rest system solves every lane while lane 0's bridge is at rest",
+        [("src/physics/wilson/lanes.rs", "        if any_active {", "        if active[0] {", 1)],
+    ),
+    "lanes-record-stops-a-step-early": (
+        "a lane's record stops one step before its grid ends",
+        [("src/physics/lanes.rs", "            if step <= totals[l] {\n                let s = &solver;", "            if step < totals[l] {\n                let s = &solver;", 1)],
     ),
 }
 

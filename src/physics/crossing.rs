@@ -239,6 +239,20 @@ pub fn simulate_driven(
     if accel == 0.0 {
         return simulate_with(bridge, vehicle, spec, kind);
     }
+    let drive = checked_drive(bridge, vehicle, spec, accel, kind)?;
+    simulate_motion(bridge, vehicle, spec, kind, drive)
+}
+
+/// The drive of a crossing accelerating at `accel` (m/s², ≠ 0) from the
+/// entry, checked: finite, linear contact, the speed in [`SPEED_RANGE`]
+/// until the rear axle leaves, no approach for the general solver.
+pub(super) fn checked_drive(
+    bridge: &BridgeModel,
+    vehicle: &Vehicle,
+    spec: &CrossingSpec,
+    accel: f64,
+    kind: SolverKind,
+) -> Result<Drive> {
     if kind == SolverKind::Fleet && spec.approach_length() > 0.0 {
         return Err(Error::invalid(
             "approach",
@@ -275,7 +289,7 @@ pub fn simulate_driven(
             ))
         }
     }
-    simulate_motion(bridge, vehicle, spec, kind, drive)
+    Ok(drive)
 }
 
 /// Simulates one crossing with the chosen solver.
@@ -302,9 +316,7 @@ fn simulate_motion(
 ) -> Result<Crossing> {
     let steps = checked_grid(bridge, vehicle, spec, drive.accel)?;
     let dt = steps.dt;
-    let road = RoadProfile::shared(&spec.road);
-    let (lo, hi) = grid_travel(&steps, &drive, vehicle.wheelbase());
-    road.require(lo, hi)?;
+    let road = checked_road(vehicle, spec, &steps, &drive)?;
     if spec.contact == Contact::Unilateral || kind == SolverKind::Fleet {
         check_contact(vehicle, spec.contact, "--contact")?;
         return Ok(by_fleet(
@@ -317,38 +329,125 @@ fn simulate_motion(
             &[],
         ));
     }
-    let na = vehicle.axles.len();
-    let axle_at = |t: f64| -> [AxleInput; MAX_AXLES] {
-        let mut out = [AxleInput::default(); MAX_AXLES];
-        let (xf, v) = (drive.x(t), drive.v(t));
-        for (i, a) in vehicle.axles.iter().enumerate() {
-            let x = xf - a.offset;
-            let (r, slope) = road.eval(x);
-            out[i] = AxleInput {
-                x,
-                r,
-                rdot: v * slope,
-            };
-        }
-        out
-    };
+    let axle_at = |t: f64| axle_inputs(vehicle, &road, &drive, t);
     let start = axle_at(steps.time(0));
-    let road0: Vec<f64> = start[..na].iter().map(|a| a.r).collect();
-    let v0 = static_state_on_road(vehicle, &road0);
+    let v0 = start_state(vehicle, &start);
     // One virtual call per step is noise next to the step itself.
-    let solver: Box<dyn CoupledSolver + '_> = match kind {
+    let mut solver: Box<dyn CoupledSolver + '_> = match kind {
         SolverKind::Modal => Box::new(ModalSolver::new(bridge, vehicle, dt, v0, &start)),
         SolverKind::Dense => Box::new(DenseSolver::new(bridge, vehicle, dt, v0, &start)),
         SolverKind::Fleet => unreachable!("handled above"),
     };
-    Ok(run_steps(
-        solver, bridge, vehicle, spec, &steps, &drive, &axle_at,
-    ))
+    let mut rec = Recorder::new(bridge, vehicle, spec, &steps, drive);
+    rec.begin(
+        &solver.observe(),
+        solver.bridge_response(rec.mid),
+        &axle_at(0.0),
+    );
+    let mut ahead = Ahead::new();
+    for step in 1..=steps.total() {
+        let input = ahead.input(step, &steps, &axle_at);
+        solver.step(&input);
+        let s = solver.as_ref();
+        rec.after_step(step, &s.observe(), |x| s.bridge_response(x), &input.next);
+    }
+    Ok(rec.finish())
+}
+
+/// Where each axle of `vehicle` is at time `t` (s) of `drive` and the road
+/// under it: what every solver consumes.
+#[inline(always)]
+pub(super) fn axle_inputs(
+    vehicle: &Vehicle,
+    road: &RoadProfile,
+    drive: &Drive,
+    t: f64,
+) -> [AxleInput; MAX_AXLES] {
+    let mut out = [AxleInput::default(); MAX_AXLES];
+    let (xf, v) = (drive.x(t), drive.v(t));
+    for (i, a) in vehicle.axles.iter().enumerate() {
+        let x = xf - a.offset;
+        let (r, slope) = road.eval(x);
+        out[i] = AxleInput {
+            x,
+            r,
+            rdot: v * slope,
+        };
+    }
+    out
+}
+
+/// The vehicle's static state on the road under its axles at the start.
+pub(super) fn start_state(
+    vehicle: &Vehicle,
+    start: &[AxleInput; MAX_AXLES],
+) -> [f64; super::vehicle::MAX_DOF] {
+    let road0: Vec<f64> = start[..vehicle.axles.len()].iter().map(|a| a.r).collect();
+    static_state_on_road(vehicle, &road0)
+}
+
+/// The road and drive under the axles, a chunk of steps ahead: each
+/// evaluation is a chain of divisions and a table look-up that the steps
+/// would otherwise wait on one at a time (the same calls, so the same bits).
+pub(super) struct Ahead {
+    buf: [StepInput; Self::CHUNK],
+}
+
+impl Ahead {
+    const CHUNK: usize = 64;
+
+    pub(super) fn new() -> Self {
+        Ahead {
+            buf: [StepInput::default(); Self::CHUNK],
+        }
+    }
+
+    /// The inputs of step `step` (1-based) of `grid`: the axles at its end
+    /// and at its collocation time t − Δt + θΔt.
+    #[inline]
+    pub(super) fn input(
+        &mut self,
+        step: usize,
+        grid: &Grid,
+        axle_at: &impl Fn(f64) -> [AxleInput; MAX_AXLES],
+    ) -> StepInput {
+        let slot = (step - 1) % Self::CHUNK;
+        if slot == 0 {
+            let dt = grid.dt;
+            for (k, inp) in self
+                .buf
+                .iter_mut()
+                .enumerate()
+                .take(grid.total() + 1 - step)
+            {
+                let t = grid.time(step + k);
+                *inp = StepInput {
+                    next: axle_at(t),
+                    tau: axle_at(t - dt + THETA * dt),
+                };
+            }
+        }
+        self.buf[slot]
+    }
+}
+
+/// The crossing's road, shared ([`RoadProfile::shared`]), checked to
+/// cover every position the axles travel over on `steps` of `drive`.
+pub(super) fn checked_road(
+    vehicle: &Vehicle,
+    spec: &CrossingSpec,
+    steps: &Grid,
+    drive: &Drive,
+) -> Result<std::sync::Arc<RoadProfile>> {
+    let road = RoadProfile::shared(&spec.road);
+    let (lo, hi) = grid_travel(steps, drive, vehicle.wheelbase());
+    road.require(lo, hi)?;
+    Ok(road)
 }
 
 /// The crossing's time grid ([`crossing_grid`]), checked with the spec
 /// and the vehicle: enough samples, not too many steps, not too much work.
-fn checked_grid(
+pub(super) fn checked_grid(
     bridge: &BridgeModel,
     vehicle: &Vehicle,
     spec: &CrossingSpec,
@@ -608,110 +707,135 @@ fn grid_travel(g: &Grid, drive: &Drive, wheelbase: f64) -> (f64, f64) {
     (drive.x(g.time(0)) - wheelbase, drive.x(g.time(g.total())))
 }
 
-fn run_steps(
-    mut solver: Box<dyn CoupledSolver + '_>,
-    bridge: &BridgeModel,
-    vehicle: &Vehicle,
-    spec: &CrossingSpec,
-    grid: &Grid,
-    motion: &Drive,
-    axle_at: &dyn Fn(f64) -> [AxleInput; MAX_AXLES],
-) -> Crossing {
-    let Grid {
-        dt,
-        m,
-        n_pre,
-        n_out,
-        ..
-    } = *grid;
-    let na = vehicle.axles.len();
-    let nv = vehicle.n_dof;
-    let mid = bridge.span() / 2.0;
-    let mut out = Crossing {
-        fs: spec.fs,
-        dt,
-        t: Vec::with_capacity(n_out),
-        x_front: Vec::with_capacity(n_out),
-        mid_disp: Vec::with_capacity(n_out),
-        mid_acc: Vec::with_capacity(n_out),
-        axle_acc: vec![Vec::with_capacity(n_out); na],
-        approach_axle_acc: vec![Vec::with_capacity(n_pre.saturating_sub(1)); na],
-        contact_force: vec![Vec::with_capacity(n_out); na],
-        road: vec![Vec::with_capacity(n_out); na],
-        road_rate: vec![Vec::with_capacity(n_out); na],
-        dof_acc: vec![Vec::with_capacity(n_out); nv],
-        min_wheel_load: vec![f64::INFINITY; na],
-        liftoff: Vec::new(),
-        flights: Vec::new(),
-    };
-    let mut first_lift: [Option<f64>; MAX_AXLES] = [None; MAX_AXLES];
-    let record = |out: &mut Crossing, solver: &dyn CoupledSolver, t: f64, at: &[AxleInput]| {
-        let o = solver.observe();
-        let (d, a) = solver.bridge_response(mid);
+/// A crossing's record, filled step by step from what the solver
+/// reports: the samples from t = 0 (and the axles on the approach), the
+/// smallest wheel loads and the first lift-off of each wheel.
+pub(super) struct Recorder<'v> {
+    vehicle: &'v Vehicle,
+    grid: Grid,
+    drive: Drive,
+    /// Midspan (m), where the bridge response is recorded.
+    pub(super) mid: f64,
+    out: Crossing,
+    first_lift: [Option<f64>; MAX_AXLES],
+}
+
+impl<'v> Recorder<'v> {
+    pub(super) fn new(
+        bridge: &BridgeModel,
+        vehicle: &'v Vehicle,
+        spec: &CrossingSpec,
+        grid: &Grid,
+        drive: Drive,
+    ) -> Self {
+        let Grid {
+            dt, n_pre, n_out, ..
+        } = *grid;
+        let na = vehicle.axles.len();
+        let nv = vehicle.n_dof;
+        Recorder {
+            vehicle,
+            grid: *grid,
+            drive,
+            mid: bridge.span() / 2.0,
+            out: Crossing {
+                fs: spec.fs,
+                dt,
+                t: Vec::with_capacity(n_out),
+                x_front: Vec::with_capacity(n_out),
+                mid_disp: Vec::with_capacity(n_out),
+                mid_acc: Vec::with_capacity(n_out),
+                axle_acc: vec![Vec::with_capacity(n_out); na],
+                approach_axle_acc: vec![Vec::with_capacity(n_pre.saturating_sub(1)); na],
+                contact_force: vec![Vec::with_capacity(n_out); na],
+                road: vec![Vec::with_capacity(n_out); na],
+                road_rate: vec![Vec::with_capacity(n_out); na],
+                dof_acc: vec![Vec::with_capacity(n_out); nv],
+                min_wheel_load: vec![f64::INFINITY; na],
+                liftoff: Vec::new(),
+                flights: Vec::new(),
+            },
+            first_lift: [None; MAX_AXLES],
+        }
+    }
+
+    fn record(&mut self, o: &Observation, (d, a): (f64, f64), t: f64, at: &[AxleInput]) {
+        let (out, vehicle) = (&mut self.out, self.vehicle);
+        let nv = vehicle.n_dof;
         out.t.push(t);
-        out.x_front.push(motion.x(t));
+        out.x_front.push(self.drive.x(t));
         out.mid_disp.push(d);
         out.mid_acc.push(a);
         for (i, ax) in vehicle.axles.iter().enumerate() {
             out.axle_acc[i].push(ax.acceleration(&o.vdd[..nv]));
-            out.contact_force[i].push(contact_force(vehicle, &o, i));
+            out.contact_force[i].push(contact_force(vehicle, o, i));
             out.road[i].push(at[i].r);
             out.road_rate[i].push(at[i].rdot);
         }
         for k in 0..nv {
             out.dof_acc[k].push(o.vdd[k]);
         }
-    };
-    if n_pre == 0 {
-        record(&mut out, solver.as_ref(), 0.0, &axle_at(0.0));
     }
-    // The road and drive under the axles, a chunk of steps ahead: each
-    // evaluation is a chain of divisions and a table look-up that the steps
-    // would otherwise wait on one at a time (the same calls, so the same bits).
-    const AHEAD: usize = 64;
-    let mut ahead = [StepInput::default(); AHEAD];
-    for step in 1..=grid.total() {
-        let t = grid.time(step);
-        let slot = (step - 1) % AHEAD;
-        if slot == 0 {
-            for (k, inp) in ahead.iter_mut().enumerate().take(grid.total() + 1 - step) {
-                let t = grid.time(step + k);
-                *inp = StepInput {
-                    next: axle_at(t),
-                    tau: axle_at(t - dt + THETA * dt),
-                };
+
+    /// Before the first step: the sample at t = 0 when there is no approach
+    /// (`at`: the axles at t = 0; `resp`: the bridge at midspan).
+    pub(super) fn begin(&mut self, o: &Observation, resp: (f64, f64), at: &[AxleInput]) {
+        if self.grid.n_pre == 0 {
+            self.record(o, resp, 0.0, at);
+        }
+    }
+
+    /// After step `step` (1-based): the wheel loads, and the sample when
+    /// the step ends on one (`resp(x)`: the bridge's deflection and
+    /// acceleration at `x`, m, called for midspan then).
+    #[inline]
+    pub(super) fn after_step(
+        &mut self,
+        step: usize,
+        o: &Observation,
+        resp: impl FnOnce(f64) -> (f64, f64),
+        next: &[AxleInput],
+    ) {
+        let t = self.grid.time(step);
+        let vehicle = self.vehicle;
+        for i in 0..vehicle.axles.len() {
+            let load = -contact_force(vehicle, o, i);
+            if load < self.out.min_wheel_load[i] {
+                self.out.min_wheel_load[i] = load;
+            }
+            if load < 0.0 && self.first_lift[i].is_none() {
+                self.first_lift[i] = Some(t);
             }
         }
-        let input = ahead[slot];
-        solver.step(&input);
-        let o = solver.observe();
-        for i in 0..na {
-            let load = -contact_force(vehicle, &o, i);
-            if load < out.min_wheel_load[i] {
-                out.min_wheel_load[i] = load;
-            }
-            if load < 0.0 && first_lift[i].is_none() {
-                first_lift[i] = Some(t);
-            }
-        }
-        if step.is_multiple_of(m) && step / m >= n_pre {
-            record(&mut out, solver.as_ref(), t, &input.next);
+        let m = self.grid.m;
+        if step.is_multiple_of(m) && step / m >= self.grid.n_pre {
+            self.record(o, resp(self.mid), t, next);
         } else if step.is_multiple_of(m) {
+            let nv = vehicle.n_dof;
             for (i, ax) in vehicle.axles.iter().enumerate() {
-                out.approach_axle_acc[i].push(ax.acceleration(&o.vdd[..nv]));
+                self.out.approach_axle_acc[i].push(ax.acceleration(&o.vdd[..nv]));
             }
         }
     }
-    for (i, fl) in first_lift.iter().enumerate().take(na) {
-        if let Some(time) = fl {
-            out.liftoff.push(LiftOff {
-                axle: i,
-                time: *time,
-                min_load: out.min_wheel_load[i],
-            });
+
+    /// The crossing, with its lift-offs.
+    pub(super) fn finish(mut self) -> Crossing {
+        for (i, fl) in self
+            .first_lift
+            .iter()
+            .enumerate()
+            .take(self.vehicle.axles.len())
+        {
+            if let Some(time) = fl {
+                self.out.liftoff.push(LiftOff {
+                    axle: i,
+                    time: *time,
+                    min_load: self.out.min_wheel_load[i],
+                });
+            }
         }
+        self.out
     }
-    out
 }
 
 /// The state a parked vehicle settled to.

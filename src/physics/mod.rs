@@ -13,6 +13,7 @@ pub mod crossing;
 pub mod damage;
 pub mod fleet;
 pub mod grid;
+pub mod lanes;
 pub mod limits;
 pub mod locked;
 pub mod position;

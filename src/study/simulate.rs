@@ -24,7 +24,10 @@ use crate::physics::contact_point::{contact_point_motion, ContactSpectra};
 use crate::physics::crossing::{
     simulate_driven, simulate_in_traffic, Crossing, CrossingSpec, Drive, Passing, SolverKind,
 };
+use crate::physics::lanes::{simulate_lanes, LaneJob};
 use crate::physics::locked::{curvature, frame_to_grid, locked_axles};
+use crate::physics::vehicle::Vehicle;
+use crate::physics::wilson::lane_width;
 
 /// Identity of a beam: every field of its [`BeamSpec`], floats by their bits.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -92,20 +95,158 @@ pub struct Simulated {
     pub dt: f64,
 }
 
-/// Simulates every job in parallel, in job order; `done` is called after each.
+/// Simulates every job in parallel, in job order; `done` is called after
+/// each. Consecutive jobs go to the workers in groups of the CPU's lane
+/// width ([`lane_width`]), whose crossings are stepped together in SIMD
+/// lanes ([`simulate_lanes`]); each is bit-identical to the crossing run
+/// alone, so the results do not depend on the grouping (nor on the
+/// threads). Groups shrink for small studies, so every thread has work.
 pub fn simulate_all(
     bridges: &BridgeCache,
     jobs: &[CrossingJob],
     plan: &SignalPlan,
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<Simulated>> {
-    jobs.par_iter()
-        .map(|j| {
-            let s = simulate_one(bridges.get(&j.setup.beam), j, plan);
-            done();
-            s
+    let per_thread = jobs.len().div_ceil(4 * rayon::current_num_threads()).max(1);
+    let group = lane_width().min(per_thread);
+    let groups: Vec<Vec<Result<Simulated>>> = jobs
+        .par_chunks(group)
+        .map(|g| {
+            let out = simulate_group(bridges, g, plan);
+            g.iter().for_each(|_| done());
+            out
+        })
+        .collect();
+    groups.into_iter().flatten().collect()
+}
+
+/// Simulates `jobs` as [`simulate_one`] does each, the crossings without
+/// other traffic together in lanes.
+fn simulate_group(
+    bridges: &BridgeCache,
+    jobs: &[CrossingJob],
+    plan: &SignalPlan,
+) -> Vec<Result<Simulated>> {
+    let passes: Vec<Result<Pass>> = jobs
+        .iter()
+        .map(|j| Pass::new(bridges.get(&j.setup.beam), j))
+        .collect();
+    let mut crossings: Vec<Option<Result<Crossing>>> = (0..jobs.len()).map(|_| None).collect();
+    {
+        let laned: Vec<(usize, LaneJob)> = passes
+            .iter()
+            .zip(jobs)
+            .enumerate()
+            .filter_map(|(k, (p, j))| match p {
+                Ok(p) if j.other.is_none() => Some((k, p.lane_job(j))),
+                _ => None,
+            })
+            .collect();
+        let lane_jobs: Vec<LaneJob> = laned.iter().map(|(_, l)| *l).collect();
+        for ((k, _), c) in laned.iter().zip(simulate_lanes(&lane_jobs)) {
+            crossings[*k] = Some(c);
+        }
+    }
+    passes
+        .into_iter()
+        .zip(jobs)
+        .zip(crossings)
+        .map(|((p, j), c)| {
+            let p = p?;
+            let c = match c {
+                Some(c) => c?,
+                None => p.crossing(j)?,
+            };
+            p.signals(j, plan, c)
         })
         .collect()
+}
+
+/// A job's pass, ready to drive: the nominal vehicle, the vehicle as
+/// driven (its drawn load), the bridge at the pass's temperature and the
+/// crossing with the pass's road.
+struct Pass<'b> {
+    vehicle: Vehicle,
+    driven: Vehicle,
+    bridge: &'b BridgeModel,
+    /// The bridge at another temperature than the model's, when drawn.
+    warm: Option<BridgeModel>,
+    spec: CrossingSpec,
+}
+
+impl<'b> Pass<'b> {
+    fn new(bridge: &'b BridgeModel, j: &CrossingJob) -> Result<Self> {
+        let vehicle = j.setup.vehicle.build("")?;
+        let draw = &j.draw;
+        let driven = if draw.mass_factor != 1.0 || draw.inertia_factor != 1.0 {
+            vehicle.with_load(draw.mass_factor, draw.inertia_factor)
+        } else {
+            vehicle.clone()
+        };
+        let warm = if draw.ej_factor != 1.0 {
+            Some(bridge.with_stiffness_factor(draw.ej_factor)?)
+        } else {
+            None
+        };
+        let mut spec = j.setup.crossing.clone();
+        if let Some(s) = j.road_seed {
+            spec.road.seed = s;
+        }
+        spec.road.track = draw.wander;
+        Ok(Pass {
+            vehicle,
+            driven,
+            bridge,
+            warm,
+            spec,
+        })
+    }
+
+    /// The bridge the pass drives over.
+    fn bridge(&self) -> &BridgeModel {
+        self.warm.as_ref().unwrap_or(self.bridge)
+    }
+
+    /// The pass's crossing as a lane of [`simulate_lanes`] (no other traffic).
+    fn lane_job<'p>(&'p self, j: &CrossingJob) -> LaneJob<'p> {
+        LaneJob {
+            bridge: self.bridge(),
+            vehicle: &self.driven,
+            spec: &self.spec,
+            accel: j.draw.accel,
+        }
+    }
+
+    /// The pass's crossing run alone: through the fleet solver on the
+    /// pass's own grid when another vehicle is on the bridge (constant
+    /// speed: traffic with a speed change is refused), else as a lane would.
+    fn crossing(&self, j: &CrossingJob) -> Result<Crossing> {
+        let (bridge, driven, spec) = (self.bridge(), &self.driven, &self.spec);
+        match j.other {
+            Some(o) => {
+                let other = crate::physics::vehicle::VehicleSpec {
+                    kind: Some(o.kind),
+                    ..Default::default()
+                }
+                .build("montecarlo.variability.traffic-vehicle ")?;
+                let motion = crate::physics::grid::Motion {
+                    start: o.start,
+                    speed: o.speed,
+                    accel: 0.0,
+                };
+                simulate_in_traffic(
+                    bridge,
+                    driven,
+                    spec,
+                    &[Passing {
+                        vehicle: other,
+                        motion,
+                    }],
+                )
+            }
+            None => simulate_driven(bridge, driven, spec, j.draw.accel, SolverKind::Modal),
+        }
+    }
 }
 
 /// Simulates one crossing job and extracts the study channels: the
@@ -120,160 +261,129 @@ pub fn simulate_all(
 /// pass with another vehicle on the bridge runs through the fleet solver on
 /// the same grid ([`simulate_in_traffic`]).
 pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) -> Result<Simulated> {
-    let vehicle = j.setup.vehicle.build("")?;
-    let draw = &j.draw;
-    let driven = if draw.mass_factor != 1.0 || draw.inertia_factor != 1.0 {
-        vehicle.with_load(draw.mass_factor, draw.inertia_factor)
-    } else {
-        vehicle.clone()
-    };
-    let warm;
-    let bridge = if draw.ej_factor != 1.0 {
-        warm = bridge.with_stiffness_factor(draw.ej_factor)?;
-        &warm
-    } else {
-        bridge
-    };
-    let mut spec = j.setup.crossing.clone();
-    if let Some(s) = j.road_seed {
-        spec.road.seed = s;
-    }
-    spec.road.track = draw.wander;
-    let c: Crossing = match j.other {
-        // Another vehicle on the bridge: the fleet solver on the pass's own
-        // grid (constant speed: traffic with a speed change is refused).
-        Some(o) => {
-            let other = crate::physics::vehicle::VehicleSpec {
-                kind: Some(o.kind),
-                ..Default::default()
+    let p = Pass::new(bridge, j)?;
+    let c = p.crossing(j)?;
+    p.signals(j, plan, c)
+}
+
+impl Pass<'_> {
+    /// The study channels of the pass's crossing `c` (see [`simulate_one`]).
+    fn signals(&self, j: &CrossingJob, plan: &SignalPlan, c: Crossing) -> Result<Simulated> {
+        let (vehicle, spec, draw) = (&self.vehicle, &self.spec, &j.draw);
+        let bridge = self.bridge();
+        let noisy = |sensor: usize, src: &[f64]| -> Vec<f64> {
+            let mut x = src.to_vec();
+            if let Some(seed) = j.noise_seed {
+                let seeds = (
+                    channel_noise_seed(seed, sensor),
+                    sensor_noise_seed(seed, sensor),
+                );
+                through_sensor(j, plan, spec.fs, &mut x, seeds, None);
             }
-            .build("montecarlo.variability.traffic-vehicle ")?;
-            let motion = crate::physics::grid::Motion {
-                start: o.start,
-                speed: o.speed,
-                accel: 0.0,
-            };
-            simulate_in_traffic(
-                bridge,
-                &driven,
-                &spec,
-                &[Passing {
-                    vehicle: other,
-                    motion,
-                }],
-            )?
-        }
-        None => simulate_driven(bridge, &driven, &spec, draw.accel, SolverKind::Modal)?,
-    };
-    let noisy = |sensor: usize, src: &[f64]| -> Vec<f64> {
-        let mut x = src.to_vec();
-        if let Some(seed) = j.noise_seed {
-            let seeds = (
-                channel_noise_seed(seed, sensor),
-                sensor_noise_seed(seed, sensor),
-            );
-            through_sensor(j, plan, spec.fs, &mut x, seeds, None);
-        }
-        x
-    };
-    let axles: Vec<Vec<f64>> = c
-        .axle_acc
-        .iter()
-        .enumerate()
-        .map(|(i, a)| noisy(i, a))
-        .collect();
-    let need_axle2 = |name: &str| -> Result<()> {
-        if axles.len() < 2 {
-            return Err(Error::invalid(
-                "output.channels",
-                name,
-                format!("vehicle {} has one axle", vehicle.name),
-            ));
-        }
-        Ok(())
-    };
-    let cutoff = j.cutoff_hz;
-    let slices: Vec<&[f64]> = axles.iter().map(|a| a.as_slice()).collect();
-    // The common position grid: spacing c/fs of the nominal pass (m).
-    let dx = j.nominal.0 / j.nominal.1;
-    let to_grid = PositionGrid::new(&c, draw, &spec, dx, bridge.span() + vehicle.wheelbase());
-    // One reconstruction of the pass's contact-point spectra serves the
-    // contact, residual and profile channels.
-    let mut spectra: Option<ContactSpectra> = None;
-    let make_spectra = || ContactSpectra::new(&vehicle, &slices, spec.fs, cutoff);
-    let mut contact: Option<Vec<Vec<f64>>> = None;
-    let mut disp: Option<Vec<Vec<f64>>> = None;
-    let mut locked: Option<Vec<Vec<f64>>> = None;
-    let mut signals = Vec::with_capacity(plan.channels.len());
-    for ch in &plan.channels {
-        let x: Vec<f64> = match ch {
-            Channel::Axle1 => to_grid.map(&axles[0]),
-            Channel::Axle2 => {
-                need_axle2("axle2")?;
-                to_grid.map(&axles[1])
-            }
-            Channel::Midspan => to_grid.map(&noisy(2, &c.mid_acc)),
-            Channel::Contact1 | Channel::Contact2 => {
-                if *ch == Channel::Contact2 {
-                    need_axle2("contact2")?;
-                }
-                if contact.is_none() {
-                    contact = Some(once(&mut spectra, make_spectra)?.response()?);
-                }
-                let k = usize::from(*ch == Channel::Contact2);
-                to_grid.map(&contact.as_ref().expect("set above")[k])
-            }
-            Channel::Residual => {
-                need_axle2("residual")?;
-                to_grid.map(
-                    &once(&mut spectra, make_spectra)?.residual(&vehicle, spec.fs, spec.speed)?,
-                )
-            }
-            Channel::Locked1 | Channel::Locked2 => {
-                if *ch == Channel::Locked2 {
-                    need_axle2("locked2")?;
-                }
-                if locked.is_none() {
-                    locked = Some(locked_channels(j, plan, &c, &vehicle, &to_grid, dx)?);
-                }
-                let k = usize::from(*ch == Channel::Locked2);
-                locked.as_ref().expect("set above")[k].clone()
-            }
-            Channel::Profile1 | Channel::Profile2 | Channel::ProfileResidual => {
-                if *ch != Channel::Profile1 {
-                    need_axle2(ch.name())?;
-                }
-                if disp.is_none() {
-                    // The double integral's free line is a line in time; for a
-                    // pass whose speed changes it is not one in position, so it
-                    // is removed here, before the record goes to the grid.
-                    let mut z = once(&mut spectra, make_spectra)?.displacement(spec.fs)?;
-                    z.iter_mut().for_each(|z| detrend(z));
-                    disp = Some(z.iter().map(|z| to_grid.map(z)).collect());
-                }
-                let z = disp.as_ref().expect("set above");
-                match ch {
-                    Channel::Profile1 => apparent_profile(&z[0], dx, j.profile_cut)?,
-                    Channel::Profile2 => apparent_profile(&z[1], dx, j.profile_cut)?,
-                    _ => profile_residual(&z[0], &z[1], dx, j.profile_cut, vehicle.wheelbase())?,
-                }
-            }
+            x
         };
-        signals.push(x.iter().map(|&v| v as f32).collect());
-    }
-    let lift = LiftInfo {
-        min_wheel_load_n: c
-            .min_wheel_load
+        let axles: Vec<Vec<f64>> = c
+            .axle_acc
             .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min),
-        liftoff: c.liftoff.iter().map(|l| (l.axle + 1, l.time)).collect(),
-    };
-    Ok(Simulated {
-        signals,
-        lift,
-        dt: c.dt,
-    })
+            .enumerate()
+            .map(|(i, a)| noisy(i, a))
+            .collect();
+        let need_axle2 = |name: &str| -> Result<()> {
+            if axles.len() < 2 {
+                return Err(Error::invalid(
+                    "output.channels",
+                    name,
+                    format!("vehicle {} has one axle", vehicle.name),
+                ));
+            }
+            Ok(())
+        };
+        let cutoff = j.cutoff_hz;
+        let slices: Vec<&[f64]> = axles.iter().map(|a| a.as_slice()).collect();
+        // The common position grid: spacing c/fs of the nominal pass (m).
+        let dx = j.nominal.0 / j.nominal.1;
+        let to_grid = PositionGrid::new(&c, draw, spec, dx, bridge.span() + vehicle.wheelbase());
+        // One reconstruction of the pass's contact-point spectra serves the
+        // contact, residual and profile channels.
+        let mut spectra: Option<ContactSpectra> = None;
+        let make_spectra = || ContactSpectra::new(vehicle, &slices, spec.fs, cutoff);
+        let mut contact: Option<Vec<Vec<f64>>> = None;
+        let mut disp: Option<Vec<Vec<f64>>> = None;
+        let mut locked: Option<Vec<Vec<f64>>> = None;
+        let mut signals = Vec::with_capacity(plan.channels.len());
+        for ch in &plan.channels {
+            let x: Vec<f64> = match ch {
+                Channel::Axle1 => to_grid.map(&axles[0]),
+                Channel::Axle2 => {
+                    need_axle2("axle2")?;
+                    to_grid.map(&axles[1])
+                }
+                Channel::Midspan => to_grid.map(&noisy(2, &c.mid_acc)),
+                Channel::Contact1 | Channel::Contact2 => {
+                    if *ch == Channel::Contact2 {
+                        need_axle2("contact2")?;
+                    }
+                    if contact.is_none() {
+                        contact = Some(once(&mut spectra, make_spectra)?.response()?);
+                    }
+                    let k = usize::from(*ch == Channel::Contact2);
+                    to_grid.map(&contact.as_ref().expect("set above")[k])
+                }
+                Channel::Residual => {
+                    need_axle2("residual")?;
+                    to_grid.map(
+                        &once(&mut spectra, make_spectra)?
+                            .residual(vehicle, spec.fs, spec.speed)?,
+                    )
+                }
+                Channel::Locked1 | Channel::Locked2 => {
+                    if *ch == Channel::Locked2 {
+                        need_axle2("locked2")?;
+                    }
+                    if locked.is_none() {
+                        locked = Some(locked_channels(j, plan, &c, vehicle, &to_grid, dx)?);
+                    }
+                    let k = usize::from(*ch == Channel::Locked2);
+                    locked.as_ref().expect("set above")[k].clone()
+                }
+                Channel::Profile1 | Channel::Profile2 | Channel::ProfileResidual => {
+                    if *ch != Channel::Profile1 {
+                        need_axle2(ch.name())?;
+                    }
+                    if disp.is_none() {
+                        // The double integral's free line is a line in time; for a
+                        // pass whose speed changes it is not one in position, so it
+                        // is removed here, before the record goes to the grid.
+                        let mut z = once(&mut spectra, make_spectra)?.displacement(spec.fs)?;
+                        z.iter_mut().for_each(|z| detrend(z));
+                        disp = Some(z.iter().map(|z| to_grid.map(z)).collect());
+                    }
+                    let z = disp.as_ref().expect("set above");
+                    match ch {
+                        Channel::Profile1 => apparent_profile(&z[0], dx, j.profile_cut)?,
+                        Channel::Profile2 => apparent_profile(&z[1], dx, j.profile_cut)?,
+                        _ => {
+                            profile_residual(&z[0], &z[1], dx, j.profile_cut, vehicle.wheelbase())?
+                        }
+                    }
+                }
+            };
+            signals.push(x.iter().map(|&v| v as f32).collect());
+        }
+        let lift = LiftInfo {
+            min_wheel_load_n: c
+                .min_wheel_load
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min),
+            liftoff: c.liftoff.iter().map(|l| (l.axle + 1, l.time)).collect(),
+        };
+        Ok(Simulated {
+            signals,
+            lift,
+            dt: c.dt,
+        })
+    }
 }
 
 /// `slot`'s value, made by `make` the first time it is asked for.

@@ -24,23 +24,41 @@
 //! Layout: this file holds the public API (θ, the step constants
 //! [`Coefs`], the per-step inputs and outputs, the [`CoupledSolver`]
 //! trait and the start-up helpers every solver shares, [`super::fleet`]'s
-//! included); `modal` the fast solver's state and step; `kernels` the
-//! per-mode passes of that step, each in a scalar form, an AVX2+FMA twin
+//! included); `modal` the fast solver, [`ModalSolver`]; `kernels` the
+//! per-mode passes of its step, each in a scalar form, an AVX2+FMA twin
 //! and an AVX-512 twin (`kernels/avx512.rs`), tested bit-identical to it,
-//! the widest the CPU has picked at run time; `dense` the reference solver. Further
-//! kernels (lane-batched ones, several events in the SIMD lanes) belong
-//! in a module of their own beside `kernels`, sharing its `LANES`
-//! width and its scalar-twin tests.
+//! the widest the CPU has picked at run time; `lanes` the step itself,
+//! written once for W crossings advanced together ([`LaneSolver`], with
+//! `lane`'s elementwise `Lane` values), of which [`ModalSolver`] is
+//! the one-lane form; `dense` the reference solver.
 
 use super::bridge::BridgeModel;
 use super::vehicle::{Vehicle, MAX_AXLES, MAX_DOF};
 
 mod dense;
 mod kernels;
+mod lane;
+mod lanes;
 mod modal;
 
 pub use dense::DenseSolver;
+pub use lanes::LaneSolver;
 pub use modal::ModalSolver;
+
+/// How many crossings this CPU advances together in a [`LaneSolver`]: 4
+/// (one AVX2 register of f64) with AVX2+FMA, AVX-512F or not, and 1
+/// otherwise. Eight lanes, one AVX-512 register, were measured slower
+/// than four on the Zen 5 this was tuned on (355–363 against 418–421
+/// crossings/s per thread, BENCHMARKS.md): the eight lanes' modal states
+/// and inputs no longer fit the L1 cache beside the small system's
+/// eight-wide arrays.
+pub fn lane_width() -> usize {
+    if kernels::detect() >= kernels::AVX2 {
+        4
+    } else {
+        1
+    }
+}
 
 /// Wilson's θ (MODEL.md §4); θ ≥ 1.37 makes the method unconditionally stable.
 pub const THETA: f64 = 1.421;
