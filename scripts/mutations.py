@@ -614,6 +614,18 @@ MUTATIONS = {
         "the once-eliminated at-rest system solves every lane while lane 0's bridge is at rest",
         [("src/physics/wilson/lanes.rs", "        if any_active {", "        if active[0] {", 1)],
     ),
+    "lanes-identical-despite-bridge": (
+        "a crossing is copied from an earlier one on another bridge model",
+        [("src/physics/lanes.rs", "    std::ptr::eq(a.job.bridge, b.job.bridge)\n        && ", "    ", 1)],
+    ),
+    "lanes-identical-despite-vehicle": (
+        "a crossing is copied from an earlier one by another vehicle",
+        [("src/physics/lanes.rs", "        && vehicle_bits(a.job.vehicle) == vehicle_bits(b.job.vehicle)\n", "", 1)],
+    ),
+    "lanes-retired-a-step-early": (
+        "a lane is retired (its modal passes skipped) one step before its record ends",
+        [("src/physics/lanes.rs", "            if step == totals[l] {", "            if step + 1 == totals[l] {", 1)],
+    ),
     "lanes-record-stops-a-step-early": (
         "a lane's record stops one step before its grid ends",
         [("src/physics/lanes.rs", "            if step <= totals[l] {\n                let s = &solver;", "            if step < totals[l] {\n                let s = &solver;", 1)],

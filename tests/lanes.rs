@@ -229,6 +229,9 @@ fn lanes_that_differ_are_each_the_crossing_alone() {
         job(&healthy, &loaded, 0, -0.05),
         job(&damaged, &half, 4, 0.0),
         job(&healthy, &half, 7, 0.0),
+        job(&damaged, &half, 0, 0.0), // job 0 again: simulated once, copied
+        job(&healthy, &half, 0, 0.0), // job 0 but for the bridge
+        job(&damaged, &loaded, 0, 0.0), // job 0 but for the load
     ];
     check(&jobs, "mixed batch");
     // The same jobs in another order: other neighbours, other groups.
@@ -239,8 +242,9 @@ fn lanes_that_differ_are_each_the_crossing_alone() {
 
 /// A study's simulate stage does not depend on how its crossings are
 /// cut into lane groups (the group size follows the thread count): run 0
-/// of detection-variability's speed, speed-change, load, temperature,
-/// wander and traffic cases (16 passes each side, every channel kind the
+/// of detection-variability's mems (passes identical but for the sensor,
+/// so simulated once), speed, speed-change, load, temperature, wander and
+/// traffic cases (the first 40 passes of each, every channel kind the
 /// study reads) by `simulate_all` in pools of 1, 2 and 3 threads, against
 /// `simulate_one` on each job alone, signal by signal, bit for bit.
 #[test]

@@ -7,9 +7,12 @@
 //! Grouped into lanes: crossings with linear contact whose integration
 //! steps and vehicle shapes (DOFs, axles) agree, in the order given. The
 //! rest (unilateral contact, which goes through the fleet solver) run one
-//! at a time. A group shorter than W is padded with a copy of its last
-//! crossing, whose record is dropped; lanes whose record ends early keep
-//! stepping on their last input until the longest ends, unrecorded.
+//! at a time. A crossing identical to an earlier one of the batch (the
+//! same bridge model, vehicle and inputs, by bits) is simulated once and
+//! copied. A group shorter than W is padded with copies of its last
+//! crossing that never step their modes, and a lane whose record ends
+//! early is retired ([`LaneSolver::retire`]): only the cheap lane-wise
+//! part of their steps is still done, beside the others'.
 
 use super::bridge::BridgeModel;
 use super::contact::Contact;
@@ -81,6 +84,18 @@ pub fn simulate_lanes_in(jobs: &[LaneJob], width: usize) -> Vec<Result<Crossing>
             Err(e) => out[k] = Some(Err(e)),
         }
     }
+    // A crossing identical to an earlier one of the batch (the same
+    // bridge model, vehicle and inputs: the passes of an idealised study)
+    // is simulated once and copied.
+    let mut copies: Vec<(usize, usize)> = Vec::new();
+    let mut kept: Vec<(usize, Ready)> = Vec::with_capacity(ready.len());
+    for (k, r) in ready {
+        match kept.iter().find(|(_, e)| identical(e, &r)) {
+            Some((e, _)) => copies.push((k, *e)),
+            None => kept.push((k, r)),
+        }
+    }
+    let ready = kept;
     // Groups of consecutive compatible crossings, at most `width` each.
     let mut i = 0;
     while i < ready.len() {
@@ -100,6 +115,12 @@ pub fn simulate_lanes_in(jobs: &[LaneJob], width: usize) -> Vec<Result<Crossing>
             out[*k] = Some(Ok(c));
         }
         i += n;
+    }
+    for (k, e) in copies {
+        out[k] = match &out[e] {
+            Some(Ok(c)) => Some(Ok(c.clone())),
+            _ => unreachable!("the crossing copied is simulated first"),
+        };
     }
     out.into_iter()
         .map(|r| r.expect("every job is simulated"))
@@ -132,6 +153,28 @@ fn same_inputs(a: &Ready, b: &Ready) -> bool {
         && grid(&a.steps) == grid(&b.steps)
         && drive(&a.drive) == drive(&b.drive)
         && offsets(a) == offsets(b)
+}
+
+/// Whether two crossings are the same crossing: one bridge model, a
+/// vehicle equal by bits, and the same inputs ([`same_inputs`]; linear
+/// contact both, as every crossing in lanes).
+fn identical(a: &Ready, b: &Ready) -> bool {
+    std::ptr::eq(a.job.bridge, b.job.bridge)
+        && vehicle_bits(a.job.vehicle) == vehicle_bits(b.job.vehicle)
+        && same_inputs(a, b)
+}
+
+/// Every number of a vehicle, by bits.
+fn vehicle_bits(v: &Vehicle) -> Vec<u64> {
+    let mut bits = vec![v.n_dof as u64];
+    for m in [&v.mass, &v.k_int, &v.c_int] {
+        bits.extend(m.iter().flatten().map(|x| x.to_bits()));
+    }
+    for a in &v.axles {
+        bits.extend([a.offset, a.k, a.c, a.static_load].map(f64::to_bits));
+        bits.extend(a.e.map(f64::to_bits));
+    }
+    bits
 }
 
 /// The checks [`simulate_driven`] makes, in its order; `None` for a
@@ -196,8 +239,12 @@ fn run_group<const W: usize>(group: &[&Ready]) -> Vec<Crossing> {
     let totals: [usize; W] = std::array::from_fn(|l| lane(l).steps.total());
     let longest = totals.iter().copied().max().unwrap_or(0);
     let mut input = [StepInput::default(); W];
+    // Lanes that only pad the group never step their modes.
+    for l in n..W {
+        solver.retire(l);
+    }
     for step in 1..=longest {
-        for l in 0..W {
+        for l in 0..n {
             if step <= totals[l] {
                 input[l] = if source[l] == l {
                     let r = lane(l);
@@ -217,6 +264,9 @@ fn run_group<const W: usize>(group: &[&Ready]) -> Vec<Crossing> {
                     |x| s.bridge_response(l, x),
                     &input[l].next,
                 );
+            }
+            if step == totals[l] {
+                solver.retire(l);
             }
         }
     }

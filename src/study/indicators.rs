@@ -724,7 +724,8 @@ mod tests {
     /// interpolated (swapping the weights moves t* by 0.25). Positions at
     /// 1 m/s and 20 Hz are k/20 m; the peak refined by the parabola within
     /// 0.01 sample, the crossings within 0.1 (linear interpolation of the
-    /// discrete envelope). A delay the record cannot hold, or NaN, is None.
+    /// discrete envelope); τ = 0 (no delay) peaks at N/2. A delay the
+    /// record cannot hold, a negative one, or NaN, is None.
     #[test]
     fn joint_location_against_its_closed_form() {
         let n = 201;
@@ -755,6 +756,10 @@ mod tests {
             "hi {hi} m, want {} m",
             m(want_hi)
         );
+        // No delay (both wheels at one place: tau = 0 is allowed): the
+        // peak halfway, nn / 2 samples.
+        let (_, pk0, _) = joint_location((&front, 0), (&rear, 0), 0.0, &g).unwrap();
+        assert!((pk0 - m(0.5 * nn)).abs() < m(0.01), "tau = 0: peak {pk0} m");
         assert!(joint_location((&front, 0), (&rear, 0), 200.0, &g).is_none());
         assert!(joint_location((&front, 0), (&rear, 0), f64::NAN, &g).is_none());
         assert!(joint_location((&front, 0), (&rear, 0), -1.0, &g).is_none());

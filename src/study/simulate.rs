@@ -27,7 +27,6 @@ use crate::physics::crossing::{
 use crate::physics::lanes::{simulate_lanes, LaneJob};
 use crate::physics::locked::{curvature, frame_to_grid, locked_axles};
 use crate::physics::vehicle::Vehicle;
-use crate::physics::wilson::lane_width;
 
 /// Identity of a beam: every field of its [`BeamSpec`], floats by their bits.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -95,12 +94,17 @@ pub struct Simulated {
     pub dt: f64,
 }
 
+/// Jobs handed to a worker at once: one Monte-Carlo run of a study with
+/// 4 groups × 16 passes, so that identical passes of a run meet.
+const GROUP_JOBS: usize = 64;
+
 /// Simulates every job in parallel, in job order; `done` is called after
-/// each. Consecutive jobs go to the workers in groups of the CPU's lane
-/// width ([`lane_width`]), whose crossings are stepped together in SIMD
-/// lanes ([`simulate_lanes`]); each is bit-identical to the crossing run
-/// alone, so the results do not depend on the grouping (nor on the
-/// threads). Groups shrink for small studies, so every thread has work.
+/// each. Consecutive jobs go to the workers in groups of up to
+/// [`GROUP_JOBS`], whose crossings are stepped together in SIMD lanes
+/// ([`simulate_lanes`]; identical crossings of a group are simulated
+/// once); each is bit-identical to the crossing run alone, so the results
+/// do not depend on the grouping (nor on the threads). Groups shrink for
+/// small studies, so every thread has work.
 pub fn simulate_all(
     bridges: &BridgeCache,
     jobs: &[CrossingJob],
@@ -108,7 +112,7 @@ pub fn simulate_all(
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<Simulated>> {
     let per_thread = jobs.len().div_ceil(4 * rayon::current_num_threads()).max(1);
-    let group = lane_width().min(per_thread);
+    let group = GROUP_JOBS.min(per_thread);
     let groups: Vec<Vec<Result<Simulated>>> = jobs
         .par_chunks(group)
         .map(|g| {

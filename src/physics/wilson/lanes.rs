@@ -26,6 +26,21 @@ use crate::error::{Error, Result};
 use crate::physics::bridge::BridgeModel;
 use crate::physics::vehicle::{Vehicle, MAX_AXLES, MAX_DOF};
 
+/// How many crossings this CPU advances together in a [`LaneSolver`]: 4
+/// (one AVX2 register of f64) with AVX2+FMA, AVX-512F or not, and 1
+/// otherwise. Eight lanes, one AVX-512 register, were measured slower
+/// than four on the Zen 5 this was tuned on (355–363 against 418–421
+/// crossings/s per thread, BENCHMARKS.md): the eight lanes' modal states
+/// and inputs no longer fit the L1 cache beside the small system's
+/// eight-wide arrays.
+pub fn lane_width() -> usize {
+    if kernels::detect() >= kernels::AVX2 {
+        4
+    } else {
+        1
+    }
+}
+
 /// Size of the small coupled system: vehicle DOFs and axle relative displacements.
 const SMALL: usize = MAX_DOF + MAX_AXLES;
 
@@ -222,6 +237,8 @@ pub struct LaneSolver<'a, const W: usize> {
     vs: VehicleLanes<W>,
     /// The coupled small system while the bridge is at rest (G = 0), eliminated once.
     at_rest: Eliminated<W>,
+    /// Lanes taken out of the stepping ([`LaneSolver::retire`]).
+    retired: [bool; W],
     /// The build of the step to run ([`kernels::detect`], once, at construction).
     simd: Simd,
 }
@@ -309,6 +326,7 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
             modes,
             vs,
             at_rest,
+            retired: [false; W],
             simd: kernels::detect(),
         };
         s.refresh_suspension(start);
@@ -336,6 +354,14 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
             }
             vs.suspension_force[i] = vs.k[i] * (ev - wq - r) + vs.c[i] * (evd - wqd - rdot);
         }
+    }
+
+    /// Takes lane `l` out of the stepping: from the next step on its modal
+    /// passes (the per-mode work) are skipped and what it reports is
+    /// meaningless. For a lane whose record has ended, or one that only
+    /// pads a group; the other lanes are not affected.
+    pub fn retire(&mut self, l: usize) {
+        self.retired[l] = true;
     }
 
     /// What lane `l` reports at the current time.
@@ -427,6 +453,9 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
         let mut ub = [Lane::<W>::zero(); MAX_AXLES];
         let mut g = [[Lane::<W>::zero(); MAX_AXLES]; MAX_AXLES];
         for l in 0..W {
+            if self.retired[l] {
+                continue;
+            }
             let m = &mut self.modes[l];
             let np = m.np;
             let inp = &input[l];
@@ -548,6 +577,9 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
         // Per lane, the bridge update: q_τ = D⁻¹(base + Σ (s_i ρ_i − c_i δ_i) u_i),
         // then Wilson, fused with the deflection and velocity under each axle at t+Δt.
         for l in 0..W {
+            if self.retired[l] {
+                continue;
+            }
             let m = &mut self.modes[l];
             let np = m.np;
             if active[l] {

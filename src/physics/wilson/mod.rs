@@ -42,23 +42,8 @@ mod lanes;
 mod modal;
 
 pub use dense::DenseSolver;
-pub use lanes::LaneSolver;
+pub use lanes::{lane_width, LaneSolver};
 pub use modal::ModalSolver;
-
-/// How many crossings this CPU advances together in a [`LaneSolver`]: 4
-/// (one AVX2 register of f64) with AVX2+FMA, AVX-512F or not, and 1
-/// otherwise. Eight lanes, one AVX-512 register, were measured slower
-/// than four on the Zen 5 this was tuned on (355–363 against 418–421
-/// crossings/s per thread, BENCHMARKS.md): the eight lanes' modal states
-/// and inputs no longer fit the L1 cache beside the small system's
-/// eight-wide arrays.
-pub fn lane_width() -> usize {
-    if kernels::detect() >= kernels::AVX2 {
-        4
-    } else {
-        1
-    }
-}
 
 /// Wilson's θ (MODEL.md §4); θ ≥ 1.37 makes the method unconditionally stable.
 pub const THETA: f64 = 1.421;
