@@ -97,14 +97,15 @@ fn spec(speed: f64, road: RoadSpec) -> CrossingSpec {
     }
 }
 
-/// Runs `jobs` alone and in lanes of every width, and compares each.
+/// Runs `jobs` alone and in lanes of every width (3, not a width, runs
+/// one at a time), and compares each.
 fn check(jobs: &[LaneJob], what: &str) {
     let alone: Vec<_> = jobs
         .iter()
         .map(|j| simulate_driven(j.bridge, j.vehicle, j.spec, j.accel, SolverKind::Modal))
         .collect();
     let mut runs = vec![(lane_width(), simulate_lanes(jobs))];
-    for w in [1, 2, 4, 8] {
+    for w in [1, 2, 3, 4, 8] {
         runs.push((w, simulate_lanes_in(jobs, w)));
     }
     for (w, got) in runs {

@@ -67,6 +67,7 @@ pub fn simulate_lanes(jobs: &[LaneJob]) -> Vec<Result<Crossing>> {
 /// at a time): the lanes a CPU does not have in one register take two or
 /// more, and give the same bits.
 pub fn simulate_lanes_in(jobs: &[LaneJob], width: usize) -> Vec<Result<Crossing>> {
+    let width = if matches!(width, 2 | 4 | 8) { width } else { 1 };
     let mut out: Vec<Option<Result<Crossing>>> = (0..jobs.len()).map(|_| None).collect();
     let mut ready: Vec<(usize, Ready)> = Vec::new();
     for (k, j) in jobs.iter().enumerate() {
