@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Issue 29: cargo-mutants (crates.io) over the statistics, the indicators,
 # the study spec and compare's maps, narrowed with --file to that code and
-# with the test binaries that exercise it (a whole-crate run takes days on
+# with the test binaries that exercise it (edges, inputs and fuzz hold the
+# study files' bad-input tests; a whole-crate run takes days on
 # 2 cores). Runs in place in a scratch git worktree (its own target, a hard
 # link copy of this checkout's warm one), so this checkout is never mutated.
 #
@@ -40,5 +41,6 @@ cd "$wt"
 # shellcheck disable=SC2086
 cargo mutants --in-place --no-shuffle "${args[@]}" ${MUTANTS_ARGS:-} --output "$out" \
     -- --lib --test stats_oracles --test study_keys --test studies --test paired \
-    --test compare --test bound --test pod
+    --test compare --test bound --test pod --test edges --test inputs --test fuzz \
+    --test study_bounds
 echo "cargo-mutants: report in $out/mutants.out (worktree $wt: remove with git worktree remove --force $wt)"

@@ -55,8 +55,8 @@ impl Ready<'_> {
     }
 }
 
-/// Simulates every job, W at a time ([`lane_width`]: 8 lanes with
-/// AVX-512F, 4 with AVX2+FMA; one at a time otherwise), in job order;
+/// Simulates every job, W at a time ([`lane_width`]: 4 lanes with
+/// AVX2+FMA, AVX-512 or not; one at a time otherwise), in job order;
 /// each result equals `simulate_driven(bridge, vehicle, spec, accel,
 /// SolverKind::Modal)` bit for bit, errors included.
 pub fn simulate_lanes(jobs: &[LaneJob]) -> Vec<Result<Crossing>> {

@@ -5,9 +5,10 @@
 //! modes — the vehicle's Wilson vectors, the right-hand side of the small
 //! system, its assembly and elimination (`solve_small`), the vehicle
 //! update and the suspension forces — is written once with [`Lane`]
-//! values, so W crossings share each instruction (f64×4 in the AVX2 build,
-//! f64×8 in the AVX-512 one, picked at run time), and the W latency chains
-//! of the small solve run side by side. What is not: the per-mode passes
+//! values, so W crossings share each instruction (the step's AVX2 and
+//! AVX-512 builds, picked at run time, pack the lanes four or eight to a
+//! register; the engine runs four, [`lane_width`]), and the W latency
+//! chains of the small solve run side by side. What is not: the per-mode passes
 //! (shapes, right-hand side, update) run lane after lane with the
 //! [`super::kernels`], already four or eight modes per instruction; the
 //! road and drive under the axles are each lane's caller's.
