@@ -2,8 +2,9 @@
 //! 29, from cargo-mutants' survivors in `src/study/spec/montecarlo.rs`):
 //! each end of its allowed range is accepted and the value one step
 //! outside is refused with an error that names the key, so a bound that
-//! moves, or a check that is dropped, fails here. The ranges are the
-//! ones docs/studies.md gives.
+//! moves, or a check that is dropped, fails here; and `[output]`'s
+//! bounded keys (from the survivors in `spec/output.rs`). The ranges are
+//! the ones docs/studies.md gives.
 
 use driveby::study::spec::{Study, BOOTSTRAP_RANGE, MAX_PASSES, RUNS_RANGE};
 
@@ -11,6 +12,11 @@ use driveby::study::spec::{Study, BOOTSTRAP_RANGE, MAX_PASSES, RUNS_RANGE};
 /// `seed = 1`, `snr-db = 40.0` and `lines` (a key given in `lines`
 /// replaces its default; a noise-rms replaces the snr-db).
 fn study(lines: &[&str]) -> Result<Study, String> {
+    study_with(lines, &[])
+}
+
+/// [`study`] with an `[output]` table of `output` lines.
+fn study_with(lines: &[&str], output: &[&str]) -> Result<Study, String> {
     let given = |k: &str| {
         lines
             .iter()
@@ -27,11 +33,14 @@ fn study(lines: &[&str]) -> Result<Study, String> {
         mc.push("snr-db = 40.0".into());
     }
     mc.extend(lines.iter().map(|l| l.to_string()));
-    let text = format!(
+    let mut text = format!(
         "[base]\nbridge = \"15\"\nspeed = 2.0\nroad = \"A\"\n[montecarlo]\n{}\n\
          [transform]\nfrequencies = {{ min = 0.5, max = 10.0, count = 8 }}\n",
         mc.join("\n")
     );
+    if !output.is_empty() {
+        text.push_str(&format!("[output]\n{}\n", output.join("\n")));
+    }
     Study::parse(&text, "bounds").map_err(|e| e.to_string())
 }
 
@@ -120,4 +129,34 @@ fn indicators() {
     refused(&["indicator = []"], "montecarlo.indicator");
     refused(&["indicator = \"peak_time_s\""], "montecarlo.indicator");
     refused(&["indicator = \"no_such\""], "montecarlo.indicator");
+}
+
+/// `[output]`'s bounded keys: `profile-highpass` in (0, 100] cycles/m,
+/// `x-axis` time or position, at least one channel.
+#[test]
+fn output_keys() {
+    let out = |lines: &[&str]| study_with(&[], lines);
+    for ok in ["profile-highpass = 100.0", "profile-highpass = 1e-6"] {
+        if let Err(e) = out(&["channels = [\"profile1\"]", ok]) {
+            panic!("{ok} refused: {e}");
+        }
+    }
+    for bad in [
+        "profile-highpass = 0.0",
+        "profile-highpass = -1.0",
+        "profile-highpass = 100.5",
+        "profile-highpass = inf",
+        "profile-highpass = nan",
+    ] {
+        match out(&["channels = [\"profile1\"]", bad]) {
+            Ok(_) => panic!("{bad} accepted"),
+            Err(e) => assert!(e.contains("output.profile-highpass"), "{bad}: {e}"),
+        }
+    }
+    assert!(out(&["x-axis = \"position\""]).is_ok());
+    assert!(out(&["x-axis = \"time\""]).is_ok());
+    let e = out(&["x-axis = \"distance\""]).unwrap_err();
+    assert!(e.contains("output.x-axis"), "{e}");
+    let e = out(&["channels = []"]).unwrap_err();
+    assert!(e.contains("output.channels"), "{e}");
 }
