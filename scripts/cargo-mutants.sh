@@ -31,10 +31,11 @@ if [ ! -d "$wt" ]; then
         for p in build/driveby-* .fingerprint/driveby-* deps/*driveby* incremental/driveby-* driveby libdriveby.*; do
             rm -rf "$wt"/target/*/$p
         done
-        # Cargo's cached rustc probe too: rewritten in place by a clippy
-        # run in this checkout, the shared copy made every later mutant
-        # of one run "unviable" ("failed to run rustc to learn about
-        # target-specific information").
+        # Cargo's cached rustc probe too: shared, it once cached a failed
+        # probe (rustc given a test's shell stub as its input) and made
+        # every later mutant of that run, and this checkout's builds,
+        # fail with "failed to run rustc to learn about target-specific
+        # information" (reported as unviable).
         rm -f "$wt"/target/.rustc_info.json
     fi
 fi
