@@ -604,7 +604,7 @@ MUTATIONS = {
     # Issue 25 item 3: crossings in SIMD lanes (MUTANTS_TESTS=lanes).
     "lanes-share-inputs-despite-offsets": (
         "a lane takes an earlier lane's road and drive inputs though its axle offsets differ",
-        [("src/physics/lanes.rs", "        && offsets(a) == offsets(b)\n", "", 1)],
+        [("src/physics/lanes.rs", "    bits.extend(v.axles.iter().map(|x| x.offset.to_bits()));\n", "", 1)],
     ),
     "lanes-suspension-of-lane-0": (
         "every lane's suspension force uses lane 0's bridge deflection under the axle",
@@ -616,11 +616,11 @@ MUTATIONS = {
     ),
     "lanes-identical-despite-bridge": (
         "a crossing is copied from an earlier one on another bridge model",
-        [("src/physics/lanes.rs", "    std::ptr::eq(a.job.bridge, b.job.bridge)\n        && ", "    ", 1)],
+        [("src/physics/lanes.rs", "std::ptr::eq(a.job.bridge, b.job.bridge) && a.vehicle", "a.vehicle", 1)],
     ),
     "lanes-identical-despite-vehicle": (
         "a crossing is copied from an earlier one by another vehicle",
-        [("src/physics/lanes.rs", "        && vehicle_bits(a.job.vehicle) == vehicle_bits(b.job.vehicle)\n", "", 1)],
+        [("src/physics/lanes.rs", "&& a.vehicle == b.vehicle && same_inputs", "&& same_inputs", 1)],
     ),
     "lanes-retired-a-step-early": (
         "a lane is retired (its modal passes skipped) one step before its record ends",

@@ -12,7 +12,10 @@ use driveby::physics::crossing::{simulate_driven, Contact, Crossing, CrossingSpe
 use driveby::physics::lanes::{simulate_lanes, simulate_lanes_in, LaneJob};
 use driveby::physics::road::{RoadClass, RoadSpec};
 use driveby::physics::vehicle::{Vehicle, VehicleKind, VehicleSpec};
+#[path = "common/vehicles.rs"]
+mod vehicles;
 use driveby::physics::wilson::lane_width;
+use vehicles::vehicle;
 
 /// Every number of a crossing's record, as bits (so −0.0 ≠ 0.0 and NaN = NaN).
 fn bits(c: &Crossing) -> Vec<u64> {
@@ -43,15 +46,6 @@ fn bits(c: &Crossing) -> Vec<u64> {
     }
     v.push(c.flights.len() as u64);
     v
-}
-
-fn vehicle(kind: VehicleKind) -> Vehicle {
-    VehicleSpec {
-        kind: Some(kind),
-        ..Default::default()
-    }
-    .build("")
-    .unwrap()
 }
 
 /// The paper's half-car given wheels: 4 DOFs, the step's general (not

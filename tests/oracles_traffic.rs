@@ -10,19 +10,13 @@ use driveby::physics::crossing::{simulate_with, Contact, CrossingSpec, SolverKin
 use driveby::physics::road::{RoadClass, RoadSpec};
 use driveby::physics::traffic::{simulate_traffic, Motion, TrafficSpec};
 use driveby::physics::vehicle::{Vehicle, VehicleKind, VehicleSpec};
+#[path = "common/vehicles.rs"]
+mod vehicles;
+use vehicles::vehicle;
 
 #[path = "common/decay.rs"]
 mod decay;
 use decay::log_decrement;
-
-fn vehicle(kind: VehicleKind) -> Vehicle {
-    VehicleSpec {
-        kind: Some(kind),
-        ..Default::default()
-    }
-    .build("")
-    .unwrap()
-}
 
 fn force(p: f64) -> Vehicle {
     VehicleSpec {

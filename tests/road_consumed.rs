@@ -9,17 +9,11 @@ use driveby::physics::beam::{BeamSpec, Preset};
 use driveby::physics::bridge::BridgeModel;
 use driveby::physics::crossing::{simulate, Crossing, CrossingSpec};
 use driveby::physics::road::{RoadClass, RoadProfile, RoadSpec};
-use driveby::physics::vehicle::{Vehicle, VehicleKind, VehicleSpec};
+use driveby::physics::vehicle::VehicleKind;
+#[path = "common/vehicles.rs"]
+mod vehicles;
 use realfft::RealFftPlanner;
-
-fn vehicle(kind: VehicleKind) -> Vehicle {
-    VehicleSpec {
-        kind: Some(kind),
-        ..Default::default()
-    }
-    .build("--")
-    .unwrap()
-}
+use vehicles::vehicle;
 
 fn rough(class: RoadClass, seed: u64) -> RoadSpec {
     RoadSpec {

@@ -9,19 +9,13 @@ use driveby::physics::crossing::{
     simulate_in_traffic, simulate_with, CrossingSpec, Passing, SolverKind,
 };
 use driveby::physics::grid::Motion;
-use driveby::physics::vehicle::{Vehicle, VehicleKind, VehicleSpec};
+use driveby::physics::vehicle::VehicleKind;
+#[path = "common/vehicles.rs"]
+mod vehicles;
 use driveby::study::jobs::{crossing_jobs, Job};
 use driveby::study::simulate::{simulate_one, BridgeCache};
 use driveby::study::spec::Study;
-
-fn vehicle(kind: VehicleKind) -> Vehicle {
-    VehicleSpec {
-        kind: Some(kind),
-        ..Default::default()
-    }
-    .build("")
-    .unwrap()
-}
+use vehicles::vehicle;
 
 /// Midspan deflection (m, downwards positive) of a simply supported beam
 /// (span `l` m, EJ `ej` N m²) under a point load `p` N at `a` m:

@@ -46,6 +46,11 @@ struct Ready<'a> {
     steps: Grid,
     road: Arc<RoadProfile>,
     drive: Drive,
+    /// The grid, the drive and the axle offsets by bits: with the road,
+    /// what the axles' inputs depend on ([`same_inputs`]).
+    inputs: Vec<u64>,
+    /// Every number of the vehicle by bits ([`identical`]).
+    vehicle: Vec<u64>,
 }
 
 impl Ready<'_> {
@@ -140,29 +145,22 @@ fn lane_key(r: &Ready) -> (u64, usize, usize) {
 /// Whether two crossings' axles see the same inputs at every step: one
 /// road (the same shared profile), drive, grid and axle offsets, by bits.
 fn same_inputs(a: &Ready, b: &Ready) -> bool {
-    let grid = |g: &Grid| (g.dt.to_bits(), g.fs.to_bits(), g.m, g.n_pre, g.n_out);
-    let drive = |d: &Drive| (d.speed.to_bits(), d.accel.to_bits());
-    let offsets = |r: &Ready| -> Vec<u64> {
-        r.job
-            .vehicle
-            .axles
-            .iter()
-            .map(|x| x.offset.to_bits())
-            .collect()
-    };
-    Arc::ptr_eq(&a.road, &b.road)
-        && grid(&a.steps) == grid(&b.steps)
-        && drive(&a.drive) == drive(&b.drive)
-        && offsets(a) == offsets(b)
+    Arc::ptr_eq(&a.road, &b.road) && a.inputs == b.inputs
 }
 
 /// Whether two crossings are the same crossing: one bridge model, a
 /// vehicle equal by bits, and the same inputs ([`same_inputs`]; linear
 /// contact both, as every crossing in lanes).
 fn identical(a: &Ready, b: &Ready) -> bool {
-    std::ptr::eq(a.job.bridge, b.job.bridge)
-        && vehicle_bits(a.job.vehicle) == vehicle_bits(b.job.vehicle)
-        && same_inputs(a, b)
+    std::ptr::eq(a.job.bridge, b.job.bridge) && a.vehicle == b.vehicle && same_inputs(a, b)
+}
+
+/// The grid, the drive and the axle offsets of a crossing, by bits.
+fn inputs_bits(g: &Grid, d: &Drive, v: &Vehicle) -> Vec<u64> {
+    let mut bits = vec![g.dt.to_bits(), g.fs.to_bits(), g.m as u64, g.n_pre as u64];
+    bits.extend([g.n_out as u64, d.speed.to_bits(), d.accel.to_bits()]);
+    bits.extend(v.axles.iter().map(|x| x.offset.to_bits()));
+    bits
 }
 
 /// Every number of a vehicle, by bits.
@@ -196,6 +194,8 @@ fn prepare<'a>(j: &LaneJob<'a>) -> Result<Option<Ready<'a>>> {
     }
     Ok(Some(Ready {
         job: *j,
+        inputs: inputs_bits(&steps, &drive, j.vehicle),
+        vehicle: vehicle_bits(j.vehicle),
         steps,
         road,
         drive,

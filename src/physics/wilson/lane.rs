@@ -36,12 +36,6 @@ impl<const W: usize> Lane<W> {
     }
 }
 
-impl<const W: usize> Default for Lane<W> {
-    fn default() -> Self {
-        Self::zero()
-    }
-}
-
 macro_rules! lane_op {
     ($tr:ident, $f:ident, $op:tt) => {
         impl<const W: usize> $tr for Lane<W> {

@@ -46,8 +46,7 @@ impl<'a> ModalSolver<'a> {
 
 impl CoupledSolver for ModalSolver<'_> {
     fn step(&mut self, input: &StepInput) {
-        self.lane
-            .step(std::slice::from_ref(input).try_into().expect("one lane"))
+        self.lane.step(std::array::from_ref(input))
     }
 
     fn observe(&self) -> Observation {
