@@ -44,9 +44,30 @@ for f in "${files[@]}"; do args+=(--file "$f"); done
 cd "$wt"
 # MUTANTS_ARGS: more cargo-mutants options, e.g. --iterate (skip what an
 # earlier run in $out caught) or --re PATTERN.
+# MUTANTS_TESTS: the test binaries, as cargo test arguments, and after a
+# `--` the test binaries' own (the default is every binary that reaches the
+# four files). The runs in docs/testing.md narrow it per file, e.g. for
+# src/study/spec/ no compare (9 s, a third of a mutant's test time) and
+# --skip of fuzz's slurm and merge tests.
+tests=${MUTANTS_TESTS:---lib --test stats_oracles --test study_keys --test studies --test paired \
+--test compare --test bound --test pod --test edges --test inputs --test fuzz --test study_bounds \
+--test study_sweep --test variability --test wander --test traffic_pass --test output_sets}
+# The targets go to every cargo invocation (--cargo-arg): cargo-mutants'
+# build phase is a `cargo test --no-run` that would otherwise build and link
+# every one of the crate's ~45 test binaries for each mutant, the narrowed
+# ones or not; what follows a `--` in MUTANTS_TESTS goes to the test binaries.
+targets=()
+rest=()
+read -ra words <<<"$tests"
+for ((i = 0; i < ${#words[@]}; i++)); do
+    case ${words[i]} in
+        --) rest=("${words[@]:i}"); break ;;
+        --test) i=$((i + 1)); targets+=("--cargo-arg=--test=${words[i]}") ;;
+        *) targets+=("--cargo-arg=${words[i]}") ;;
+    esac
+done
+[ ${#rest[@]} -eq 0 ] || rest=(-- "${rest[@]}")
 # shellcheck disable=SC2086
-cargo mutants --in-place --no-shuffle "${args[@]}" ${MUTANTS_ARGS:-} --output "$out" \
-    -- --lib --test stats_oracles --test study_keys --test studies --test paired \
-    --test compare --test bound --test pod --test edges --test inputs --test fuzz \
-    --test study_bounds
+cargo mutants --in-place --no-shuffle "${args[@]}" "${targets[@]}" ${MUTANTS_ARGS:-} \
+    --output "$out" "${rest[@]}"
 echo "cargo-mutants: report in $out/mutants.out (worktree $wt: remove with git worktree remove --force $wt)"

@@ -6,6 +6,10 @@
 //! bounded keys (from the survivors in `spec/output.rs`). The ranges are
 //! the ones docs/studies.md gives.
 
+use driveby::physics::limits::SPEED_RANGE;
+use driveby::physics::road::MAX_TRACK;
+use driveby::study::spec::plan::MAX_NAME_LEN;
+use driveby::study::spec::variability::{VariabilityPlan, MAX_TRAFFIC_GAP, MAX_WANDER};
 use driveby::study::spec::{Study, BOOTSTRAP_RANGE, MAX_PASSES, RUNS_RANGE};
 
 /// A Monte-Carlo study whose `[montecarlo]` table is `runs = 2`,
@@ -159,4 +163,297 @@ fn output_keys() {
     assert!(e.contains("output.x-axis"), "{e}");
     let e = out(&["channels = []"]).unwrap_err();
     assert!(e.contains("output.channels"), "{e}");
+}
+
+/// The scenario's validated `[montecarlo.variability]` for a table of
+/// `lines` (cargo-mutants' spec/variability.rs), or the error's text.
+fn variability(lines: &[&str]) -> Result<VariabilityPlan, String> {
+    let text = format!(
+        "[base]\nbridge = \"15\"\nspeed = 2.0\nroad = \"A\"\n[montecarlo]\nruns = 2\nseed = 1\n\
+         snr-db = 40.0\n[montecarlo.variability]\n{}\n",
+        lines.join("\n")
+    );
+    Study::parse(&text, "bounds")
+        .map(|s| s.scenarios[0].variability.clone())
+        .map_err(|e| e.to_string())
+}
+
+/// `lines` are refused with an error naming `montecarlo.variability.KEY`.
+fn refused_variability(lines: &[&str], key: &str) {
+    let key = format!("montecarlo.variability.{key}");
+    match variability(lines) {
+        Ok(_) => panic!("{lines:?} accepted"),
+        Err(e) => assert!(e.contains(&key), "{lines:?}: `{e}` does not name {key}"),
+    }
+}
+
+/// Every spread key of `[montecarlo.variability]` at 0 and at its
+/// largest value (docs/studies.md) lands in its own field of the plan,
+/// and one step outside either end, NaN or infinity, is refused with the
+/// key named. `temperature-ref = 50` keeps a 30 °C range above freezing.
+#[test]
+fn variability_spreads() {
+    type Field = fn(&VariabilityPlan) -> f64;
+    let rows: [(&str, f64, Field); 12] = [
+        ("speed-jitter", 5.0, |p| p.speed_jitter),
+        ("speed-campaign", 5.0, |p| p.speed_campaign),
+        ("speed-change", 0.1, |p| p.speed_change.pass),
+        ("speed-change-campaign", 0.1, |p| p.speed_change.campaign),
+        ("mass", 0.2, |p| p.mass.pass),
+        ("mass-campaign", 0.2, |p| p.mass.campaign),
+        ("inertia", 0.2, |p| p.inertia.pass),
+        ("inertia-campaign", 0.2, |p| p.inertia.campaign),
+        ("wander", MAX_WANDER, |p| p.wander.pass),
+        ("wander-campaign", MAX_WANDER, |p| p.wander.campaign),
+        ("temperature", 30.0, |p| p.temperature.pass),
+        ("temperature-campaign", 30.0, |p| p.temperature.campaign),
+    ];
+    let none = variability(&[]).unwrap();
+    assert!(!none.any(), "no source: {none:?}");
+    for (key, max, field) in rows {
+        let t0 = "temperature-ref = 50.0";
+        for x in [0.0, max / 3.0, max] {
+            let line = format!("{key} = {x:?}");
+            let p = variability(&[&line, t0]).unwrap_or_else(|e| panic!("{line}: {e}"));
+            assert_eq!(field(&p), x, "{line}");
+            assert_eq!(p.any(), x > 0.0, "{line}: any()");
+            // No other field moved.
+            for (other, _, f) in rows {
+                if other != key {
+                    assert_eq!(f(&p), 0.0, "{line}: {other}");
+                }
+            }
+        }
+        for bad in [-max / 100.0, max * 1.01, f64::NAN, f64::INFINITY] {
+            let line = format!("{key} = {}", toml_float(bad));
+            refused_variability(&[&line, t0], key);
+        }
+    }
+}
+
+/// A float as TOML writes it (nan, inf).
+fn toml_float(x: f64) -> String {
+    match x {
+        x if x.is_nan() => "nan".into(),
+        x if x.is_infinite() => if x > 0.0 { "inf" } else { "-inf" }.into(),
+        x => format!("{x:?}"),
+    }
+}
+
+/// The rules between `[montecarlo.variability]` keys, each at its edge:
+/// 3σ of the wheel-path wander within the road's track, the temperature
+/// range above freezing, κ in [−0.02, 0.02] /°C without taking EJ below
+/// half, T₀ in [0, 50] °C, and EJ(T) = EJ₀·(1 + κ(T − T₀)).
+#[test]
+fn variability_rules() {
+    // 3 (wander + wander-campaign) = MAX_TRACK exactly is allowed.
+    let c = MAX_TRACK / 3.0 - MAX_WANDER;
+    assert_eq!(3.0 * (MAX_WANDER + c), MAX_TRACK);
+    let w = format!("wander = {MAX_WANDER:?}");
+    variability(&[&w, &format!("wander-campaign = {c:?}")]).unwrap();
+    let over = format!("wander-campaign = {:?}", c + 0.01);
+    refused_variability(&[&w, &over], "wander");
+
+    // Default T0 = 10 °C: the range may reach down to just above 0 °C.
+    let p = variability(&["temperature = 6.0", "temperature-campaign = 3.99"]).unwrap();
+    assert_eq!(p.temperature_ref, 10.0);
+    refused_variability(
+        &["temperature = 6.0", "temperature-campaign = 4.0"],
+        "temperature",
+    );
+    refused_variability(&["temperature = 10.0"], "temperature");
+    // T0 bounds; with no temperature range any T0 in [0, 50].
+    for t0 in [0.0, 50.0] {
+        let p = variability(&[&format!("temperature-ref = {t0:?}")]).unwrap();
+        assert_eq!(p.temperature_ref, t0);
+    }
+    for t0 in ["-0.5", "50.5", "nan"] {
+        refused_variability(&[&format!("temperature-ref = {t0}")], "temperature-ref");
+    }
+    // κ bounds, default −0.004 /°C, and EJ above half: |κ| span = 0.5 allowed.
+    assert_eq!(variability(&[]).unwrap().kappa, -0.004);
+    for k in [-0.02, 0.02] {
+        let p = variability(&[&format!("temperature-coefficient = {k:?}")]).unwrap();
+        assert_eq!(p.kappa, k);
+    }
+    for k in ["-0.0201", "0.0201", "inf"] {
+        refused_variability(
+            &[&format!("temperature-coefficient = {k}")],
+            "temperature-coefficient",
+        );
+    }
+    let hot = ["temperature-ref = 50.0", "temperature-coefficient = 0.02"];
+    variability(&[
+        hot[0],
+        hot[1],
+        "temperature = 20.0",
+        "temperature-campaign = 5.0",
+    ])
+    .unwrap();
+    refused_variability(
+        &[
+            hot[0],
+            hot[1],
+            "temperature = 20.0",
+            "temperature-campaign = 5.5",
+        ],
+        "temperature-coefficient",
+    );
+    let p = variability(&["temperature-ref = 12.0", "temperature-coefficient = -0.005"]).unwrap();
+    assert_eq!(p.ej_factor(12.0), 1.0);
+    assert_eq!(p.ej_factor(22.0), 1.0 - 0.005 * 10.0);
+    assert_eq!(p.ej_factor(2.0), 1.0 + 0.005 * 10.0);
+}
+
+/// Other traffic: a probability in (0, 1] with a gap `[min, max]` within
+/// ±MAX_TRAFFIC_GAP m, min ≤ max; its keys refused without it; its speed in
+/// the crossing's range; the paper's truck by default.
+#[test]
+fn variability_traffic() {
+    let gap = "traffic-gap = [-5.0, 10.0]";
+    for p in [1e-9, 0.5, 1.0] {
+        let plan = variability(&[&format!("traffic = {p:?}"), gap]).unwrap();
+        let t = plan.traffic.as_ref().expect("traffic");
+        assert_eq!((t.probability, t.gap, t.speed), (p, (-5.0, 10.0), None));
+        assert_eq!(t.vehicle.name(), "halfcar");
+        assert!(plan.any());
+    }
+    refused_variability(&["traffic = 1.01", gap], "traffic");
+    refused_variability(&["traffic = -0.1", gap], "traffic");
+    assert!(variability(&["traffic = 0.0"]).unwrap().traffic.is_none());
+    for k in [gap, "traffic-vehicle = \"halfcar\"", "traffic-speed = 2.0"] {
+        let name = k.split(' ').next().unwrap();
+        refused_variability(&["traffic = 0.0", k], name);
+        refused_variability(&[k], name);
+    }
+    refused_variability(&["traffic = 0.5"], "traffic-gap");
+    let m = MAX_TRAFFIC_GAP;
+    // The far end behind (how far ahead is bounded by the approach too:
+    // spec::plan's rule).
+    let far = format!("traffic-gap = [{:?}, {:?}]", -m, 1.0 - m);
+    let plan = variability(&["traffic = 0.5", &far]).unwrap();
+    assert_eq!(plan.traffic.unwrap().gap, (-m, 1.0 - m));
+    let plan = variability(&["traffic = 0.5", "traffic-gap = [3.0, 3.0]"]).unwrap();
+    assert_eq!(plan.traffic.unwrap().gap, (3.0, 3.0));
+    for g in [
+        "[3.0, 2.0]".to_string(),
+        format!("[{:?}, 0.0]", -m - 0.5),
+        format!("[0.0, {:?}]", m + 0.5),
+        "[1.0]".into(),
+        "[1.0, 2.0, 3.0]".into(),
+        "[0.0, nan]".into(),
+        "[-inf, 0.0]".into(),
+    ] {
+        let line = format!("traffic-gap = {g}");
+        refused_variability(&["traffic = 0.5", &line], "traffic-gap");
+        let e = variability(&["traffic = 0.5", &line]).unwrap_err();
+        assert!(e.contains(&format!("±{m} m")), "{g}: {e}");
+    }
+    let (lo, hi) = SPEED_RANGE;
+    // Behind the instrumented vehicle: at a crawl the other one covers
+    // almost nothing in the approach.
+    let behind = "traffic-gap = [-5.0, 0.0]";
+    for c in [lo, hi] {
+        let plan =
+            variability(&["traffic = 0.5", behind, &format!("traffic-speed = {c:?}")]).unwrap();
+        assert_eq!(plan.traffic.unwrap().speed, Some(c));
+    }
+    for c in [lo / 2.0, hi * 1.01] {
+        refused_variability(
+            &["traffic = 0.5", gap, &format!("traffic-speed = {c:?}")],
+            "traffic-speed",
+        );
+    }
+    let plan = variability(&["traffic = 0.5", gap, "traffic-vehicle = \"quarter-car\""]);
+    match plan {
+        Ok(p) => assert_eq!(p.traffic.unwrap().vehicle.name(), "quarter-car"),
+        Err(e) => panic!("{e}"),
+    }
+    refused_variability(
+        &["traffic = 0.5", gap, "traffic-vehicle = \"tank\""],
+        "traffic-vehicle",
+    );
+}
+
+/// A `[[case]]`'s `variability` table replaces the study's keys it sets
+/// and keeps the others; its `speed-jitter` replaces `montecarlo.speed-jitter`.
+#[test]
+fn case_variability_overlays_the_study_table() {
+    let text = "[base]\nbridge = \"15\"\nspeed = 2.0\nroad = \"A\"\n[montecarlo]\nruns = 2\nseed = 1\n\
+                snr-db = 40.0\nspeed-jitter = 0.25\n[montecarlo.variability]\nmass = 0.05\nwander = 0.1\n\
+                [[case]]\nlabel = \"plain\"\n[[case]]\nlabel = \"heavy\"\n\
+                variability = { mass = 0.15, speed-jitter = 1.0 }\n";
+    let s = Study::parse(text, "bounds").unwrap();
+    let (a, b) = (&s.scenarios[0].variability, &s.scenarios[1].variability);
+    assert_eq!(
+        (a.mass.pass, a.wander.pass, a.speed_jitter),
+        (0.05, 0.1, 0.25)
+    );
+    assert_eq!(
+        (b.mass.pass, b.wander.pass, b.speed_jitter),
+        (0.15, 0.1, 1.0)
+    );
+    let bad = text.replace("mass = 0.15", "mass = 0.5");
+    let e = Study::parse(&bad, "bounds").unwrap_err().to_string();
+    assert!(e.contains("montecarlo.variability.mass"), "{e}");
+}
+
+/// The study `name` (the default output folder): 1 to MAX_NAME_LEN ASCII
+/// letters, digits, `-`, `_` or `.`, not `.` or `..`, at both ends.
+#[test]
+fn study_names() {
+    let named = |name: &str| {
+        let text = format!("name = \"{name}\"\n[base]\nbridge = \"15\"\nspeed = 2.0\n");
+        Study::parse(&text, "unnamed").map(|s| s.name)
+    };
+    let longest = "n".repeat(MAX_NAME_LEN);
+    for ok in ["a", "x.y-z_09", "..a", longest.as_str()] {
+        assert_eq!(named(ok).as_deref().map_err(|e| e.to_string()), Ok(ok));
+    }
+    let too_long = "n".repeat(MAX_NAME_LEN + 1);
+    for bad in [
+        "",
+        ".",
+        "..",
+        "a/b",
+        "a b",
+        "é",
+        "tab\\t",
+        too_long.as_str(),
+    ] {
+        match named(bad) {
+            Ok(n) => panic!("{bad:?} accepted as {n:?}"),
+            Err(e) => assert!(e.to_string().contains("invalid name"), "{bad:?}: {e}"),
+        }
+    }
+    // Without a name, the default (the file's stem) is checked the same way.
+    let e = Study::parse("[base]\nspeed = 2.0\n", "bad name").unwrap_err();
+    assert!(e.to_string().contains("name"), "{e}");
+}
+
+/// Wheel-path wander needs a synthetic road class under the tested and the
+/// reference crossing alike: either one smooth is refused.
+#[test]
+fn wander_needs_a_road_class_on_both_crossings() {
+    let text = |base_road: &str, reference: &str| {
+        format!(
+            "[base]\nbridge = \"15\"\nspeed = 2.0\nroad = \"{base_road}\"\n{reference}\
+             [montecarlo]\nruns = 2\nseed = 1\nsnr-db = 40.0\n[montecarlo.variability]\nwander = 0.1\n"
+        )
+    };
+    let ok = Study::parse(&text("A", ""), "w").unwrap();
+    assert_eq!(ok.scenarios[0].variability.wander.pass, 0.1);
+    for (base_road, reference) in [
+        ("A", "[reference]\nseverity = 0.0\nroad = \"smooth\"\n"),
+        ("smooth", "[reference]\nseverity = 0.0\nroad = \"A\"\n"),
+        ("smooth", ""),
+    ] {
+        let e = Study::parse(&text(base_road, reference), "w")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("montecarlo.variability.wander") && e.contains("road class"),
+            "{base_road} / {reference}: {e}"
+        );
+    }
 }
