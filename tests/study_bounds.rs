@@ -6,6 +6,8 @@
 //! bounded keys (from the survivors in `spec/output.rs`). The ranges are
 //! the ones docs/studies.md gives.
 
+use driveby::cwt::{log_frequencies, Precision};
+use driveby::physics::beam::MAX_ELEMENTS;
 use driveby::physics::limits::SPEED_RANGE;
 use driveby::physics::road::MAX_TRACK;
 use driveby::study::spec::plan::MAX_NAME_LEN;
@@ -456,4 +458,208 @@ fn wander_needs_a_road_class_on_both_crossings() {
             "{base_road} / {reference}: {e}"
         );
     }
+}
+
+/// `[transform]` at its bounds: a real wavelet, its precision, frequencies
+/// by list or log range (count 1 … 4096, 0 < min ≤ max) or scales
+/// (≥ 1/16 sample), not both, and the band 0 < low ≤ high; the default
+/// grid is 64 log-spaced frequencies over 0.5–10 Hz.
+#[test]
+fn transform_keys() {
+    let parse = |lines: &str| {
+        let text = format!("[base]\nbridge = \"15\"\nspeed = 2.0\n[transform]\n{lines}\n");
+        Study::parse(&text, "t").map_err(|e| e.to_string())
+    };
+    let refused = |lines: &str, key: &str| match parse(lines) {
+        Ok(_) => panic!("{lines}: accepted"),
+        Err(e) => assert!(e.contains(key), "{lines}: `{e}` does not name {key}"),
+    };
+    let s = parse("").unwrap();
+    assert_eq!(s.frequencies, log_frequencies(0.5, 10.0, 64).unwrap());
+    assert_eq!(
+        (s.kernel.precision.get(), s.explicit_scales.is_none()),
+        (12, true)
+    );
+    for (n, lo, hi) in [(1, 2.0, 2.0), (4096, 0.5, 10.0), (3, 1e-3, 1e3)] {
+        let s = parse(&format!(
+            "frequencies = {{ min = {lo:?}, max = {hi:?}, count = {n} }}"
+        ))
+        .unwrap();
+        assert_eq!(s.frequencies, log_frequencies(lo, hi, n).unwrap());
+    }
+    for n in [0, 4097, -1] {
+        refused(
+            &format!("frequencies = {{ min = 0.5, max = 10.0, count = {n} }}"),
+            "transform.frequencies.count",
+        );
+    }
+    for (lo, hi) in [
+        ("0.0", "1.0"),
+        ("-1.0", "1.0"),
+        ("2.0", "1.0"),
+        ("1.0", "inf"),
+        ("nan", "1.0"),
+    ] {
+        refused(
+            &format!("frequencies = {{ min = {lo}, max = {hi}, count = 4 }}"),
+            "transform.frequencies",
+        );
+    }
+    assert_eq!(
+        parse("frequencies = [3.0, 1.0]").unwrap().frequencies,
+        [3.0, 1.0]
+    );
+    refused("frequencies = []", "transform.frequencies");
+    refused("frequencies = [1.0, 0.0]", "transform.frequencies[1]");
+    refused("frequencies = [1.0, nan]", "transform.frequencies[1]");
+    let s = parse("scales = [0.0625, 40.0]").unwrap();
+    assert_eq!(
+        (s.explicit_scales, s.frequencies.len()),
+        (Some(vec![0.0625, 40.0]), 0)
+    );
+    refused("scales = [1.0, 0.06]", "transform.scales[1]");
+    refused("scales = [inf]", "transform.scales[0]");
+    refused("scales = []", "transform.scales");
+    refused("scales = [2.0]\nfrequencies = [1.0]", "transform.scales");
+    for (lo, hi) in [(1e-9, 1e-9), (0.5, 20.0)] {
+        let s = parse(&format!("band-hz = [{lo:?}, {hi:?}]")).unwrap();
+        assert_eq!(s.band_hz, Some([lo, hi]));
+    }
+    for b in [
+        "[0.0, 1.0]",
+        "[2.0, 1.0]",
+        "[nan, 1.0]",
+        "[1.0, inf]",
+        "[-1.0, 1.0]",
+    ] {
+        refused(&format!("band-hz = {b}"), "transform.band-hz");
+    }
+    for (w, ok) in [
+        ("morl", true),
+        ("mexh", true),
+        ("gaus8", true),
+        ("cmor1.5-1.0", false),
+        ("shan", false),
+        ("db4", false),
+    ] {
+        match parse(&format!("wavelet = \"{w}\"")) {
+            Ok(s) => assert!(ok, "{w} accepted as {:?}", s.kernel.wavelet),
+            Err(e) => assert!(!ok && e.contains("transform.wavelet"), "{w}: {e}"),
+        }
+    }
+    let (lo, hi) = (Precision::MIN, Precision::MAX);
+    for p in [lo, hi] {
+        assert_eq!(
+            parse(&format!("precision = {p}"))
+                .unwrap()
+                .kernel
+                .precision
+                .get(),
+            p
+        );
+    }
+    for p in [lo as i64 - 1, hi as i64 + 1] {
+        refused(&format!("precision = {p}"), "transform.precision");
+    }
+}
+
+/// The `[base]` keys that `Params::resolve` bounds itself, at their edges:
+/// each in-range value lands in the physics spec, each one outside is
+/// refused with `base.KEY` named.
+#[test]
+fn base_keys_at_their_bounds() {
+    let setup = |lines: &str| {
+        let text = format!("[base]\nbridge = \"15\"\nspeed = 2.0\n{lines}\n");
+        Study::parse(&text, "b")
+            .map(|s| s.scenarios[0].test.clone())
+            .map_err(|e| e.to_string())
+    };
+    let refused = |lines: &str, key: &str| match setup(lines) {
+        Ok(_) => panic!("{lines}: accepted"),
+        Err(e) => assert!(e.contains(key), "{lines}: `{e}` does not name {key}"),
+    };
+    // elements in [2, MAX_ELEMENTS].
+    for n in [2, MAX_ELEMENTS] {
+        assert_eq!(setup(&format!("elements = {n}")).unwrap().beam.elements, n);
+    }
+    for n in [1, MAX_ELEMENTS + 1] {
+        refused(&format!("elements = {n}"), "base.elements");
+    }
+    // severity in [0, 1): none at 0; the damage at damage-at (default L/2).
+    assert!(setup("severity = 0.0").unwrap().beam.damage.is_none());
+    let d = setup("severity = 0.999").unwrap().beam.damage.unwrap();
+    assert_eq!((d.position, d.severity), (7.5, 0.999));
+    for s in ["1.0", "-0.01", "nan"] {
+        refused(&format!("severity = {s}"), "base.severity");
+    }
+    for (at, x) in [
+        ("0.0", 0.0),
+        ("15.0", 15.0),
+        ("\"L/4\"", 3.75),
+        ("\"3L/5\"", 9.0),
+    ] {
+        let d = setup(&format!("severity = 0.2\ndamage-at = {at}")).unwrap();
+        assert_eq!(d.beam.damage.unwrap().position, x, "damage-at = {at}");
+    }
+    for at in ["15.01", "-0.01", "\"2L\""] {
+        refused(
+            &format!("severity = 0.2\ndamage-at = {at}"),
+            "base.damage-at",
+        );
+    }
+    // point-mass >= 0 kg, at point-mass-at on the span (default L/2),
+    // the position checked even without a mass.
+    assert!(setup("point-mass = 0.0")
+        .unwrap()
+        .beam
+        .point_masses
+        .is_empty());
+    assert!(setup("point-mass = 0.0\npoint-mass-at = 3.0")
+        .unwrap()
+        .beam
+        .point_masses
+        .is_empty());
+    assert_eq!(
+        setup("point-mass = 100.0").unwrap().beam.point_masses,
+        [(7.5, 100.0)]
+    );
+    for (at, x) in [("0.0", 0.0), ("15.0", 15.0), ("\"L/3\"", 5.0)] {
+        let b = setup(&format!("point-mass = 50.0\npoint-mass-at = {at}")).unwrap();
+        assert_eq!(b.beam.point_masses, [(x, 50.0)], "point-mass-at = {at}");
+    }
+    for pm in ["-1.0", "nan", "inf"] {
+        refused(&format!("point-mass = {pm}"), "base.point-mass");
+    }
+    for at in ["15.5", "-0.5"] {
+        refused(
+            &format!("point-mass = 50.0\npoint-mass-at = {at}"),
+            "base.point-mass-at",
+        );
+        refused(&format!("point-mass-at = {at}"), "base.point-mass-at");
+    }
+    // road-seed >= 0; the class and seed reach the road spec.
+    let r = setup("road = \"C\"\nroad-seed = 0").unwrap().crossing.road;
+    assert_eq!(
+        (r.class.map(|c| format!("{c:?}")), r.seed),
+        (Some("C".into()), 0)
+    );
+    assert_eq!(
+        setup("road = \"A\"\nroad-seed = 7")
+            .unwrap()
+            .crossing
+            .road
+            .seed,
+        7
+    );
+    assert!(setup("road = \"smooth\"")
+        .unwrap()
+        .crossing
+        .road
+        .class
+        .is_none());
+    refused("road = \"A\"\nroad-seed = -1", "base.road-seed");
+    // The physics' own errors renamed to the study key.
+    refused("supports = \"0:rigid; 20:rigid\"", "base.supports");
+    refused("damage = \"element:20:0.3\"", "base.damage");
+    refused("damage = \"support:20:rigid\"", "base.damage");
 }
