@@ -663,3 +663,68 @@ fn base_keys_at_their_bounds() {
     refused("damage = \"element:20:0.3\"", "base.damage");
     refused("damage = \"support:20:rigid\"", "base.damage");
 }
+
+/// Other traffic must fit every pass (spec::plan's `check_traffic`): no
+/// speed change, and the other vehicle at or before the entry when the
+/// record starts, i.e. its gap ahead at most its speed × the approach time
+/// of the fastest pass (3σ of the speed draws), for the tested and the
+/// reference crossing alike.
+#[test]
+fn other_traffic_fits_the_approach() {
+    // `speed` m/s over a class A road; `more` after [base]; `jitter` is
+    // montecarlo.speed-jitter; `var` the variability lines beside traffic.
+    let study = |speed: f64, more: &str, jitter: f64, var: &str| {
+        let text = format!(
+            "[base]\nbridge = \"15\"\nspeed = {speed:?}\nroad = \"A\"\n{more}\
+             [montecarlo]\nruns = 2\nseed = 1\nsnr-db = 40.0\nspeed-jitter = {jitter:?}\n\
+             [montecarlo.variability]\ntraffic = 0.5\n{var}\n"
+        );
+        Study::parse(&text, "t").map_err(|e| e.to_string())
+    };
+    let gap_refused = |r: Result<Study, String>, lead: &str| match r {
+        Ok(_) => panic!("accepted"),
+        Err(e) => assert!(
+            e.contains("montecarlo.variability.traffic-gap") && e.contains(&format!("<= {lead} m")),
+            "{e}"
+        ),
+    };
+    // 2 m/s: a 12 m approach (6 s), so an equally fast other vehicle may
+    // start up to 12 m ahead; one at 1 m/s, 6 m.
+    study(2.0, "", 0.0, "traffic-gap = [-3.0, 12.0]").unwrap();
+    gap_refused(study(2.0, "", 0.0, "traffic-gap = [-3.0, 12.01]"), "12.000");
+    let slow = "traffic-speed = 1.0\n";
+    study(2.0, "", 0.0, &format!("{slow}traffic-gap = [0.0, 6.0]")).unwrap();
+    gap_refused(
+        study(2.0, "", 0.0, &format!("{slow}traffic-gap = [0.0, 6.01]")),
+        "6.000",
+    );
+    // At 1 m/s the approach is its 10 m minimum: 10 m ahead allowed. With a
+    // speed jitter of 0.25 m/s the fastest pass (1.75 m/s) has a 10.5 m
+    // approach of 6 s, in which the other vehicle at 1 m/s covers 6 m.
+    study(1.0, "", 0.0, "traffic-gap = [0.0, 10.0]").unwrap();
+    study(1.0, "", 0.25, "traffic-gap = [0.0, 6.0]").unwrap();
+    gap_refused(study(1.0, "", 0.25, "traffic-gap = [0.0, 6.01]"), "6.000");
+    // The reference crossing at 1 m/s (10 m approach, other vehicle at 1 m/s).
+    let reference = "[reference]\nseverity = 0.0\nspeed = 1.0\n";
+    study(2.0, reference, 0.0, "traffic-gap = [0.0, 10.0]").unwrap();
+    gap_refused(
+        study(2.0, reference, 0.0, "traffic-gap = [0.0, 10.5]"),
+        "10.000",
+    );
+    // A longer approach lets it start further ahead; behind is always fine.
+    study(2.0, "approach = 20.0\n", 0.0, "traffic-gap = [0.0, 20.0]").unwrap();
+    study(2.0, "", 0.0, "traffic-gap = [-900.0, -800.0]").unwrap();
+    // No speed change with traffic.
+    match study(
+        2.0,
+        "",
+        0.0,
+        "traffic-gap = [0.0, 1.0]\nspeed-change = 0.01",
+    ) {
+        Ok(_) => panic!("speed-change with traffic accepted"),
+        Err(e) => assert!(
+            e.contains("montecarlo.variability.traffic") && e.contains("speed-change"),
+            "{e}"
+        ),
+    }
+}
