@@ -704,6 +704,23 @@ fn other_traffic_fits_the_approach() {
     study(1.0, "", 0.0, "traffic-gap = [0.0, 10.0]").unwrap();
     study(1.0, "", 0.25, "traffic-gap = [0.0, 6.0]").unwrap();
     gap_refused(study(1.0, "", 0.25, "traffic-gap = [0.0, 6.01]"), "6.000");
+    // The campaign offset counts as the jitter does.
+    let campaign = "speed-campaign = 0.25\n";
+    study(1.0, "", 0.0, &format!("{campaign}traffic-gap = [0.0, 6.0]")).unwrap();
+    gap_refused(
+        study(
+            1.0,
+            "",
+            0.0,
+            &format!("{campaign}traffic-gap = [0.0, 6.01]"),
+        ),
+        "6.000",
+    );
+    let both = "speed-campaign = 0.125\n";
+    gap_refused(
+        study(1.0, "", 0.125, &format!("{both}traffic-gap = [0.0, 6.01]")),
+        "6.000",
+    );
     // The reference crossing at 1 m/s (10 m approach, other vehicle at 1 m/s).
     let reference = "[reference]\nseverity = 0.0\nspeed = 1.0\n";
     study(2.0, reference, 0.0, "traffic-gap = [0.0, 10.0]").unwrap();
