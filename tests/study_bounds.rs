@@ -606,6 +606,9 @@ fn base_keys_at_their_bounds() {
             &format!("severity = 0.2\ndamage-at = {at}"),
             "base.damage-at",
         );
+        // Checked with no damage too (the bridge model, which checks it
+        // again, has none to check then): a mistake whatever the severity.
+        refused(&format!("damage-at = {at}"), "base.damage-at");
     }
     // point-mass >= 0 kg, at point-mass-at on the span (default L/2),
     // the position checked even without a mass.
