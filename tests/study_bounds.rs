@@ -633,6 +633,15 @@ fn base_keys_at_their_bounds() {
     for pm in ["-1.0", "nan", "inf"] {
         refused(&format!("point-mass = {pm}"), "base.point-mass");
     }
+    // Too heavy (over 1000 × the beam's mass): named before the position,
+    // the supports and the damage list are looked at (the bridge model
+    // checks the mass again, after them).
+    for other in ["point-mass-at = 15.5", "supports = \"0:rigid; 20:rigid\""] {
+        refused(
+            &format!("point-mass = 1e12\n{other}"),
+            "invalid base.point-mass =",
+        );
+    }
     for at in ["15.5", "-0.5"] {
         refused(
             &format!("point-mass = 50.0\npoint-mass-at = {at}"),
