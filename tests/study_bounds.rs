@@ -1,10 +1,11 @@
-//! Every bounded `[montecarlo]` key of a study file at its bounds (issue
-//! 29, from cargo-mutants' survivors in `src/study/spec/montecarlo.rs`):
-//! each end of its allowed range is accepted and the value one step
-//! outside is refused with an error that names the key, so a bound that
-//! moves, or a check that is dropped, fails here; and `[output]`'s
-//! bounded keys (from the survivors in `spec/output.rs`). The ranges are
-//! the ones docs/studies.md gives.
+//! Every bounded key of a study file at its bounds (issue 29, from
+//! cargo-mutants over `src/study/spec/`): `[montecarlo]`,
+//! `[montecarlo.variability]` and the rules between its keys, `[output]`,
+//! `[transform]`, the study name and the `[base]` keys `Params::resolve`
+//! bounds. Each end of an allowed range is accepted (landing in the plan)
+//! and the value one step outside is refused with an error that names the
+//! key, so a bound that moves, or a check that is dropped, fails here. The
+//! ranges are the ones docs/studies.md gives.
 
 use driveby::cwt::{log_frequencies, Precision};
 use driveby::physics::beam::MAX_ELEMENTS;
@@ -40,7 +41,7 @@ fn study_with(lines: &[&str], output: &[&str]) -> Result<Study, String> {
     }
     mc.extend(lines.iter().map(|l| l.to_string()));
     let mut text = format!(
-        "[base]\nbridge = \"15\"\nspeed = 2.0\nroad = \"A\"\n[montecarlo]\n{}\n\
+        "{BASE}road = \"A\"\n[montecarlo]\n{}\n\
          [transform]\nfrequencies = {{ min = 0.5, max = 10.0, count = 8 }}\n",
         mc.join("\n")
     );
@@ -59,11 +60,23 @@ fn accepted(lines: &[&str]) {
 
 /// `lines` are refused with an error naming `key`.
 fn refused(lines: &[&str], key: &str) {
-    match study(lines) {
-        Ok(_) => panic!("{lines:?} accepted"),
-        Err(e) => assert!(e.contains(key), "{lines:?}: `{e}` does not name {key}"),
+    refusal(study(lines), &format!("{lines:?}"), key);
+}
+
+/// The error text of `r`, which must be a refusal naming `key`; `what`
+/// is the input, for the panic messages.
+fn refusal<T>(r: Result<T, String>, what: &str, key: &str) -> String {
+    match r {
+        Ok(_) => panic!("{what}: accepted"),
+        Err(e) => {
+            assert!(e.contains(key), "{what}: `{e}` does not name {key}");
+            e
+        }
     }
 }
+
+/// `[base]`'s first lines in every study here: the paper's 15 m bridge at 2 m/s.
+const BASE: &str = "[base]\nbridge = \"15\"\nspeed = 2.0\n";
 
 #[test]
 fn runs_seed_and_pairing() {
@@ -154,24 +167,23 @@ fn output_keys() {
         "profile-highpass = inf",
         "profile-highpass = nan",
     ] {
-        match out(&["channels = [\"profile1\"]", bad]) {
-            Ok(_) => panic!("{bad} accepted"),
-            Err(e) => assert!(e.contains("output.profile-highpass"), "{bad}: {e}"),
-        }
+        refusal(
+            out(&["channels = [\"profile1\"]", bad]),
+            bad,
+            "output.profile-highpass",
+        );
     }
     assert!(out(&["x-axis = \"position\""]).is_ok());
     assert!(out(&["x-axis = \"time\""]).is_ok());
-    let e = out(&["x-axis = \"distance\""]).unwrap_err();
-    assert!(e.contains("output.x-axis"), "{e}");
-    let e = out(&["channels = []"]).unwrap_err();
-    assert!(e.contains("output.channels"), "{e}");
+    refusal(out(&["x-axis = \"distance\""]), "distance", "output.x-axis");
+    refusal(out(&["channels = []"]), "no channel", "output.channels");
 }
 
 /// The scenario's validated `[montecarlo.variability]` for a table of
 /// `lines` (cargo-mutants' spec/variability.rs), or the error's text.
 fn variability(lines: &[&str]) -> Result<VariabilityPlan, String> {
     let text = format!(
-        "[base]\nbridge = \"15\"\nspeed = 2.0\nroad = \"A\"\n[montecarlo]\nruns = 2\nseed = 1\n\
+        "{BASE}road = \"A\"\n[montecarlo]\nruns = 2\nseed = 1\n\
          snr-db = 40.0\n[montecarlo.variability]\n{}\n",
         lines.join("\n")
     );
@@ -183,10 +195,7 @@ fn variability(lines: &[&str]) -> Result<VariabilityPlan, String> {
 /// `lines` are refused with an error naming `montecarlo.variability.KEY`.
 fn refused_variability(lines: &[&str], key: &str) {
     let key = format!("montecarlo.variability.{key}");
-    match variability(lines) {
-        Ok(_) => panic!("{lines:?} accepted"),
-        Err(e) => assert!(e.contains(&key), "{lines:?}: `{e}` does not name {key}"),
-    }
+    refusal(variability(lines), &format!("{lines:?}"), &key);
 }
 
 /// Every spread key of `[montecarlo.variability]` at 0 and at its
@@ -347,8 +356,8 @@ fn variability_traffic() {
         "[-inf, 0.0]".into(),
     ] {
         let line = format!("traffic-gap = {g}");
-        refused_variability(&["traffic = 0.5", &line], "traffic-gap");
-        let e = variability(&["traffic = 0.5", &line]).unwrap_err();
+        let r = variability(&["traffic = 0.5", &line]);
+        let e = refusal(r, &line, "montecarlo.variability.traffic-gap");
         assert!(e.contains(&format!("±{m} m")), "{g}: {e}");
     }
     let (lo, hi) = SPEED_RANGE;
@@ -381,11 +390,13 @@ fn variability_traffic() {
 /// and keeps the others; its `speed-jitter` replaces `montecarlo.speed-jitter`.
 #[test]
 fn case_variability_overlays_the_study_table() {
-    let text = "[base]\nbridge = \"15\"\nspeed = 2.0\nroad = \"A\"\n[montecarlo]\nruns = 2\nseed = 1\n\
-                snr-db = 40.0\nspeed-jitter = 0.25\n[montecarlo.variability]\nmass = 0.05\nwander = 0.1\n\
-                [[case]]\nlabel = \"plain\"\n[[case]]\nlabel = \"heavy\"\n\
-                variability = { mass = 0.15, speed-jitter = 1.0 }\n";
-    let s = Study::parse(text, "bounds").unwrap();
+    let text = format!(
+        "{BASE}road = \"A\"\n[montecarlo]\nruns = 2\nseed = 1\n\
+         snr-db = 40.0\nspeed-jitter = 0.25\n[montecarlo.variability]\nmass = 0.05\nwander = 0.1\n\
+         [[case]]\nlabel = \"plain\"\n[[case]]\nlabel = \"heavy\"\n\
+         variability = {{ mass = 0.15, speed-jitter = 1.0 }}\n"
+    );
+    let s = Study::parse(&text, "bounds").unwrap();
     let (a, b) = (&s.scenarios[0].variability, &s.scenarios[1].variability);
     assert_eq!(
         (a.mass.pass, a.wander.pass, a.speed_jitter),
@@ -396,8 +407,8 @@ fn case_variability_overlays_the_study_table() {
         (0.15, 0.1, 1.0)
     );
     let bad = text.replace("mass = 0.15", "mass = 0.5");
-    let e = Study::parse(&bad, "bounds").unwrap_err().to_string();
-    assert!(e.contains("montecarlo.variability.mass"), "{e}");
+    let r = Study::parse(&bad, "bounds").map_err(|e| e.to_string());
+    refusal(r, "a case's mass = 0.5", "montecarlo.variability.mass");
 }
 
 /// The study `name` (the default output folder): 1 to MAX_NAME_LEN ASCII
@@ -405,12 +416,14 @@ fn case_variability_overlays_the_study_table() {
 #[test]
 fn study_names() {
     let named = |name: &str| {
-        let text = format!("name = \"{name}\"\n[base]\nbridge = \"15\"\nspeed = 2.0\n");
-        Study::parse(&text, "unnamed").map(|s| s.name)
+        let text = format!("name = \"{name}\"\n{BASE}");
+        Study::parse(&text, "unnamed")
+            .map(|s| s.name)
+            .map_err(|e| e.to_string())
     };
     let longest = "n".repeat(MAX_NAME_LEN);
     for ok in ["a", "x.y-z_09", "..a", longest.as_str()] {
-        assert_eq!(named(ok).as_deref().map_err(|e| e.to_string()), Ok(ok));
+        assert_eq!(named(ok).as_deref(), Ok(ok));
     }
     let too_long = "n".repeat(MAX_NAME_LEN + 1);
     for bad in [
@@ -423,10 +436,7 @@ fn study_names() {
         "tab\\t",
         too_long.as_str(),
     ] {
-        match named(bad) {
-            Ok(n) => panic!("{bad:?} accepted as {n:?}"),
-            Err(e) => assert!(e.to_string().contains("invalid name"), "{bad:?}: {e}"),
-        }
+        refusal(named(bad), &format!("{bad:?}"), "invalid name");
     }
     // Without a name, the default (the file's stem) is checked the same way.
     let e = Study::parse("[base]\nspeed = 2.0\n", "bad name").unwrap_err();
@@ -439,7 +449,7 @@ fn study_names() {
 fn wander_needs_a_road_class_on_both_crossings() {
     let text = |base_road: &str, reference: &str| {
         format!(
-            "[base]\nbridge = \"15\"\nspeed = 2.0\nroad = \"{base_road}\"\n{reference}\
+            "{BASE}road = \"{base_road}\"\n{reference}\
              [montecarlo]\nruns = 2\nseed = 1\nsnr-db = 40.0\n[montecarlo.variability]\nwander = 0.1\n"
         )
     };
@@ -450,13 +460,10 @@ fn wander_needs_a_road_class_on_both_crossings() {
         ("smooth", "[reference]\nseverity = 0.0\nroad = \"A\"\n"),
         ("smooth", ""),
     ] {
-        let e = Study::parse(&text(base_road, reference), "w")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("montecarlo.variability.wander") && e.contains("road class"),
-            "{base_road} / {reference}: {e}"
-        );
+        let r = Study::parse(&text(base_road, reference), "w").map_err(|e| e.to_string());
+        let what = format!("{base_road} / {reference}");
+        let e = refusal(r, &what, "montecarlo.variability.wander");
+        assert!(e.contains("road class"), "{what}: {e}");
     }
 }
 
@@ -467,12 +474,11 @@ fn wander_needs_a_road_class_on_both_crossings() {
 #[test]
 fn transform_keys() {
     let parse = |lines: &str| {
-        let text = format!("[base]\nbridge = \"15\"\nspeed = 2.0\n[transform]\n{lines}\n");
+        let text = format!("{BASE}[transform]\n{lines}\n");
         Study::parse(&text, "t").map_err(|e| e.to_string())
     };
-    let refused = |lines: &str, key: &str| match parse(lines) {
-        Ok(_) => panic!("{lines}: accepted"),
-        Err(e) => assert!(e.contains(key), "{lines}: `{e}` does not name {key}"),
+    let refused = |lines: &str, key: &str| {
+        refusal(parse(lines), lines, key);
     };
     let s = parse("").unwrap();
     assert_eq!(s.frequencies, log_frequencies(0.5, 10.0, 64).unwrap());
@@ -569,14 +575,13 @@ fn transform_keys() {
 #[test]
 fn base_keys_at_their_bounds() {
     let setup = |lines: &str| {
-        let text = format!("[base]\nbridge = \"15\"\nspeed = 2.0\n{lines}\n");
+        let text = format!("{BASE}{lines}\n");
         Study::parse(&text, "b")
             .map(|s| s.scenarios[0].test.clone())
             .map_err(|e| e.to_string())
     };
-    let refused = |lines: &str, key: &str| match setup(lines) {
-        Ok(_) => panic!("{lines}: accepted"),
-        Err(e) => assert!(e.contains(key), "{lines}: `{e}` does not name {key}"),
+    let refused = |lines: &str, key: &str| {
+        refusal(setup(lines), lines, key);
     };
     // elements in [2, MAX_ELEMENTS].
     for n in [2, MAX_ELEMENTS] {
@@ -693,12 +698,9 @@ fn other_traffic_fits_the_approach() {
         );
         Study::parse(&text, "t").map_err(|e| e.to_string())
     };
-    let gap_refused = |r: Result<Study, String>, lead: &str| match r {
-        Ok(_) => panic!("accepted"),
-        Err(e) => assert!(
-            e.contains("montecarlo.variability.traffic-gap") && e.contains(&format!("<= {lead} m")),
-            "{e}"
-        ),
+    let gap_refused = |r: Result<Study, String>, lead: &str| {
+        let e = refusal(r, "the gap", "montecarlo.variability.traffic-gap");
+        assert!(e.contains(&format!("<= {lead} m")), "{e}");
     };
     // 2 m/s: a 12 m approach (6 s), so an equally fast other vehicle may
     // start up to 12 m ahead; one at 1 m/s, 6 m.
@@ -744,16 +746,11 @@ fn other_traffic_fits_the_approach() {
     study(2.0, "approach = 20.0\n", 0.0, "traffic-gap = [0.0, 20.0]").unwrap();
     study(2.0, "", 0.0, "traffic-gap = [-900.0, -800.0]").unwrap();
     // No speed change with traffic.
-    match study(
-        2.0,
-        "",
-        0.0,
-        "traffic-gap = [0.0, 1.0]\nspeed-change = 0.01",
-    ) {
-        Ok(_) => panic!("speed-change with traffic accepted"),
-        Err(e) => assert!(
-            e.contains("montecarlo.variability.traffic") && e.contains("speed-change"),
-            "{e}"
-        ),
-    }
+    let with_change = "traffic-gap = [0.0, 1.0]\nspeed-change = 0.01";
+    let e = refusal(
+        study(2.0, "", 0.0, with_change),
+        with_change,
+        "montecarlo.variability.traffic",
+    );
+    assert!(e.contains("speed-change"), "{e}");
 }

@@ -6,7 +6,7 @@
 
 use driveby::study::spec::{Study, MAX_SCENARIOS};
 
-/// A study of `[base]` `base` lines, then `rest` (a `[sweep]`, cases …).
+/// A study on the 15 m bridge at 2 m/s, then `rest` (a `[sweep]`, cases …).
 fn study(rest: &str) -> Result<Study, String> {
     let text = format!("[base]\nbridge = \"15\"\nspeed = 2.0\n{rest}");
     Study::parse(&text, "sweep").map_err(|e| e.to_string())
@@ -17,10 +17,14 @@ fn swept(s: &Study) -> Vec<Vec<(String, String)>> {
     s.scenarios.iter().map(|c| c.swept.clone()).collect()
 }
 
+/// The first axis's printed values.
+fn printed(s: &Study) -> Vec<String> {
+    s.scenarios.iter().map(|c| c.swept[0].1.clone()).collect()
+}
+
 /// One axis's printed values.
 fn axis(rest: &str) -> Vec<String> {
-    let s = study(rest).unwrap_or_else(|e| panic!("{rest}: {e}"));
-    s.scenarios.iter().map(|c| c.swept[0].1.clone()).collect()
+    printed(&study(rest).unwrap_or_else(|e| panic!("{rest}: {e}")))
 }
 
 /// `rest` is refused with an error containing every one of `words`.
@@ -102,10 +106,7 @@ fn integer_ranges_stay_integers() {
     );
     // All-integer over a float key: the values are integers, taken as speeds.
     let s = study("[sweep]\nspeed = { start = 1, stop = 3, step = 2 }\n").unwrap();
-    assert_eq!(
-        axis("[sweep]\nspeed = { start = 1, stop = 3, step = 2 }\n"),
-        ["1", "3"]
-    );
+    assert_eq!(printed(&s), ["1", "3"]);
     assert_eq!(s.scenarios[1].test.crossing.speed, 3.0);
 }
 
