@@ -51,7 +51,7 @@ cd "$wt"
 # --skip of fuzz's slurm and merge tests.
 tests=${MUTANTS_TESTS:---lib --test stats_oracles --test study_keys --test studies --test paired \
 --test compare --test bound --test pod --test edges --test inputs --test fuzz --test study_bounds \
---test study_sweep --test variability --test wander --test traffic_pass --test output_sets}
+--test study_sweep --test study_defaults --test variability --test wander --test traffic_pass --test output_sets}
 # The targets go to every cargo invocation (--cargo-arg): cargo-mutants'
 # build phase is a `cargo test --no-run` that would otherwise build and link
 # every one of the crate's ~45 test binaries for each mutant, the narrowed
