@@ -675,10 +675,13 @@ fn base_keys_at_their_bounds() {
         .class
         .is_none());
     refused("road = \"A\"\nroad-seed = -1", "base.road-seed");
-    // The physics' own errors renamed to the study key.
-    refused("supports = \"0:rigid; 20:rigid\"", "base.supports");
-    refused("damage = \"element:20:0.3\"", "base.damage");
-    refused("damage = \"support:20:rigid\"", "base.damage");
+    // The physics' own errors renamed to the study key, which is all the
+    // name (the damage list's "damage position", "damage end" and "damage
+    // support" are `base.damage`).
+    refused("supports = \"0:rigid; 20:rigid\"", "base.supports = ");
+    refused("damage = \"element:20:0.3\"", "base.damage = 20");
+    refused("damage = \"interval:5:3:0.2\"", "base.damage = 3");
+    refused("damage = \"support:20:rigid\"", "base.damage = 20");
 }
 
 /// Other traffic must fit every pass (spec::plan's `check_traffic`): no

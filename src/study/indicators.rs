@@ -782,4 +782,96 @@ mod tests {
         assert!((ind.band_peak_freq_hz - 0.8125 * 100.0 / 40.0).abs() < 1e-12);
         assert_eq!(ind.peak_abs_diff, 5.0);
     }
+
+    /// `joint_location` looks for its maximum outside the supports' cones
+    /// of influence: with no delay and one signal under both wheels the
+    /// joint envelope is that signal's upper envelope, here the lines
+    /// through spikes of 3 at sample 20, 0.1 at 60, 1 at 100, 0.1 at 140
+    /// and 2 at 185 (201 samples, 20 Hz, 1 m/s, a 10 m span: the rear
+    /// wheel's row has the larger scale, 20 samples, so the guard is
+    /// √2·20 = 28.3 samples from either support, and the search runs over
+    /// samples 28.3 … 171.7). The two larger maxima lie in the cones; the
+    /// location is the interior one, 100 samples = 5 m, its half-maximum
+    /// crossings where the lines from 0.1 to 1 pass 0.5: 100 ∓ 40·0.5/0.9
+    /// samples. Without an interior maximum the whole record's largest is
+    /// taken (sample 20, 1 m).
+    #[test]
+    fn joint_location_leaves_out_the_supports_cones() {
+        let n = 201;
+        let signal = |spikes: &[(usize, f32)]| {
+            let mut x = vec![0.0f32; n];
+            for &(k, v) in spikes {
+                x[k] = v;
+            }
+            x
+        };
+        let scales = [10.0, 20.0];
+        let g = geometry(&scales, n, 20.0, 1.0, 0.0, 0..2, 10.0);
+        let x = signal(&[(20, 3.0), (60, 0.1), (100, 1.0), (140, 0.1), (185, 2.0)]);
+        let (lo, pk, hi) = joint_location((&x, 0), (&x, 1), 0.0, &g).unwrap();
+        let half = 40.0 * 0.5 / 0.9;
+        let m = |k: f64| k / 20.0;
+        // The neighbours of sample 100 are equal up to f32 rounding.
+        assert!((pk - m(100.0)).abs() < m(1e-4), "peak {pk} m, want 5 m");
+        assert!(
+            (lo - m(100.0 - half)).abs() < m(1e-3) && (hi - m(100.0 + half)).abs() < m(1e-3),
+            "interval {lo} … {hi} m, want {} … {} m",
+            m(100.0 - half),
+            m(100.0 + half)
+        );
+        // Rows the other way round: the same guard (the larger scale).
+        let (_, pk, _) = joint_location((&x, 1), (&x, 0), 0.0, &g).unwrap();
+        assert!((pk - m(100.0)).abs() < m(1e-4), "rows swapped: peak {pk} m");
+        // No local maximum outside the cones: the largest sample, 20,
+        // refined by the parabola through it and its neighbours on the
+        // lines to 0 at sample 0 and to 2 at 185.
+        let x = signal(&[(20, 3.0), (185, 2.0)]);
+        let (_, pk, _) = joint_location((&x, 0), (&x, 1), 0.0, &g).unwrap();
+        let (a, b, c) = (3.0 * 19.0 / 20.0, 3.0, 3.0 - 1.0 / 165.0);
+        let want = 20.0 + (a - c) / (2.0 * (a - 2.0 * b + c));
+        assert!(
+            (pk - m(want)).abs() < m(1e-4),
+            "fallback: peak {pk} m, want {} m",
+            m(want)
+        );
+    }
+
+    /// The upper envelope against hand values: the lines through the local
+    /// maxima of |x| (a zero is never a knot, a plateau's samples all are)
+    /// and both end points; records of under three samples are |x|.
+    #[test]
+    fn upper_envelope_against_hand_values() {
+        for (x, want) in [
+            (vec![], vec![]),
+            (vec![-2.0f32, 1.0], vec![2.0, 1.0]),
+            // A dip between the ends is bridged.
+            (vec![1.0, 0.0, -1.0], vec![1.0, 1.0, 1.0]),
+            // Signs dropped, lines between knots at 1 and 5.
+            (
+                vec![0.0, -4.0, 0.0, 0.0, 0.0, 2.0, 0.0],
+                vec![0.0, 4.0, 3.5, 3.0, 2.5, 2.0, 0.0],
+            ),
+            (vec![0.0, 2.0, 2.0, 0.0], vec![0.0, 2.0, 2.0, 0.0]),
+            (vec![1.0, 0.0, 0.0, 0.0, 1.0], vec![1.0; 5]),
+            // The last sample is a knot.
+            (vec![0.0, 1.0, 0.0, 3.0], vec![0.0, 1.0, 2.0, 3.0]),
+        ] {
+            assert_eq!(upper_envelope(&x), want, "{x:?}");
+        }
+    }
+
+    /// The half-maximum interval where the maximum is at a record's end
+    /// (the crossing on that side is the end), and on a flat top of three
+    /// samples started at its centre (the parabola is flat there: the peak
+    /// is the centre sample).
+    #[test]
+    fn half_max_interval_at_the_ends_and_on_a_plateau() {
+        let rising = [0.0f32, 0.25, 0.5, 0.75, 1.0];
+        assert_eq!(half_max_interval(&rising, 1), (2.0, 4.0, 4.0));
+        let falling = [1.0f32, 0.75, 0.5, 0.25, 0.0];
+        assert_eq!(half_max_interval(&falling, 3), (0.0, 0.0, 2.0));
+        let flat = [0.0f32, 1.0, 1.0, 1.0, 0.0];
+        assert_eq!(half_max_interval(&flat, 2), (0.5, 2.0, 3.5));
+        assert_eq!(half_max_interval(&[], 0), (0.0, 0.0, 0.0));
+    }
 }
