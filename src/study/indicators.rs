@@ -786,15 +786,15 @@ mod tests {
     /// `joint_location` looks for its maximum outside the supports' cones
     /// of influence: with no delay and one signal under both wheels the
     /// joint envelope is that signal's upper envelope, here the lines
-    /// through spikes of 3 at sample 20, 0.1 at 60, 1 at 100, 0.1 at 140
-    /// and 2 at 185 (201 samples, 20 Hz, 1 m/s, a 10 m span: the rear
-    /// wheel's row has the larger scale, 20 samples, so the guard is
-    /// √2·20 = 28.3 samples from either support, and the search runs over
-    /// samples 28.3 … 171.7). The two larger maxima lie in the cones; the
-    /// location is the interior one, 100 samples = 5 m, its half-maximum
-    /// crossings where the lines from 0.1 to 1 pass 0.5: 100 ∓ 40·0.5/0.9
-    /// samples. Without an interior maximum the whole record's largest is
-    /// taken (sample 20, 1 m).
+    /// through spikes of 3 at sample 25, 0.1 at 60, 1 at 100, 0.1 at 140
+    /// and 2 at 185 (201 samples, 40 Hz, 2 m/s, a 10 m span of 200
+    /// samples: the rear wheel's row has the larger scale, 20 samples, so
+    /// the guard is √2·20 = 28.3 samples from either support, and the
+    /// search runs over samples 28.3 … 171.7). The two larger maxima lie in
+    /// the cones; the location is the interior one, 100 samples = 5 m, its
+    /// half-maximum crossings where the lines from 0.1 to 1 pass 0.5:
+    /// 100 ∓ 40·0.5/0.9 samples. Without an interior maximum the whole
+    /// record's largest is taken (sample 25, 1.25 m).
     #[test]
     fn joint_location_leaves_out_the_supports_cones() {
         let n = 201;
@@ -806,8 +806,8 @@ mod tests {
             x
         };
         let scales = [10.0, 20.0];
-        let g = geometry(&scales, n, 20.0, 1.0, 0.0, 0..2, 10.0);
-        let x = signal(&[(20, 3.0), (60, 0.1), (100, 1.0), (140, 0.1), (185, 2.0)]);
+        let g = geometry(&scales, n, 40.0, 2.0, 0.0, 0..2, 10.0);
+        let x = signal(&[(25, 3.0), (60, 0.1), (100, 1.0), (140, 0.1), (185, 2.0)]);
         let (lo, pk, hi) = joint_location((&x, 0), (&x, 1), 0.0, &g).unwrap();
         let half = 40.0 * 0.5 / 0.9;
         let m = |k: f64| k / 20.0;
@@ -822,13 +822,13 @@ mod tests {
         // Rows the other way round: the same guard (the larger scale).
         let (_, pk, _) = joint_location((&x, 1), (&x, 0), 0.0, &g).unwrap();
         assert!((pk - m(100.0)).abs() < m(1e-4), "rows swapped: peak {pk} m");
-        // No local maximum outside the cones: the largest sample, 20,
+        // No local maximum outside the cones: the largest sample, 25,
         // refined by the parabola through it and its neighbours on the
         // lines to 0 at sample 0 and to 2 at 185.
-        let x = signal(&[(20, 3.0), (185, 2.0)]);
+        let x = signal(&[(25, 3.0), (185, 2.0)]);
         let (_, pk, _) = joint_location((&x, 0), (&x, 1), 0.0, &g).unwrap();
-        let (a, b, c) = (3.0 * 19.0 / 20.0, 3.0, 3.0 - 1.0 / 165.0);
-        let want = 20.0 + (a - c) / (2.0 * (a - 2.0 * b + c));
+        let (a, b, c) = (3.0 * 24.0 / 25.0, 3.0, 3.0 - 1.0 / 160.0);
+        let want = 25.0 + (a - c) / (2.0 * (a - 2.0 * b + c));
         assert!(
             (pk - m(want)).abs() < m(1e-4),
             "fallback: peak {pk} m, want {} m",
