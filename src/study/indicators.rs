@@ -636,6 +636,16 @@ mod tests {
         let k = half_max_onset(&env, 4);
         assert!((k - 2.25).abs() < 1e-6, "{k}");
         assert_eq!(half_max_onset(&[1.0, 0.9, 0.8], 0), 0.0);
+        // The last rise through half before the peak: a dip to exactly
+        // half is not below it (the rise is 0 -> 0.6, at 0.5/0.6); a dip
+        // below is (0.4 -> 0.8, at 2 + 0.1/0.4).
+        let k = half_max_onset(&[0.0, 0.6, 0.5, 0.8, 1.0], 4);
+        assert!((k - 0.5 / 0.6).abs() < 1e-6, "{k}");
+        let k = half_max_onset(&[0.0, 0.6, 0.4, 0.8, 1.0], 4);
+        assert!((k - 2.25).abs() < 1e-6, "{k}");
+        // Never below half before the peak: the record's start.
+        assert_eq!(half_max_onset(&[0.7, 0.6, 1.0], 2), 0.0);
+        assert_eq!(half_max_onset(&[], 0), 0.0);
     }
 
     /// A triangle envelope peaking between samples 5 and 6: the parabola
