@@ -386,6 +386,62 @@ fn variability_traffic() {
     );
 }
 
+/// A sensor model comes from a preset or from any one of its figures
+/// alone (spec::variability's `explicit`): each `sensor-*` key without a
+/// preset gives a sensor with that figure and the others at the bare
+/// model's (no noise, no ADC, ±16 g, gravity sensed), a preset alone its
+/// own figures, and no sensor key no sensor; a sensor counts in `any()`.
+#[test]
+fn sensor_keys_alone_make_a_sensor() {
+    use driveby::study::sensor::{SensorModel, SensorPreset};
+    let bare = SensorModel {
+        density_ug: 0.0,
+        corner_hz: 0.0,
+        bits: 0,
+        range_g: 16.0,
+        gravity: true,
+    };
+    for (line, want) in [
+        (
+            "sensor-density = 30.0",
+            SensorModel {
+                density_ug: 30.0,
+                ..bare
+            },
+        ),
+        (
+            "sensor-corner = 2.0",
+            SensorModel {
+                corner_hz: 2.0,
+                ..bare
+            },
+        ),
+        ("sensor-bits = 16", SensorModel { bits: 16, ..bare }),
+        (
+            "sensor-range = 4.0",
+            SensorModel {
+                range_g: 4.0,
+                ..bare
+            },
+        ),
+        (
+            "sensor-gravity = false",
+            SensorModel {
+                gravity: false,
+                ..bare
+            },
+        ),
+        ("sensor = \"mems\"", SensorPreset::Mems.model()),
+    ] {
+        let v = variability(&[line]).unwrap_or_else(|e| panic!("{line}: {e}"));
+        assert_eq!(v.sensor, Some(want), "{line}");
+        assert!(v.any(), "{line}");
+    }
+    let v = variability(&[]).unwrap();
+    assert_eq!(v.sensor, None);
+    assert!(!v.any());
+}
+
 /// A `[[case]]`'s `variability` table replaces the study's keys it sets
 /// and keeps the others; its `speed-jitter` replaces `montecarlo.speed-jitter`.
 #[test]

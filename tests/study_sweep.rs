@@ -264,11 +264,27 @@ fn the_expansion_is_bounded_at_its_edge() {
         ),
         &["sweep", "too many scenarios"],
     );
-    // A step range of MAX_SCENARIOS + 1 values: too many, named as such.
+    // A step range of MAX_SCENARIOS + 1 values, or far more (refused
+    // before a value is made), or an endless one: the axis named, and why.
+    for stop in [MAX_SCENARIOS.to_string(), "1_000_000_000_000".into()] {
+        refused(
+            &format!(
+                "road = \"A\"\n[sweep]\nroad-seed = {{ start = 0, stop = {stop}, step = 1 }}\n"
+            ),
+            &[
+                "sweep.road-seed",
+                &format!("more than {MAX_SCENARIOS} values"),
+            ],
+        );
+    }
     refused(
-        &format!(
-            "road = \"A\"\n[sweep]\nroad-seed = {{ start = 0, stop = {MAX_SCENARIOS}, step = 1 }}\n"
-        ),
-        &["sweep", "too many scenarios"],
+        "[sweep]\nspeed = { start = 1.0, stop = inf, step = 0.5 }\n",
+        &["sweep.speed", &format!("more than {MAX_SCENARIOS} values")],
     );
+    // MAX_SCENARIOS values by step: accepted.
+    let s = study(&format!(
+        "road = \"A\"\n[sweep]\nroad-seed = {{ start = 1, stop = {MAX_SCENARIOS}, step = 1 }}\n"
+    ))
+    .unwrap();
+    assert_eq!(s.scenarios.len(), MAX_SCENARIOS);
 }

@@ -51,7 +51,14 @@ pub(super) fn expand_axis(key: &str, v: &toml::Value) -> Result<Vec<toml::Value>
                         return Err(Error::invalid(format!("{name}.step"), step, "must be > 0"));
                     }
                     let n = ((stop - start) / step + 1e-9).floor();
-                    if n.is_nan() || n < 0.0 || n > MAX_SCENARIOS as f64 {
+                    if n >= MAX_SCENARIOS as f64 {
+                        return Err(Error::invalid(
+                            name,
+                            format!("{start}..{stop} by {step}"),
+                            format!("gives more than {MAX_SCENARIOS} values (the most a study may expand to)"),
+                        ));
+                    }
+                    if n.is_nan() || n < 0.0 {
                         Vec::new()
                     } else {
                         (0..=n as usize).map(|i| start + i as f64 * step).collect()
