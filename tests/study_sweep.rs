@@ -90,6 +90,8 @@ fn integer_ranges_stay_integers() {
     );
     for (c, seed) in s.scenarios.iter().zip([1, 4, 7]) {
         assert_eq!(c.params.road_seed, Some(seed));
+        // The heatmaps' number for an integer value.
+        assert_eq!(c.swept_num, [Some(seed as f64)]);
     }
     refused(
         "road = \"A\"\n[sweep]\nroad-seed = { start = 1, stop = 7, step = 3.0 }\n",
@@ -179,6 +181,12 @@ fn malformed_ranges_name_the_key() {
     ] {
         refused(&format!("[sweep]\n{rest}\n"), words);
     }
+    // Text values are numbers for the heatmaps where they read as one
+    // (a bridge preset "15"), none otherwise ("lab").
+    let s = study("[sweep]\nbridge = [\"15\", \"25\", \"lab\"]\n").unwrap();
+    let nums: Vec<Option<f64>> = s.scenarios.iter().map(|c| c.swept_num[0]).collect();
+    assert_eq!(nums, [Some(15.0), Some(25.0), None]);
+    assert_eq!(printed(&s), ["15", "25", "lab"]);
     // A scalar is an axis of one value.
     assert_eq!(axis("[sweep]\nspeed = 3.5\n"), ["3.5"]);
 }
