@@ -878,6 +878,17 @@ mod tests {
     fn half_max_interval_at_the_ends_and_on_a_plateau() {
         let rising = [0.0f32, 0.25, 0.5, 0.75, 1.0];
         assert_eq!(half_max_interval(&rising, 1), (2.0, 4.0, 4.0));
+        // A start past the record is its last sample.
+        assert_eq!(half_max_interval(&rising, 99), (2.0, 4.0, 4.0));
+        // From past the end of (0.5, 1, 0.25): the climb down to sample
+        // 1, the parabola's vertex 1 + (0.5 − 0.25)/(2·(−1.25)) = 0.9, the
+        // left end already at half, the right crossing 2 − 0.25/0.75.
+        let (lo, pk, hi) = half_max_interval(&[0.5f32, 1.0, 0.25], 7);
+        assert_eq!(lo, 0.0);
+        assert!(
+            (pk - 0.9).abs() < 1e-12 && (hi - (2.0 - 1.0 / 3.0)).abs() < 1e-12,
+            "{pk} {hi}"
+        );
         let falling = [1.0f32, 0.75, 0.5, 0.25, 0.0];
         assert_eq!(half_max_interval(&falling, 3), (0.0, 0.0, 2.0));
         let flat = [0.0f32, 1.0, 1.0, 1.0, 0.0];
