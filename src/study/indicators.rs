@@ -863,6 +863,11 @@ mod tests {
             ),
             (vec![0.0, 2.0, 2.0, 0.0], vec![0.0, 2.0, 2.0, 0.0]),
             (vec![1.0, 0.0, 0.0, 0.0, 1.0], vec![1.0; 5]),
+            // A falling slope is not a knot: the line from 4 to the end.
+            (
+                vec![0.0, 4.0, 3.0, 1.0, 0.0, 0.0],
+                vec![0.0, 4.0, 3.0, 2.0, 1.0, 0.0],
+            ),
             // The last sample is a knot.
             (vec![0.0, 1.0, 0.0, 3.0], vec![0.0, 1.0, 2.0, 3.0]),
         ] {
