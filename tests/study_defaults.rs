@@ -77,36 +77,42 @@ fn montecarlo_defaults_are_the_documented_ones() {
     assert_eq!(mc.noise_rms, None);
 }
 
+/// Studies of `[base]` alone and of `[base]` with `table` (a table given
+/// with one key), each with its text for the messages: the table absent
+/// and the table given without the keys under test.
+fn absent_and_given(table: &str) -> [(String, Study); 2] {
+    [BASE.to_string(), format!("{BASE}{table}")].map(|text| {
+        let s = parse(&text);
+        (text, s)
+    })
+}
+
 /// `[transform]` absent, and given with only `band-hz`.
 #[test]
 fn transform_defaults_are_the_documented_ones() {
-    for text in [
-        BASE.to_string(),
-        format!("{BASE}[transform]\nband-hz = [1.0, 3.0]\n"),
-    ] {
-        let s = parse(&text);
+    let p: u32 = documented("transform", "precision").parse().unwrap();
+    let f = value(&documented("transform", "frequencies"));
+    let (lo, hi, n) = (
+        f["min"].as_float().unwrap(),
+        f["max"].as_float().unwrap(),
+        f["count"].as_integer().unwrap() as usize,
+    );
+    assert_eq!(documented("transform", "scales"), "—");
+    let normalize: bool = documented("transform", "normalize").parse().unwrap();
+    assert!(normalize);
+    // The band comes from the vehicle when not given.
+    assert_eq!(documented("transform", "band-hz"), "vehicle");
+    for (text, s) in absent_and_given("[transform]\nband-hz = [1.0, 3.0]\n") {
         assert_eq!(
             s.kernel.wavelet.name(),
             documented("transform", "wavelet"),
             "{text}"
         );
-        let p: u32 = documented("transform", "precision").parse().unwrap();
         assert_eq!(s.kernel.precision.get(), p);
         assert_eq!(s.kernel.precision, Precision::DEFAULT);
-        let f = value(&documented("transform", "frequencies"));
-        let (lo, hi, n) = (
-            f["min"].as_float().unwrap(),
-            f["max"].as_float().unwrap(),
-            f["count"].as_integer().unwrap() as usize,
-        );
         assert_eq!(s.frequencies, log_frequencies(lo, hi, n).unwrap(), "{text}");
-        assert_eq!(documented("transform", "scales"), "—");
         assert_eq!(s.explicit_scales, None);
-        let normalize: bool = documented("transform", "normalize").parse().unwrap();
-        assert!(normalize);
         assert_eq!(s.normalize, normalize, "{text}");
-        // The band comes from the vehicle when not given.
-        assert_eq!(documented("transform", "band-hz"), "vehicle");
     }
     assert_eq!(parse(BASE).band_hz, None);
 }
@@ -114,30 +120,26 @@ fn transform_defaults_are_the_documented_ones() {
 /// `[output]` absent, and given with only `profile-highpass`.
 #[test]
 fn output_defaults_are_the_documented_ones() {
-    for text in [
-        BASE.to_string(),
-        format!("{BASE}[output]\nprofile-highpass = 0.05\n"),
-    ] {
-        let s = parse(&text);
-        let channels: Vec<String> = value(&documented("output", "channels"))
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_str().unwrap().to_string())
-            .collect();
-        assert_eq!(channels, ["axle1"]);
+    let channels: Vec<String> = value(&documented("output", "channels"))
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(channels, ["axle1"]);
+    let flag = |key: &str| -> bool { documented("output", key).parse().unwrap() };
+    assert_eq!((flag("maps"), flag("pictures")), (true, true));
+    assert_eq!(documented("output", "[[output.heatmap]]"), "none");
+    for (text, s) in absent_and_given("[output]\nprofile-highpass = 0.05\n") {
         let names: Vec<&str> = s.channels.iter().map(|c| c.name()).collect();
         assert_eq!(names, channels, "{text}");
         assert_eq!(s.output.channels, channels, "{text}");
-        let flag = |key: &str| -> bool { documented("output", key).parse().unwrap() };
         assert_eq!(
             (s.output.maps, s.output.coefficient_maps, s.output.pictures),
             (flag("maps"), flag("coefficient-maps"), flag("pictures")),
             "{text}"
         );
-        assert_eq!((flag("maps"), flag("pictures")), (true, true));
         assert_eq!(s.output.x_axis, documented("output", "x-axis"), "{text}");
-        assert_eq!(documented("output", "[[output.heatmap]]"), "none");
         assert!(s.output.heatmap.is_empty());
     }
     assert_eq!(parse(BASE).output.profile_highpass, None);
