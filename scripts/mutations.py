@@ -630,6 +630,20 @@ MUTATIONS = {
         "a lane's record stops one step before its grid ends",
         [("src/physics/lanes.rs", "            if step <= totals[l] {\n                let s = &solver;", "            if step < totals[l] {\n                let s = &solver;", 1)],
     ),
+    # Issue 25, the passes that differ: each lane its own step Δt, warm
+    # bridges shared (MUTANTS_TESTS=lanes).
+    "lanes-vehicle-steps-by-lane-0s-dt": (
+        "every lane's vehicle part of the step uses lane 0's integration constants",
+        [("src/physics/wilson/lanes.rs", "Lane(std::array::from_fn(|l| g(&co[l])))", "Lane(std::array::from_fn(|_| g(&co[0])))", 1)],
+    ),
+    "lanes-modes-step-by-lane-0s-dt": (
+        "every lane's modal right-hand side pass uses lane 0's integration constants",
+        [("src/physics/wilson/lanes.rs", "kernels::rhs::<SIMD>(&co[l], &r,", "kernels::rhs::<SIMD>(&co[0], &r,", 1)],
+    ),
+    "warm-bridge-shared-across-temperatures": (
+        "passes at different temperatures share the first one's bridge model",
+        [("src/study/simulate.rs", ".find(|(b, f, _)| std::ptr::eq(*b, bridge) && *f == bits)", ".find(|(b, _, _)| std::ptr::eq(*b, bridge))", 1)],
+    ),
 }
 
 

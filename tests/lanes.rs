@@ -155,7 +155,8 @@ fn every_vehicle_kind_in_lanes_is_the_crossing_alone() {
 }
 
 /// Lanes that differ as a realistic study's passes do: speed (so record
-/// length: 1.9, 2.0, 2.05 m/s), bridge temperature (EJ × 1.02), load
+/// length: 1.9, 2.0, 2.05 m/s), speed with the sampling rate scaled as a
+/// study's jittered passes are (so each lane its own step Δt), bridge temperature (EJ × 1.02), load
 /// (mass × 1.1), road class, seed and track, smooth roads, healthy and
 /// damaged bridges, a speed change over the bridge; lanes that share
 /// every input but the bridge and the load (their inputs are evaluated
@@ -202,6 +203,18 @@ fn lanes_that_differ_are_each_the_crossing_alone() {
         }, // 6: refused speed
         a(6),                                    // 7
         CrossingSpec { fs: 1.0, ..a(7) },        // 8: refused: too few samples
+        // 9, 10: speed-jittered passes, sampled at fs·c_k/c as a study
+        // samples them (position-synchronous): each its own step Δt.
+        CrossingSpec {
+            speed: 2.02,
+            fs: 1.01 * a(8).fs,
+            ..a(8)
+        },
+        CrossingSpec {
+            speed: 1.97,
+            fs: 0.985 * a(1).fs,
+            ..a(1)
+        },
     ];
     let job = |bridge, vehicle, k: usize, accel| LaneJob {
         bridge,
@@ -227,6 +240,9 @@ fn lanes_that_differ_are_each_the_crossing_alone() {
         job(&damaged, &half, 0, 0.0), // job 0 again: simulated once, copied
         job(&healthy, &half, 0, 0.0), // job 0 but for the bridge
         job(&damaged, &loaded, 0, 0.0), // job 0 but for the load
+        job(&damaged, &half, 9, 0.0), // another Δt, beside job 0's
+        job(&warm, &loaded, 10, 0.0), // a third Δt
+        job(&healthy, &half, 9, 0.03), // 9's Δt, with a speed change
     ];
     check(&jobs, "mixed batch");
     // The same jobs in another order: other neighbours, other groups.

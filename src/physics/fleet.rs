@@ -23,6 +23,7 @@
 
 use super::bridge::BridgeModel;
 use super::vehicle::{Vehicle, MAX_DOF};
+use super::wilson::kernels::{self, Simd};
 use super::wilson::{initial_acceleration, modal_diagonal, AxleInput, Coefs};
 
 /// One axle as the solver sees it.
@@ -119,6 +120,8 @@ pub struct FleetSolver<'a> {
     yv: Vec<f64>,
     sc: Scratch,
     saved_cur: Vec<AxleInput>,
+    /// The build of the step to run ([`kernels::detect`], once, at construction).
+    simd: Simd,
 }
 
 /// Wilson vectors `w = a1 u + 2u̇ + a3 ü` and `g = a0 u + a2 u̇ + 2ü`.
@@ -283,6 +286,7 @@ impl<'a> FleetSolver<'a> {
                 delta: vec![0.0; na],
             },
             saved_cur: start.to_vec(),
+            simd: kernels::detect(),
         };
         for i in 0..na {
             s.loc_cur[i] = Self::fill_shape(bridge, start[i].x, &mut s.u_cur[i * np..(i + 1) * np]);
@@ -292,6 +296,7 @@ impl<'a> FleetSolver<'a> {
     }
 
     /// `u = Φᵀ N(x)` into `out`; the element and shape values, `None` off the bridge.
+    #[inline(always)]
     fn fill_shape(bridge: &BridgeModel, x: f64, out: &mut [f64]) -> Option<(usize, [f64; 4])> {
         match bridge.shape_rows(x) {
             None => {
@@ -407,7 +412,56 @@ impl<'a> FleetSolver<'a> {
         }
     }
 
+    /// One step from the current contact states, by the build picked at
+    /// construction: the step's loops are plain f64 arithmetic (no
+    /// `mul_add`, and Rust never contracts a multiply and an add into an
+    /// FMA nor reorders a sum), so the AVX2 and AVX-512 builds perform the
+    /// same IEEE operations in the same order as the baseline one, on wider
+    /// registers where the compiler packs them, and give the same bits
+    /// (tested below).
     fn step_once(&mut self, next: &[AxleInput], tau: &[AxleInput]) {
+        #[cfg(target_arch = "x86_64")]
+        match self.simd {
+            // SAFETY: AVX-512F, AVX2 and FMA were detected at run time when the solver was built.
+            kernels::AVX512 => return unsafe { self.step_once_avx512(next, tau) },
+            // SAFETY: AVX2 and FMA were detected at run time when the solver was built.
+            kernels::AVX2 => return unsafe { self.step_once_avx2(next, tau) },
+            _ => {}
+        }
+        self.step_once_impl(next, tau)
+    }
+
+    /// [`FleetSolver::step_once`] compiled for AVX2 and FMA.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn step_once_avx2(&mut self, next: &[AxleInput], tau: &[AxleInput]) {
+        self.step_once_impl(next, tau)
+    }
+
+    /// [`FleetSolver::step_once`] compiled for AVX-512F (with AVX2 and FMA).
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F, AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn step_once_avx512(&mut self, next: &[AxleInput], tau: &[AxleInput]) {
+        self.step_once_impl(next, tau)
+    }
+
+    /// Forces the build of the step (for the test that compares builds);
+    /// one the CPU lacks is replaced by the widest it has.
+    #[cfg(test)]
+    fn with_simd(mut self, simd: Simd) -> Self {
+        self.simd = simd.min(kernels::detect());
+        self
+    }
+
+    /// The step itself; `inline(always)` so each build above gets its own copy.
+    #[inline(always)]
+    fn step_once_impl(&mut self, next: &[AxleInput], tau: &[AxleInput]) {
         let co = self.co;
         let np = self.np;
         let na = self.ax.len();
@@ -622,5 +676,88 @@ impl<'a> FleetSolver<'a> {
         std::mem::swap(&mut self.loc_cur, &mut self.loc_next);
         self.cur.copy_from_slice(next);
         self.sc = sc;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::beam::{BeamSpec, Damage, Preset};
+    use crate::physics::vehicle::{with_wheels, VehicleKind, VehicleSpec};
+
+    /// The three builds of the fleet step (baseline, AVX2, AVX-512) give
+    /// the same crossing bit for bit: the paper half-car and a wheeled
+    /// 4-DOF half-car 9 m behind it over a damaged 15 m beam (60 modes), on
+    /// a rough road, from the approach (bridge at rest) to off the far end,
+    /// with linear and with unilateral contact (a road rough enough that
+    /// wheels leave it, so steps are undone and taken again). Builds the
+    /// CPU lacks are replaced by the widest it has.
+    #[test]
+    fn every_build_of_the_fleet_step_gives_the_same_bits() {
+        let mut spec = BeamSpec::preset(Preset::Span15).unwrap();
+        spec.damage = Some(Damage {
+            position: 7.6,
+            severity: 0.3,
+        });
+        let bridge = BridgeModel::new(&spec);
+        let build = |k| {
+            VehicleSpec {
+                kind: Some(k),
+                ..Default::default()
+            }
+            .build("")
+            .unwrap()
+        };
+        let front = build(VehicleKind::HalfCar);
+        let back = with_wheels(build(VehicleKind::HalfCar), 700.0, 1.75e6, 2e3);
+        let vehicles = [&front, &back];
+        let entry = [-1.0, -10.0];
+        let dt = 1e-3;
+        for (amplitude, unilateral) in [(2e-3, false), (2.5e-2, true)] {
+            let at = |t: f64| -> Vec<AxleInput> {
+                let mut out = Vec::new();
+                for (v, x0) in vehicles.iter().zip(entry) {
+                    for a in &v.axles {
+                        let x = x0 + 8.0 * t - a.offset;
+                        out.push(AxleInput {
+                            x,
+                            r: amplitude * (1.7 * x).sin(),
+                            rdot: 8.0 * 1.7 * amplitude * (1.7 * x).cos(),
+                        });
+                    }
+                }
+                out
+            };
+            let v0: Vec<[f64; MAX_DOF]> = vec![[0.0; MAX_DOF]; 2];
+            let run = |simd: Simd| {
+                let mut s = FleetSolver::new(&bridge, &vehicles, dt, &v0, &at(0.0), unilateral)
+                    .with_simd(simd);
+                let (mut trace, mut switches) = (Vec::new(), 0);
+                for k in 1..=4000 {
+                    let t = k as f64 * dt;
+                    switches += s
+                        .step(&at(t), &at(t - dt + crate::physics::wilson::THETA * dt))
+                        .len();
+                    let (v, vd, vdd) = s.vehicle_state();
+                    trace.extend(v.iter().chain(vd).chain(vdd).map(|x| x.to_bits()));
+                    trace.extend(s.st.q.iter().chain(&s.st.qdd).map(|x| x.to_bits()));
+                }
+                (trace, switches)
+            };
+            let scalar = run(kernels::SCALAR);
+            if unilateral {
+                assert!(scalar.1 > 0, "no wheel left the road");
+            }
+            assert_eq!(
+                scalar,
+                run(kernels::AVX2),
+                "AVX2 build, unilateral {unilateral}"
+            );
+            assert_eq!(
+                scalar,
+                run(kernels::AVX512),
+                "AVX-512 build, unilateral {unilateral}"
+            );
+        }
     }
 }

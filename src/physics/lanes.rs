@@ -4,8 +4,9 @@
 //! [`LaneSolver`](super::wilson::LaneSolver), each giving the same
 //! [`Crossing`] as [`simulate_driven`] with the modal solver, bit for bit.
 //!
-//! Grouped into lanes: crossings with linear contact whose integration
-//! steps and vehicle shapes (DOFs, axles) agree, in the order given. The
+//! Grouped into lanes: crossings with linear contact whose vehicle shapes
+//! (DOFs, axles) agree, in the order given; each lane steps by its own
+//! Δt (a pass at another speed has its own fs). The
 //! rest (unilateral contact, which goes through the fleet solver) run one
 //! at a time. A crossing identical to an earlier one of the batch (the
 //! same bridge model, vehicle and inputs, by bits) is simulated once and
@@ -133,13 +134,9 @@ pub fn simulate_lanes_in(jobs: &[LaneJob], width: usize) -> Vec<Result<Crossing>
         .collect()
 }
 
-/// What lanes of one group must share: the step (s, as bits) and the vehicle's DOFs and axles.
-fn lane_key(r: &Ready) -> (u64, usize, usize) {
-    (
-        r.steps.dt.to_bits(),
-        r.job.vehicle.n_dof,
-        r.job.vehicle.axles.len(),
-    )
+/// What lanes of one group must share: the vehicle's DOFs and axles.
+fn lane_key(r: &Ready) -> (usize, usize) {
+    (r.job.vehicle.n_dof, r.job.vehicle.axles.len())
 }
 
 /// Whether two crossings' axles see the same inputs at every step: one
@@ -215,7 +212,7 @@ fn run_group<const W: usize>(group: &[&Ready]) -> Vec<Crossing> {
     let mut solver = LaneSolver::<W>::new(
         std::array::from_fn(|l| lane(l).job.bridge),
         std::array::from_fn(|l| lane(l).job.vehicle),
-        lane(0).steps.dt,
+        std::array::from_fn(|l| lane(l).steps.dt),
         v0,
         &starts,
     )

@@ -131,9 +131,10 @@ fn simulate_group(
     jobs: &[CrossingJob],
     plan: &SignalPlan,
 ) -> Vec<Result<Simulated>> {
+    let mut warm = WarmBridges::default();
     let passes: Vec<Result<Pass>> = jobs
         .iter()
-        .map(|j| Pass::new(bridges.get(&j.setup.beam), j))
+        .map(|j| Pass::new(bridges.get(&j.setup.beam), j, &mut warm))
         .collect();
     let mut crossings: Vec<Option<Result<Crossing>>> = (0..jobs.len()).map(|_| None).collect();
     {
@@ -166,6 +167,32 @@ fn simulate_group(
         .collect()
 }
 
+/// Bridges at the passes' temperatures, one per (model, stiffness factor)
+/// among the passes one worker builds: the passes of a group at one
+/// temperature (a campaign offset) drive over one model, so that
+/// [`simulate_lanes`] meets them as the identical crossings they are.
+/// [`BridgeModel::with_stiffness_factor`] is deterministic, so a shared
+/// model has the bits of one made for each pass.
+#[derive(Default)]
+struct WarmBridges<'b>(Vec<(&'b BridgeModel, u64, Arc<BridgeModel>)>);
+
+impl<'b> WarmBridges<'b> {
+    /// `bridge` with its stiffness times `factor`.
+    fn get(&mut self, bridge: &'b BridgeModel, factor: f64) -> Result<Arc<BridgeModel>> {
+        let bits = factor.to_bits();
+        if let Some((_, _, m)) = self
+            .0
+            .iter()
+            .find(|(b, f, _)| std::ptr::eq(*b, bridge) && *f == bits)
+        {
+            return Ok(m.clone());
+        }
+        let m = Arc::new(bridge.with_stiffness_factor(factor)?);
+        self.0.push((bridge, bits, m.clone()));
+        Ok(m)
+    }
+}
+
 /// A job's pass, ready to drive: the nominal vehicle, the vehicle as
 /// driven (its drawn load), the bridge at the pass's temperature and the
 /// crossing with the pass's road.
@@ -174,12 +201,12 @@ struct Pass<'b> {
     driven: Vehicle,
     bridge: &'b BridgeModel,
     /// The bridge at another temperature than the model's, when drawn.
-    warm: Option<BridgeModel>,
+    warm: Option<Arc<BridgeModel>>,
     spec: CrossingSpec,
 }
 
 impl<'b> Pass<'b> {
-    fn new(bridge: &'b BridgeModel, j: &CrossingJob) -> Result<Self> {
+    fn new(bridge: &'b BridgeModel, j: &CrossingJob, warm: &mut WarmBridges<'b>) -> Result<Self> {
         let vehicle = j.setup.vehicle.build("")?;
         let draw = &j.draw;
         let driven = if draw.mass_factor != 1.0 || draw.inertia_factor != 1.0 {
@@ -188,7 +215,7 @@ impl<'b> Pass<'b> {
             vehicle.clone()
         };
         let warm = if draw.ej_factor != 1.0 {
-            Some(bridge.with_stiffness_factor(draw.ej_factor)?)
+            Some(warm.get(bridge, draw.ej_factor)?)
         } else {
             None
         };
@@ -208,7 +235,7 @@ impl<'b> Pass<'b> {
 
     /// The bridge the pass drives over.
     fn bridge(&self) -> &BridgeModel {
-        self.warm.as_ref().unwrap_or(self.bridge)
+        self.warm.as_deref().unwrap_or(self.bridge)
     }
 
     /// The pass's crossing as a lane of [`simulate_lanes`] (no other traffic).
@@ -265,7 +292,7 @@ impl<'b> Pass<'b> {
 /// pass with another vehicle on the bridge runs through the fleet solver on
 /// the same grid ([`simulate_in_traffic`]).
 pub fn simulate_one(bridge: &BridgeModel, j: &CrossingJob, plan: &SignalPlan) -> Result<Simulated> {
-    let p = Pass::new(bridge, j)?;
+    let p = Pass::new(bridge, j, &mut WarmBridges::default())?;
     let c = p.crossing(j)?;
     p.signals(j, plan, c)
 }

@@ -14,15 +14,18 @@
 //! road and drive under the axles are each lane's caller's.
 //!
 //! Each lane carries its own bridge (its own modal frequencies and damping:
-//! a pass at another temperature), vehicle parameters, road, speed and
-//! step count (the caller feeds each lane its own inputs), and performs
-//! exactly the one-lane step's operations in the same order, so every lane
-//! is bit-identical to the crossing run alone, whatever its neighbours.
-//! Lanes share the step Δt and the vehicle's shape (DOFs and axles).
+//! a pass at another temperature), vehicle parameters, road, speed, step
+//! Δt (a pass at another speed is sampled at its own fs) and step count
+//! (the caller feeds each lane its own inputs), and performs exactly the
+//! one-lane step's operations in the same order, so every lane is
+//! bit-identical to the crossing run alone, whatever its neighbours.
+//! Lanes share the vehicle's shape (DOFs and axles).
 
 use super::kernels::{self, RhsPass, Simd, UpdatePass};
 use super::lane::Lane;
-use super::{initial_acceleration, modal_diagonal, AxleInput, Coefs, Observation, StepInput};
+use super::{
+    initial_acceleration, modal_diagonal, AxleInput, Coefs, Observation, StepInput, THETA,
+};
 use crate::error::{Error, Result};
 use crate::physics::bridge::BridgeModel;
 use crate::physics::vehicle::{Vehicle, MAX_AXLES, MAX_DOF};
@@ -151,7 +154,7 @@ struct VehicleLanes<const W: usize> {
 impl<const W: usize> VehicleLanes<W> {
     fn new(
         vehs: [&Vehicle; W],
-        co: &Coefs,
+        co: &[Coefs; W],
         v0: &[[f64; MAX_DOF]; W],
         vdd0: [[f64; MAX_DOF]; W],
     ) -> Self {
@@ -173,6 +176,7 @@ impl<const W: usize> VehicleLanes<W> {
             suspension_force: [z; MAX_AXLES],
         };
         for (l, veh) in vehs.iter().enumerate() {
+            let co = &co[l];
             for i in 0..MAX_DOF {
                 s.v[i].0[l] = v0[l][i];
                 s.vdd[i].0[l] = vdd0[l][i];
@@ -195,6 +199,41 @@ impl<const W: usize> VehicleLanes<W> {
             }
         }
         s
+    }
+}
+
+/// The integration constants ([`Coefs`]) the vehicles' part of the step
+/// uses, lane `l` holding lane `l`'s, so that each lane multiplies by its
+/// own Δt's constants exactly as the scalar step does.
+#[derive(Debug, Clone, Copy)]
+struct LaneCoefs<const W: usize> {
+    dt: Lane<W>,
+    a0: Lane<W>,
+    a1: Lane<W>,
+    a2: Lane<W>,
+    a3: Lane<W>,
+    a4: Lane<W>,
+    a5: Lane<W>,
+    a6: Lane<W>,
+    a7: Lane<W>,
+    a8: Lane<W>,
+}
+
+impl<const W: usize> LaneCoefs<W> {
+    fn new(co: &[Coefs; W]) -> Self {
+        let f = |g: fn(&Coefs) -> f64| Lane(std::array::from_fn(|l| g(&co[l])));
+        LaneCoefs {
+            dt: f(|c| c.dt),
+            a0: f(|c| c.a0),
+            a1: f(|c| c.a1),
+            a2: f(|c| c.a2),
+            a3: f(|c| c.a3),
+            a4: f(|c| c.a4),
+            a5: f(|c| c.a5),
+            a6: f(|c| c.a6),
+            a7: f(|c| c.a7),
+            a8: f(|c| c.a8),
+        }
     }
 }
 
@@ -230,10 +269,13 @@ struct Modes<'a> {
     w_axle: [(f64, f64); MAX_AXLES],
 }
 
-/// W crossings over bridges with the same step, by vehicles of the same
+/// W crossings, each over its own bridge with its own step, by vehicles of the same
 /// shape, advanced together (see the module documentation).
 pub struct LaneSolver<'a, const W: usize> {
-    co: Coefs,
+    /// Each lane's integration constants (its own step Δt) …
+    co: [Coefs; W],
+    /// … and the same, lane-wise, for the vehicles' part of the step.
+    lc: LaneCoefs<W>,
     modes: [Modes<'a>; W],
     vs: VehicleLanes<W>,
     /// The coupled small system while the bridge is at rest (G = 0), eliminated once.
@@ -246,12 +288,12 @@ pub struct LaneSolver<'a, const W: usize> {
 
 impl<'a, const W: usize> LaneSolver<'a, W> {
     /// W solvers at rest, lane `l` on `bridges[l]` with `vehicles[l]` at
-    /// `v0[l]` with zero velocity, its axles as in `start[l]`. The vehicles
-    /// must have the same DOFs and axles.
+    /// `v0[l]` with zero velocity, its axles as in `start[l]`, stepping by
+    /// `dt[l]` (s). The vehicles must have the same DOFs and axles.
     pub fn new(
         bridges: [&'a BridgeModel; W],
         vehicles: [&Vehicle; W],
-        dt: f64,
+        dt: [f64; W],
         v0: [[f64; MAX_DOF]; W],
         start: &[[AxleInput; MAX_AXLES]; W],
     ) -> Result<Self> {
@@ -269,7 +311,7 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
         if na == 0 || na > MAX_AXLES {
             return Err(Error::invalid("vehicle axles", na, "must be 1 or 2"));
         }
-        let co = Coefs::new(dt);
+        let co = dt.map(Coefs::new);
         let vdd0: [[f64; MAX_DOF]; W] =
             std::array::from_fn(|l| initial_acceleration(vehicles[l], &v0[l], &start[l][..na]));
         let mut vs = VehicleLanes::new(vehicles, &co, &v0, vdd0);
@@ -288,7 +330,7 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
         let modes = std::array::from_fn(|l| {
             let bridge = bridges[l];
             let np = bridge.stride();
-            let (d_inv, cq) = modal_diagonal(bridge, &co);
+            let (d_inv, cq) = modal_diagonal(bridge, &co[l]);
             let mut m = Modes {
                 bridge,
                 np,
@@ -324,6 +366,7 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
         });
         let mut s = LaneSolver {
             co,
+            lc: LaneCoefs::new(&co),
             modes,
             vs,
             at_rest,
@@ -439,10 +482,10 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
         &mut self,
         input: &[StepInput; W],
     ) {
-        let co = self.co;
+        let (co, lc) = (self.co, self.lc);
         let nv = if NV == DYN { self.vs.nv } else { NV };
         let na = if NA == DYN { self.vs.na } else { NA };
-        let theta = co.theta;
+        let theta = THETA;
 
         // Per lane: axle shapes and loads at t+Δt and t+τ, and the fused
         // pass over the modes: base_q, and the dot products u_i·w_q,
@@ -495,7 +538,7 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
                     fc: [fc0, fc1],
                     fnx: [fn0, fn1],
                 };
-                let sums = kernels::rhs::<SIMD>(&co, &r, &mut m.base[..np]);
+                let sums = kernels::rhs::<SIMD>(&co[l], &r, &mut m.base[..np]);
                 uw[0].0[l] = sums[0];
                 uw[1].0[l] = sums[1];
                 ub[0].0[l] = sums[2];
@@ -515,8 +558,8 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
         let mut wv = [Lane::<W>::zero(); MAX_DOF];
         let mut gv = [Lane::<W>::zero(); MAX_DOF];
         for k in 0..nv {
-            wv[k] = co.a1 * vs.v[k] + 2.0 * vs.vd[k] + co.a3 * vs.vdd[k];
-            gv[k] = co.a0 * vs.v[k] + co.a2 * vs.vd[k] + 2.0 * vs.vdd[k];
+            wv[k] = lc.a1 * vs.v[k] + 2.0 * vs.vd[k] + lc.a3 * vs.vdd[k];
+            gv[k] = lc.a0 * vs.v[k] + lc.a2 * vs.vd[k] + 2.0 * vs.vdd[k];
         }
         let mut delta = [Lane::<W>::zero(); MAX_AXLES];
         let mut rhs = [Lane::<W>::zero(); SMALL];
@@ -559,9 +602,9 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
         let vs = &mut self.vs;
         for k in 0..nv {
             let vt = rhs[k];
-            let acc = co.a4 * (vt - vs.v[k]) + co.a5 * vs.vd[k] + co.a6 * vs.vdd[k];
-            let vel = vs.vd[k] + co.a7 * (acc + vs.vdd[k]);
-            let dis = vs.v[k] + co.dt * vs.vd[k] + co.a8 * (acc + 2.0 * vs.vdd[k]);
+            let acc = lc.a4 * (vt - vs.v[k]) + lc.a5 * vs.vd[k] + lc.a6 * vs.vdd[k];
+            let vel = vs.vd[k] + lc.a7 * (acc + vs.vdd[k]);
+            let dis = vs.v[k] + lc.dt * vs.vd[k] + lc.a8 * (acc + 2.0 * vs.vdd[k]);
             vs.vdd[k] = acc;
             vs.vd[k] = vel;
             vs.v[k] = dis;
@@ -594,7 +637,7 @@ impl<'a, const W: usize> LaneSolver<'a, W> {
                     coef: [coefs[0].0[l], coefs[1].0[l]],
                 };
                 let (q, qd, qdd) = (&mut m.q[..np], &mut m.qd[..np], &mut m.qdd[..np]);
-                let w = kernels::update::<SIMD>(&co, &u, q, qd, qdd);
+                let w = kernels::update::<SIMD>(&co[l], &u, q, qd, qdd);
                 m.w_axle = [(w[0], w[2]), (w[1], w[3])];
             }
             std::mem::swap(&mut m.u_cur, &mut m.u_next);

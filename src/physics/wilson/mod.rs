@@ -36,7 +36,7 @@ use super::bridge::BridgeModel;
 use super::vehicle::{Vehicle, MAX_AXLES, MAX_DOF};
 
 mod dense;
-mod kernels;
+pub(crate) mod kernels;
 mod lane;
 mod lanes;
 mod modal;

@@ -29,7 +29,7 @@ impl<'a> ModalSolver<'a> {
         v0: [f64; MAX_DOF],
         start: &[AxleInput; MAX_AXLES],
     ) -> Self {
-        let lane = LaneSolver::new([bridge], [veh], dt, [v0], &[*start])
+        let lane = LaneSolver::new([bridge], [veh], [dt], [v0], &[*start])
             .expect("a vehicle with one or two axles");
         ModalSolver { lane }
     }
