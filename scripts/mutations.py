@@ -640,6 +640,10 @@ MUTATIONS = {
         "every lane's modal right-hand side pass uses lane 0's integration constants",
         [("src/physics/wilson/lanes.rs", "kernels::rhs::<SIMD>(&co[l], &r,", "kernels::rhs::<SIMD>(&co[0], &r,", 1)],
     ),
+    "fleet-wide-build-differs": (
+        "the fleet solver's AVX-512 build is another computation (its modal velocities nudged each step): MUTANTS_TESTS=lib",
+        [("src/physics/fleet.rs", "kernels::AVX512 => return unsafe { self.step_once_avx512(next, tau) },", "kernels::AVX512 => {\n                self.st.qd[0] *= 1.0 + 1e-15;\n                return unsafe { self.step_once_avx512(next, tau) };\n            }", 1)],
+    ),
     "warm-bridge-shared-across-temperatures": (
         "passes at different temperatures share the first one's bridge model",
         [("src/study/simulate.rs", ".find(|(b, f, _)| std::ptr::eq(*b, bridge) && *f == bits)", ".find(|(b, _, _)| std::ptr::eq(*b, bridge))", 1)],
