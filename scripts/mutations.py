@@ -644,6 +644,14 @@ MUTATIONS = {
         "the fleet solver's AVX-512 build is another computation (its modal velocities nudged each step): MUTANTS_TESTS=lib",
         [("src/physics/fleet.rs", "kernels::AVX512 => return unsafe { self.step_once_avx512(next, tau) },", "kernels::AVX512 => {\n                self.st.qd[0] *= 1.0 + 1e-15;\n                return unsafe { self.step_once_avx512(next, tau) };\n            }", 1)],
     ),
+    "fleet-shape-rows-shifted": (
+        "the fleet solver's axle shape reads the element's Φ rows one DOF off (MUTANTS_TESTS=oracles_traffic,traffic_pass,oracles_contact)",
+        [("src/physics/fleet.rs", "let rows = [0, 1, 2, 3].map(|k| bridge.phi_row(2 * e + k));", "let rows = [1, 2, 3, 4].map(|k| bridge.phi_row((2 * e + k).min(bridge.full_dofs() - 1)));", 1)],
+    ),
+    "fleet-loads-at-t-and-t-dt-swapped": (
+        "the fleet solver's bridge loads at t and t + dt trade places (MUTANTS_TESTS=oracles_traffic,traffic_pass,oracles_contact)",
+        [("src/physics/fleet.rs", "let (f_cur, f_next) = (fc[i], fnx[i]);", "let (f_cur, f_next) = (fnx[i], fc[i]);", 1)],
+    ),
     "warm-bridge-shared-across-temperatures": (
         "passes at different temperatures share the first one's bridge model",
         [("src/study/simulate.rs", ".find(|(b, f, _)| std::ptr::eq(*b, bridge) && *f == bits)", ".find(|(b, _, _)| std::ptr::eq(*b, bridge))", 1)],

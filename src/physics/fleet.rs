@@ -298,22 +298,18 @@ impl<'a> FleetSolver<'a> {
     /// `u = Φᵀ N(x)` into `out`; the element and shape values, `None` off the bridge.
     #[inline(always)]
     fn fill_shape(bridge: &BridgeModel, x: f64, out: &mut [f64]) -> Option<(usize, [f64; 4])> {
-        match bridge.shape_rows(x) {
-            None => {
-                out.fill(0.0);
-                None
-            }
-            Some((nv, rows)) => {
-                let s = bridge.stride();
-                let (r0, rest) = rows.split_at(s);
-                let (r1, rest) = rest.split_at(s);
-                let (r2, r3) = rest.split_at(s);
-                for j in 0..s {
-                    out[j] = nv[0] * r0[j] + nv[1] * r1[j] + nv[2] * r2[j] + nv[3] * r3[j];
-                }
-                bridge.element_under(x)
-            }
+        // One look-up gives the element and its shape values; its four Φ
+        // rows (DOFs 2e … 2e + 3) are what `shape_rows` would return.
+        let Some((e, nv)) = bridge.element_under(x) else {
+            out.fill(0.0);
+            return None;
+        };
+        let rows = [0, 1, 2, 3].map(|k| bridge.phi_row(2 * e + k));
+        let cols = rows[0].iter().zip(rows[1]).zip(rows[2]).zip(rows[3]);
+        for (o, (((r0, r1), r2), r3)) in out.iter_mut().zip(cols) {
+            *o = nv[0] * r0 + nv[1] * r1 + nv[2] * r2 + nv[3] * r3;
         }
+        Some((e, nv))
     }
 
     /// Number of axles.
@@ -526,26 +522,40 @@ impl<'a> FleetSolver<'a> {
         ub.fill(0.0);
         g.fill(0.0);
         if active {
-            for j in 0..np {
-                let (w, gq) = wg(&co, self.st.q[j], self.st.qd[j], self.st.qdd[j]);
-                self.wq[j] = w;
-                self.base[j] = self.cq[j] * w + gq;
+            // The per-mode loops walk zipped slices, so that they have no
+            // bounds checks and the compiler packs them.
+            let st = &self.st;
+            let modes = self.wq[..np]
+                .iter_mut()
+                .zip(&mut self.base[..np])
+                .zip(&self.cq[..np])
+                .zip(&st.q[..np])
+                .zip(&st.qd[..np])
+                .zip(&st.qdd[..np]);
+            for (((((wq, b), cq), q), qd), qdd) in modes {
+                let (w, gq) = wg(&co, *q, *qd, *qdd);
+                *wq = w;
+                *b = cq * w + gq;
             }
             for i in 0..na {
                 let sl = i * np..(i + 1) * np;
+                // The loads read once, before the loops (else the compiler
+                // reloads them per mode, as a store to `base` might change them).
+                let (f_cur, f_next) = (fc[i], fnx[i]);
                 if self.loc_cur[i].is_some() {
                     for (b, u) in self.base.iter_mut().zip(&self.u_cur[sl.clone()]) {
-                        *b += fc[i] * u;
+                        *b += f_cur * u;
                     }
                 }
                 if self.loc_next[i].is_some() {
                     for (b, u) in self.base.iter_mut().zip(&self.u_next[sl]) {
-                        *b += fnx[i] * u;
+                        *b += f_next * u;
                     }
                 }
             }
-            for j in 0..np {
-                self.db[j] = self.d_inv[j] * self.base[j];
+            let scaled = self.d_inv[..np].iter().zip(&self.base[..np]);
+            for (db, (di, b)) in self.db[..np].iter_mut().zip(scaled) {
+                *db = di * b;
             }
             for i in 0..na {
                 let Some((ei, ni)) = self.loc_tau[i] else {
@@ -658,9 +668,13 @@ impl<'a> FleetSolver<'a> {
                 }
             }
             let st = &mut self.st;
-            for j in 0..np {
-                let qt = self.d_inv[j] * self.base[j];
-                advance(&co, qt, &mut st.q[j], &mut st.qd[j], &mut st.qdd[j]);
+            let states = st.q[..np]
+                .iter_mut()
+                .zip(&mut st.qd[..np])
+                .zip(&mut st.qdd[..np]);
+            let scaled = self.d_inv[..np].iter().zip(&self.base[..np]);
+            for (((q, qd), qdd), (di, b)) in states.zip(scaled) {
+                advance(&co, di * b, q, qd, qdd);
             }
             for i in 0..na {
                 st.w_axle[i] = match self.loc_next[i] {
