@@ -137,7 +137,10 @@ fn count_ranges() {
     for bad in ["0", "-1", "1.5", "nan", &(MAX_SCENARIOS + 1).to_string()] {
         refused(
             &format!("[sweep]\nspeed = {{ start = 1.0, stop = 2.0, count = {bad} }}\n"),
-            &["sweep.speed.count", "integer >= 1"],
+            &[
+                "sweep.speed.count",
+                &format!("integer in [1, {MAX_SCENARIOS}]"),
+            ],
         );
     }
 }

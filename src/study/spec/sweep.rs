@@ -70,7 +70,7 @@ pub(super) fn expand_axis(key: &str, v: &toml::Value) -> Result<Vec<toml::Value>
                         return Err(Error::invalid(
                             format!("{name}.count"),
                             c,
-                            "must be an integer >= 1",
+                            format!("must be an integer in [1, {MAX_SCENARIOS}]"),
                         ));
                     }
                     let c = c as usize;
