@@ -156,8 +156,8 @@ fn every_vehicle_kind_in_lanes_is_the_crossing_alone() {
 
 /// Lanes that differ as a realistic study's passes do: speed (so record
 /// length: 1.9, 2.0, 2.05 m/s), speed with the sampling rate scaled as a
-/// study's jittered passes are (so each lane its own step Δt), bridge temperature (EJ × 1.02), load
-/// (mass × 1.1), road class, seed and track, smooth roads, healthy and
+/// study's jittered passes are (so each lane its own step Δt), bridge
+/// temperature (EJ × 1.02), load (mass × 1.1), road class, seed and track, smooth roads, healthy and
 /// damaged bridges, a speed change over the bridge; lanes that share
 /// every input but the bridge and the load (their inputs are evaluated
 /// once), and one that shares all but the rear axle's; and, in the same

@@ -145,6 +145,16 @@ fn count_ranges() {
     }
 }
 
+/// Text values are numbers for the heatmaps where they read as one (a
+/// bridge preset "15"), none otherwise ("lab").
+#[test]
+fn text_values_are_heatmap_numbers_where_they_read_as_one() {
+    let s = study("[sweep]\nbridge = [\"15\", \"25\", \"lab\"]\n").unwrap();
+    let nums: Vec<Option<f64>> = s.scenarios.iter().map(|c| c.swept_num[0]).collect();
+    assert_eq!(nums, [Some(15.0), Some(25.0), None]);
+    assert_eq!(printed(&s), ["15", "25", "lab"]);
+}
+
 /// Range tables: only start, stop and one of step or count, all numbers.
 #[test]
 fn malformed_ranges_name_the_key() {
@@ -184,12 +194,6 @@ fn malformed_ranges_name_the_key() {
     ] {
         refused(&format!("[sweep]\n{rest}\n"), words);
     }
-    // Text values are numbers for the heatmaps where they read as one
-    // (a bridge preset "15"), none otherwise ("lab").
-    let s = study("[sweep]\nbridge = [\"15\", \"25\", \"lab\"]\n").unwrap();
-    let nums: Vec<Option<f64>> = s.scenarios.iter().map(|c| c.swept_num[0]).collect();
-    assert_eq!(nums, [Some(15.0), Some(25.0), None]);
-    assert_eq!(printed(&s), ["15", "25", "lab"]);
     // A scalar is an axis of one value.
     assert_eq!(axis("[sweep]\nspeed = 3.5\n"), ["3.5"]);
 }

@@ -275,6 +275,19 @@ impl BridgeModel {
             .map(|w| w / (2.0 * std::f64::consts::PI))
             .collect()
     }
+
+    /// The 15 m preset with 30 % stiffness loss at 7.6 m (60 modes: a
+    /// four-wide tail after seven eight-wide blocks), the beam the solvers'
+    /// build-against-build tests step over.
+    #[cfg(test)]
+    pub(crate) fn damaged_15m() -> Self {
+        let mut spec = BeamSpec::preset(beam::Preset::Span15).unwrap();
+        spec.damage = Some(beam::Damage {
+            position: 7.6,
+            severity: 0.3,
+        });
+        BridgeModel::new(&spec)
+    }
 }
 
 #[cfg(test)]

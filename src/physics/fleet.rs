@@ -696,7 +696,6 @@ impl<'a> FleetSolver<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::beam::{BeamSpec, Damage, Preset};
     use crate::physics::vehicle::{with_wheels, VehicleKind, VehicleSpec};
 
     /// The three builds of the fleet step (baseline, AVX2, AVX-512) give
@@ -708,12 +707,7 @@ mod tests {
     /// CPU lacks are replaced by the widest it has.
     #[test]
     fn every_build_of_the_fleet_step_gives_the_same_bits() {
-        let mut spec = BeamSpec::preset(Preset::Span15).unwrap();
-        spec.damage = Some(Damage {
-            position: 7.6,
-            severity: 0.3,
-        });
-        let bridge = BridgeModel::new(&spec);
+        let bridge = BridgeModel::damaged_15m();
         let build = |k| {
             VehicleSpec {
                 kind: Some(k),

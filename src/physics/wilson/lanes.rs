@@ -274,7 +274,8 @@ struct Modes<'a> {
 pub struct LaneSolver<'a, const W: usize> {
     /// Each lane's integration constants (its own step Δt) …
     co: [Coefs; W],
-    /// … and the same, lane-wise, for the vehicles' part of the step.
+    /// … and the same, lane-wise, for the vehicles' part of the step (made
+    /// once from `co`, as the step reads it every step).
     lc: LaneCoefs<W>,
     modes: [Modes<'a>; W],
     vs: VehicleLanes<W>,

@@ -70,14 +70,8 @@ mod tests {
     /// the far end. Builds the CPU lacks are replaced by the widest it has.
     #[test]
     fn every_build_of_the_step_gives_the_same_bits() {
-        use crate::physics::beam::{BeamSpec, Damage, Preset};
         use crate::physics::vehicle::lab_vehicle;
-        let mut spec = BeamSpec::preset(Preset::Span15).unwrap();
-        spec.damage = Some(Damage {
-            position: 7.6,
-            severity: 0.3,
-        });
-        let bridge = BridgeModel::new(&spec);
+        let bridge = BridgeModel::damaged_15m();
         assert!(bridge.stride() % 8 == 4, "stride {}", bridge.stride());
         let veh = lab_vehicle(0);
         let dt = 1e-3;
